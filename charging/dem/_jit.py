@@ -7,7 +7,8 @@ variants, so the compiler may not reassociate sums.
 
 Cache guard: numba keys a cached kernel on the source of the file that defines it, not
 on the files of the functions it inlines (contact_*.py into forces.py).  On import, a
-digest of all of charging/dem's sources is compared with the one stored beside the cache;
+digest of the kernel sources of charging/dem (the files that import this module; plain
+Python modules such as scenes do not invalidate the cache) is compared with the one stored beside the cache;
 if they differ, this package's cache files are removed so every kernel recompiles.
 """
 
@@ -38,7 +39,9 @@ def _guard_cache() -> None:
     digest = hashlib.sha256()
     for path in sorted(glob.glob(os.path.join(here, "*.py"))):
         with open(path, "rb") as fh:
-            digest.update(os.path.basename(path).encode() + b"\0" + fh.read())
+            src = fh.read()
+        if path == os.path.abspath(__file__) or b"from ._jit import" in src:
+            digest.update(os.path.basename(path).encode() + b"\0" + src)
     try:
         from numba.core import caching
 

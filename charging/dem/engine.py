@@ -4,6 +4,11 @@
     eng.run(steps)            # jitted loop; rebuilds the neighbour list when needed
     eng.particles.by_pid("position_m")
 
+Particles may be added (``add_particles``: insertion) and removed (``remove``: sampling
+planes, the domain bottom) between calls of ``run``; walls may be replaced
+(``set_wall``: the rotating, tilting chute).  An engine may start empty when it is given
+``template`` particles (the sizes and materials to come) for its time step.
+
 Construction refuses an unsafe Δt (timestep.UnsafeTimestepError names the safe value) and
 material pairs without a contact model.  ``run`` stops with OverlapError, naming the
 particle, when a contact overlaps more than ``overlap_guard`` × the smaller radius.
@@ -51,25 +56,27 @@ class NeighbourList:
 class Engine:
     def __init__(self, particles: Particles, registry: ContactRegistry, walls=(), dt_s: float | None = None,
                  gravity_m_s2=(0.0, 0.0, -9.81), skin_m: float | None = None, overlap_guard: float = 0.1,
-                 parallel: bool = False, viscous_kg_s: float = 0.0, max_impact_speed_m_s: float = 5.0):
+                 parallel: bool = False, viscous_kg_s: float = 0.0, max_impact_speed_m_s: float = 5.0,
+                 template: Particles | None = None):
         n = len(particles)
-        if n == 0:
-            raise ValueError("Engine needs at least one particle")
-        nm = len(registry.materials)
-        if particles.material.min() < 0 or particles.material.max() >= nm:
-            raise ValueError(f"particle material ids must be in [0, {nm - 1}]")
-        self.particles = particles
+        probe = particles if template is None else Particles.concat([particles, template])
+        if len(probe) == 0:
+            raise ValueError("Engine needs at least one particle, or template particles for its time step")
         self.registry = registry
+        self._check_materials(probe)
+        self.particles = particles
         self.walls = list(walls)
         self.wall_kind, self.wall_material, self.wall_geom = pack_walls(self.walls, registry.index)
-        self.advice = advise(registry, particles.material, particles.radius_m, particles.mass_kg,
+        self.max_impact_speed_m_s = float(max_impact_speed_m_s)
+        self.advice = advise(registry, probe.material, probe.radius_m, probe.mass_kg,
                              self.wall_material, max_impact_speed_m_s)
         self.dt_s = check_timestep(dt_s, self.advice)
+        self.next_pid = int(particles.pid.max()) + 1 if n else 0
         if not 0.0 < overlap_guard < 1.0:
             raise ValueError(f"overlap_guard = {overlap_guard} must be in (0, 1)")
         self.overlap_guard = overlap_guard
         self.gravity_m_s2 = tuple(float(g) for g in gravity_m_s2)
-        self.skin_m = 0.4 * float(particles.radius_m.max()) if skin_m is None else float(skin_m)
+        self.skin_m = 0.4 * float(probe.radius_m.max()) if skin_m is None else float(skin_m)
         if not self.skin_m > 0.0:
             raise ValueError(f"skin_m = {skin_m} must be > 0")
         self._parallel = bool(parallel)
@@ -79,11 +86,14 @@ class Engine:
         self.wall_touch = np.zeros(n * nw, np.uint8)
         self.worst = np.zeros(n)
         self.nlist: NeighbourList | None = None
+        self._list_pid = np.zeros(0, np.int64)   # pid of each slot of the current list
+        self._old_slot = None                   # set by add/remove: slot -> slot of the current list
         self.steps_done = 0
         self.time_s = 0.0
         self.rebuilds = 0
         self.rebuild()
-        self._evaluate_forces()
+        if n:
+            self._evaluate_forces()
 
     @property
     def parallel(self) -> bool:
@@ -95,6 +105,80 @@ class Engine:
         if bool(value) != self._parallel:
             self._parallel = bool(value)
             self.rebuild()  # the prange variant needs the partner slots and the reverse index
+
+    def _check_materials(self, p: Particles) -> None:
+        nm = len(self.registry.materials)
+        if len(p) and (p.material.min() < 0 or p.material.max() >= nm):
+            raise ValueError(f"particle material ids must be in [0, {nm - 1}]")
+
+    # ---- a changing population and moving walls ------------------------------------
+    def add_particles(self, new: Particles) -> np.ndarray:
+        """Append particles (new pids are assigned); returns their pids.
+
+        Refuses (UnsafeTimestepError) particles whose size or material would make the
+        engine's Δt unsafe; the caller should have given them as ``template``.
+        """
+        if len(new) == 0:
+            return np.zeros(0, np.int64)
+        self._check_materials(new)
+        adv = advise(self.registry, new.material, new.radius_m, new.mass_kg, self.wall_material,
+                     self.max_impact_speed_m_s)
+        check_timestep(self.dt_s, adv)
+        new = new.subset(slice(None))
+        new.pid = np.arange(self.next_pid, self.next_pid + len(new), dtype=np.int64)
+        self.next_pid += len(new)
+        n0 = len(self.particles)
+        base = self._slot_map()
+        self.particles = Particles.concat([self.particles, new])
+        self._old_slot = np.concatenate([base, np.full(len(new), -1, np.int64)])
+        nw = len(self.walls)
+        self.wall_hist = np.concatenate([self.wall_hist, np.zeros((len(new) * nw, 6))])
+        self.wall_touch = np.concatenate([self.wall_touch, np.zeros(len(new) * nw, np.uint8)])
+        self.worst = np.zeros(len(self.particles))
+        self.rebuild()
+        self._evaluate_forces()
+        assert len(self.particles) == n0 + len(new)
+        return new.pid.copy()
+
+    def remove(self, mask: np.ndarray) -> Particles:
+        """Remove the slots where ``mask`` is true; returns them (a copy, with their pids)."""
+        mask = np.asarray(mask, bool)
+        if mask.shape != (len(self.particles),):
+            raise ValueError("remove: the mask needs one entry per particle slot")
+        gone = self.particles.subset(mask)
+        if not mask.any():
+            return gone
+        keep = ~mask
+        base = self._slot_map()
+        self.particles = self.particles.subset(keep)
+        self._old_slot = base[keep]
+        nw = len(self.walls)
+        if nw:
+            self.wall_hist = np.ascontiguousarray(self.wall_hist.reshape(-1, nw, 6)[keep].reshape(-1, 6))
+            self.wall_touch = np.ascontiguousarray(self.wall_touch.reshape(-1, nw)[keep].reshape(-1))
+        self.worst = np.zeros(len(self.particles))
+        self.rebuild()
+        if len(self.particles):
+            self._evaluate_forces()
+        return gone
+
+    def _slot_map(self) -> np.ndarray:
+        """Slot of the current list for each current slot (identity unless add/remove pending)."""
+        if self._old_slot is not None:
+            return self._old_slot
+        return np.arange(len(self.particles), dtype=np.int64)
+
+    def set_wall(self, k: int, wall) -> None:
+        """Replace wall k by a moved one (same kind and material: its contact history stays)."""
+        kind, geom = wall.pack()
+        if kind != self.wall_kind[k] or self.registry.index(wall.material) != self.wall_material[k]:
+            raise ValueError(f"set_wall({k}): a wall can only be moved, not changed in kind or material")
+        self.walls[k] = wall
+        self.wall_geom[k] = geom
+
+    def set_wall_geometry(self, k: int, geom: np.ndarray) -> None:
+        """Overwrite wall k's packed geometry in place (hot path of moving walls)."""
+        self.wall_geom[k, :] = geom
 
     # ---------------------------------------------------------------------------------
     def _pt(self):
@@ -125,6 +209,16 @@ class Engine:
         """
         p = self.particles
         n = len(p)
+        base = self._slot_map()
+        self._old_slot = None
+        if n == 0:
+            z = np.zeros(0, np.int32)
+            self.nlist = NeighbourList(np.zeros(1, np.int64), z, np.zeros((0, 6)), np.zeros(0, np.uint8),
+                                       np.zeros((0, 6)), np.zeros(1, np.int64), z, np.zeros((0, 6)),
+                                       np.zeros((0, 6)))
+            self._list_pid = p.pid.copy()
+            self.rebuilds += 1
+            return
         lo, cell, dims = nbm.grid_for(p.position_m, nbm.cell_size_m(p.radius_m, self.skin_m))
         cid = nbm.cell_index(p.position_m, lo, cell, dims)
         order, cell_start = nbm.counting_sort(cid, int(np.prod(dims)))
@@ -133,7 +227,7 @@ class Engine:
                 seg = order[cell_start[c]:cell_start[c + 1]]
                 order[cell_start[c]:cell_start[c + 1]] = _shuffle.permutation(seg)
         old = self.nlist
-        old_pid = p.pid
+        old_pid = self._list_pid
         p.reorder(order)
         cid = cid[order]
         nw = len(self.walls)
@@ -146,8 +240,8 @@ class Engine:
         hist = np.zeros((e, 6))
         touch = np.zeros(e, np.uint8)
         if old is not None:
-            nbm.carry_history(start, partner, p.pid, order, old.start, old_pid[old.partner],
-                              old.hist, old.touch, hist, touch)
+            nbm.carry_history(start, partner, p.pid, np.ascontiguousarray(base[order]), old.start,
+                              np.ascontiguousarray(old_pid[old.partner]), old.hist, old.touch, hist, touch)
         if self.parallel:
             rstart, rentry = nbm.reverse_index(start, partner, n)
             jside = np.zeros((e, 6))
@@ -158,9 +252,12 @@ class Engine:
         self.nlist = NeighbourList(start, partner, hist, touch, jside, rstart, rentry, np.zeros((n, 6)),
                                    partner_sum)
         p.position_at_build_m[:] = p.position_m
+        self._list_pid = p.pid.copy()
         self.rebuilds += 1
 
     def _check_overlap(self) -> None:
+        if len(self.worst) == 0:
+            return
         k = int(np.argmax(self.worst))
         if self.worst[k] > self.overlap_guard:
             p = self.particles
@@ -178,6 +275,10 @@ class Engine:
         gx, gy, gz = self.gravity_m_s2
         half_skin2 = (0.5 * self.skin_m) ** 2
         left = int(steps)
+        if len(self.particles) == 0:   # nothing to integrate: time passes
+            self.steps_done += left
+            self.time_s = self.steps_done * self.dt_s
+            return
         resume = False
         while left > 0:
             done, status, _slot = runner(left, resume, self._pt(), self.nlist.as_tuple(), self._wl(),

@@ -48,9 +48,9 @@ class Particles:
         n = len(pos)
         rad = np.broadcast_to(np.asarray(radius_m, np.float64), (n,)).copy()
         rho = np.broadcast_to(np.asarray(density_kg_m3, np.float64), (n,))
-        if np.any(rad <= 0.0) or not np.all(np.isfinite(rad)):
+        if n and (np.any(rad <= 0.0) or not np.all(np.isfinite(rad))):
             raise ValueError("radius_m must be finite and > 0 for every particle")
-        if np.any(rho <= 0.0):
+        if n and np.any(rho <= 0.0):
             raise ValueError("density_kg_m3 must be > 0 for every particle")
         mass = rho * (4.0 / 3.0) * np.pi * rad**3
         vel = np.zeros((n, 3)) if velocity_m_s is None else np.array(np.broadcast_to(velocity_m_s, (n, 3)), np.float64)
@@ -74,10 +74,23 @@ class Particles:
             setattr(self, f.name, np.ascontiguousarray(getattr(self, f.name)[order]))
 
     def by_pid(self, name: str) -> np.ndarray:
-        """A copy of one array in pid order (the order the particles were created in)."""
-        out = np.empty_like(getattr(self, name))
-        out[self.pid] = getattr(self, name)
-        return out
+        """A copy of one array sorted by pid (creation order; pids removed leave no gap here)."""
+        return np.ascontiguousarray(getattr(self, name)[np.argsort(self.pid, kind="stable")])
+
+    def subset(self, index) -> "Particles":
+        """A copy holding the slots ``index`` (boolean mask or integer array)."""
+        return Particles(**{f.name: np.ascontiguousarray(getattr(self, f.name)[index]) for f in fields(self)})
+
+    @classmethod
+    def concat(cls, parts) -> "Particles":
+        """All particles of ``parts`` in one structure (pids kept as they are)."""
+        parts = list(parts)
+        return cls(**{f.name: np.ascontiguousarray(np.concatenate([getattr(q, f.name) for q in parts]))
+                      for f in fields(cls)})
+
+    @classmethod
+    def empty(cls) -> "Particles":
+        return cls.create(np.zeros((0, 3)), radius_m=1.0, density_kg_m3=1.0)
 
     def nbytes(self) -> int:
         return sum(getattr(self, f.name).nbytes for f in fields(self))

@@ -66,6 +66,12 @@ class Material:
     repose_constant: float = key(Num(0.01, 100.0, unit="-", doc="C of seed 000 Eq. 8"), 4.5)
     chute_friction: float = key(Num(0.0, 1.5, unit="-", doc="Coulomb friction of the burden on the steel liner"), 0.35)
     burden_friction: float = key(Num(0.0, 1.5, unit="-", doc="friction of burden sliding on burden (ribs, upper stream)"), 0.55)
+    # DEM contact properties (model.charging = "dem"); softened values as usual in charging DEM
+    youngs_modulus_pa: float = key(Num(1e4, 1e12, unit="Pa", doc="DEM: Young's modulus of a particle (dem.youngs_modulus_pa softens all)"), 1e7)
+    poisson_ratio: float = key(Num(0.0, 0.49, unit="-", doc="DEM: Poisson's ratio"), 0.25)
+    restitution: float = key(Num(0.01, 1.0, unit="-", doc="DEM: coefficient of restitution (particle-particle and wall)"), 0.3)
+    rolling_friction: float = key(Num(0.0, 1.0, unit="-", doc="DEM: rolling friction mu_r (torque mu_r R F_n, seeds/README item 4)"), 0.1)
+    coarse_grain: float | None = key(Num(1.0, 50.0, unit="-", doc="DEM: parcel/particle diameter ratio of this material (default dem.coarse_grain)"), None)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -122,11 +128,8 @@ class MixedLayer:
 
 @dataclass(frozen=True, kw_only=True)
 class Model:
-    charging: str = key(
-        Str(choices=("profile",), refused=(("dem", "the DEM charging model is not available yet (issue 4); use 'profile'"),),
-            doc="charging model"),
-        "profile",
-    )
+    charging: str = key(Str(choices=("profile", "dem"), doc="charging model: the fast stock-line model or the DEM ([dem] cost controls)"),
+                        "profile")
     coke_collapse: bool = key(Bool(doc="ore on coke pushes coke to the centre and forms a mixed layer"), True)
     mixed_layer: MixedLayer = key(Table(MixedLayer), MixedLayer())
     radial_nodes: int = key(Num(11, 5001, integer=True, doc="nodes of the stock-line grid from axis to wall"), 201)
@@ -176,6 +179,28 @@ class Output:
 
 
 @dataclass(frozen=True, kw_only=True)
+class Dem:
+    """Cost controls and numerics of the DEM charging model (model.charging = "dem")."""
+
+    coarse_grain: float = key(Num(1.0, 50.0, unit="-", doc="parcel diameter / particle diameter (l; a parcel stands for l^3 particles)"), 1.0)
+    youngs_modulus_pa: float | None = key(Num(1e4, 1e12, unit="Pa", doc="softened Young's modulus for every burden material (default: the materials' own)"), None)
+    sector_deg: float = key(Num(1.0, 360.0, unit="deg", doc="simulate a periodic sector of this angle instead of 360 deg"), 360.0)
+    chute: str = key(Str(choices=("walls", "trajectory"), doc="walls: the burden slides down the DEM chute; trajectory: parcels start at the chute tip with the chute-exit velocity of the profile model's ODE"), "trajectory")
+    freeze: bool = key(Bool(doc="freeze parcels at rest below the surface (frozen-frozen pairs cost nothing)"), True)
+    freeze_speed_m_s: float = key(Num(1e-6, 10.0, unit="m/s", doc="a parcel slower than this ..."), 0.05)
+    freeze_time_s: float = key(Num(0.0, 100.0, unit="s", doc="... for this long ..."), 0.2)
+    freeze_depth_m: float | None = key(Num(0.0, 100.0, unit="m", doc="... and this far below the local surface is frozen (default: 2 x the largest parcel diameter)"), None)
+    settle_time_s: float = key(Num(0.0, 600.0, unit="s", doc="simulated time after the stream ends before the surface is taken"), 2.0)
+    initial_bed_depth_m: float = key(Num(0.01, 100.0, unit="m", doc="depth of the initial bed (below its surface) turned into frozen parcels"), 0.8)
+    time_step_fraction: float = key(Num(0.01, 1.0, unit="-", doc="time step as a fraction of the recommended one (0.1 Rayleigh time)"), 1.0)
+    overlap_guard: float = key(Num(0.01, 0.9, unit="-", doc="stop when a contact overlaps more than this fraction of the smaller radius"), 0.3)
+    max_impact_speed_m_s: float = key(Num(0.1, 100.0, unit="m/s", doc="impact speed the Hertz contact-time limit of the time step is taken at"), 10.0)
+    surface_bins: int = key(Num(4, 2000, integer=True, doc="radial bins of the surface taken from the parcels"), 24)
+    max_particles: int = key(Num(1, 100_000_000, integer=True, doc="refuse a case whose estimated parcel count exceeds this"), 2_000_000)
+    particle_output: bool = key(Bool(doc="write the parcels as .vtp after every dump"), True)
+
+
+@dataclass(frozen=True, kw_only=True)
 class Case:
     case: CaseMeta = key(Table(CaseMeta))
     furnace: Furnace = key(Table(Furnace))
@@ -187,6 +212,7 @@ class Case:
     model: Model = key(Table(Model), Model())
     grid: Grid = key(Table(Grid), Grid())
     gas: Gas = key(Table(Gas), Gas())
+    dem: Dem = key(Table(Dem), Dem())
     output: Output = key(Table(Output), Output())
     # filled by the loader, not by the user
     path: str = ""

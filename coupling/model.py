@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 from cases import Case, CaseError
 from charging.geometry import Throat
+from charging.dem_charger import DemCharger
 from charging.profile import ProfileCharger
 from charging.setup import initial_burden, material_table
 from charging.trajectory import chute_exit
@@ -22,7 +23,7 @@ from descent import DescentLawError, StockrodLaw, charging_speed_m_s
 
 from .grid import CellGrid
 
-CHARGERS = {"profile": ProfileCharger}
+CHARGERS = {"profile": ProfileCharger, "dem": DemCharger}
 
 
 @dataclass
@@ -44,10 +45,27 @@ def _err(case: Case, key: str, value, msg: str) -> CaseError:
     return CaseError(msg, file=case.path, key=key, value=value)
 
 
+def _check_dem_size(case: Case, throat: Throat, charger, index) -> None:
+    """Refuse a DEM case whose parcel count would exceed dem.max_particles, before any work."""
+    from charging.dem_setup import estimate_parcels
+    first = case.program.dumps[0].material if case.program.dumps else next(iter(case.materials))
+    bed = throat.area_m2 * case.dem.initial_bed_depth_m
+    n = estimate_parcels(case, charger.classes, index, bed, index[first])
+    if n > case.dem.max_particles:
+        raise _err(case, "dem.max_particles", case.dem.max_particles,
+                   f"the case needs about {n:,} parcels; raise dem.coarse_grain (parcels ~ 1/l^3), use a sector "
+                   "(dem.sector_deg), fewer cycles, or raise dem.max_particles")
+
+
 def build_model(case: Case) -> ThroatModel:
     throat = Throat.from_case(case.furnace)
     materials, index = material_table(case)
-    charger = CHARGERS[case.model.charging](case, throat, materials, index)
+    try:
+        charger = CHARGERS[case.model.charging](case, throat, materials, index)
+    except ValueError as exc:
+        raise _err(case, "dem", "", str(exc)) from None
+    if case.model.charging == "dem":
+        _check_dem_size(case, throat, charger, index)
     law = None
     dumps = case.program.dumps
     if dumps:

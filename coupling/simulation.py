@@ -21,7 +21,19 @@ from descent import descend, time_to_setpoint
 
 from . import records
 from .grid import map_burden
+from .particle_fields import bin_particles, bed_floor, merge_with_layers
 from .model import ThroatModel
+
+
+def particle_cells(burden, grid, layer_cells: dict, a: dict) -> dict:
+    """The DEM's cell fields (coupling.particle_fields) over the layer-mapped ones."""
+    rc = grid.centres()[0]
+    surf = records.surface_at(burden, burden.surface(), rc)
+    dem = bin_particles(grid.r_edges_m, grid.z_edges_m, a["position_m"], a["radius_m"], a["true_diameter_m"],
+                        a["shape_factor"], a["ore_fraction"], a["particle_density_kg_m3"], a["material"],
+                        a["n_materials"], surf, a["sector_deg"])
+    floor = bed_floor(a["position_m"], a["radius_m"], grid.r_edges_m)
+    return merge_with_layers(layer_cells, dem, grid.z_edges_m, floor, int(dem["window_cells"][1]))
 
 
 @dataclass
@@ -83,13 +95,22 @@ class Simulation:
         t = time_to_setpoint(st.burden, self.model.law, case.descent.stockrod_radius_m,
                              case.furnace.stockline_setpoint_m)
         removed = descend(st.burden, self.model.law, t)
+        mover = getattr(self.model.charger, "descend", None)
+        if mover is not None:
+            mover(self.model.law, t)   # the DEM's parcels follow the same kinematic field
         return t, removed
 
     def charge(self, dump, dump_no: int):
         return self.model.charger.charge_dump(self.state.burden, dump, dump_no, self.state.cycle)
 
     def map(self, layers: dict | None = None) -> dict:
-        return map_burden(self.state.burden, self.model.grid, layers)
+        cells = map_burden(self.state.burden, self.model.grid, layers)
+        parcels = getattr(self.model.charger, "particle_arrays", None)
+        if parcels is not None and self.model.charger.engine is not None:
+            cells = particle_cells(self.state.burden, self.model.grid, cells, parcels())
+            if layers is not None:
+                layers.clear()   # the parcels' cells replace the layer stack (docs/physics.md)
+        return cells
 
     def gas(self) -> tuple[dict, dict, list]:
         """Map with the layer stack and solve the gas flow: (figures, cell fields, warnings)."""
@@ -97,7 +118,7 @@ class Simulation:
         cells = self.map(layers)
         rc = self.model.grid.centres()[0]
         surface = records.surface_at(self.state.burden, self.state.burden.surface(), rc)
-        fig, fields, warnings = self.model.gas.solve(cells, layers, surface, self.radii)
+        fig, fields, warnings = self.model.gas.solve(cells, layers or None, surface, self.radii)
         cells.update(fields)
         return fig, cells, warnings
 
@@ -202,9 +223,18 @@ class Simulation:
         for d in st.dumps:
             expect = d["volume_m3"] - d["mixed_layer_ore_volume_m3"]
             vol_err = max(vol_err, abs(d["layer_volume_m3"] - expect) / d["volume_m3"])
-        return {"mass_rel_error": abs(held - supplied) / supplied, "volume_rel_error": vol_err,
-                "mass_supplied_kg": supplied, "mass_in_burden_kg": math.fsum(st.burden.mass_by_material()),
-                "mass_removed_kg": math.fsum(st.burden.removed_mass_kg)}
+        out = {"mass_rel_error": abs(held - supplied) / supplied, "volume_rel_error": vol_err,
+               "mass_supplied_kg": supplied, "mass_in_burden_kg": math.fsum(st.burden.mass_by_material()),
+               "mass_removed_kg": math.fsum(st.burden.removed_mass_kg)}
+        dem = getattr(self.model.charger, "conservation", None)
+        if dem is not None:
+            # DEM: the parcels are the mass; the layers' bulk-density mass is what the surfaces
+            # enclose at the case's bulk densities, which the parcels' packing need not match
+            out["layer_mass_rel_error"] = out.pop("mass_rel_error")
+            out["layer_volume_rel_error"] = out.pop("volume_rel_error")
+            out.update(dem())
+            out["mass_rel_error"] = out["parcel_mass_rel_error"]
+        return out
 
     def summary(self) -> dict:
         from . import __version__

@@ -123,8 +123,24 @@ class ProgressWriter(Writer):
         from tqdm import tqdm
         self.bar = tqdm(total=sim.total_dumps, initial=sim.state.dumps_done, unit="dump", file=sys.stderr,
                         desc=sim.model.case.case.name, dynamic_ncols=True)
+        if hasattr(sim.model.charger, "progress"):   # the DEM: simulated time within the dump
+            self.inner = None
+
+            def report(info):
+                if self.inner is None:
+                    self.inner = tqdm(total=round(info["dump_s"], 1), unit="s", file=sys.stderr, position=1,
+                                      desc="  dump (simulated s)", dynamic_ncols=True, leave=False)
+                self.inner.n = min(round(info["simulated_s"], 1), self.inner.total)
+                self.inner.set_postfix_str(f"{info['parcels']:,} parcels ({info['frozen']:,} frozen), "
+                                           f"{info['inserted']:,}/{info['to_insert']:,} in")
+                self.inner.refresh()
+
+            sim.model.charger.progress = report
 
     def after_dump(self, sim, record, cells, cycle_record):
+        if getattr(self, "inner", None) is not None:
+            self.inner.close()
+            self.inner = None
         if self.bar is not None:
             self.bar.set_postfix_str(f"cycle {record['cycle']}/{sim.model.case.case.cycles} "
                                      f"dump {record['dump_in_cycle']} {record['material']}")

@@ -1,0 +1,334 @@
+"""The DEM charging model of the whole cycle (model.charging = "dem").
+
+Each dump is charged particle by particle onto the current bed and the resulting
+surface becomes the dump's layer top in the `Burden`, so mapping, gas, descent and every
+output work as on the fast path:
+
+1. The first dump turns the top `dem.initial_bed_depth_m` of the initial (profile) bed
+   into frozen parcels (`dem_setup.lattice_bed`).
+2. A dump's parcels (`dem_setup.dump_parcels`, exact mass) leave the chute tip in the
+   order of the dump schedule (charging.program): with `dem.chute = "trajectory"` they
+   start at the tip with the chute-exit velocity of the profile model's ODE
+   (charging.trajectory.chute_exit, including the rotation's tangential speed), in
+   batches laid on a square grid across the stream; a batch leaves when the previous one
+   has moved one slot spacing on (so no two overlap).
+3. The engine runs in chunks of one batch interval; between chunks, parcels slower than
+   `dem.freeze_speed_m_s` for `dem.freeze_time_s` and deeper than `dem.freeze_depth_m`
+   below the local surface are frozen (they still give contacts).  After the stream,
+   `dem.settle_time_s` of settling (shorter if every parcel is at rest).
+4. The surface z(r) of the parcels (charging.dem_surface) is the layer top of the dump.
+5. Between dumps `descend` moves every parcel with the kinematic field of the descent
+   model (relative radius kept, stretched depth ζ lowered by u(ξR)·t, descent.kinematic);
+   parcels whose centre leaves the domain bottom are removed and their mass counted.
+
+Mass accounting: parcels in the bed + parcels removed = initial bed parcels + parcels
+inserted, exactly (the parcels are the mass).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from .burden import Burden, LayerInfo
+from .dem import Cone, Cylinder, Engine, Plane
+from .dem.particles import Particles
+from .dem_setup import build_registry, dump_parcels, lattice_bed, parcel_classes, template_particles
+from .dem_surface import polar_surface, surface_at_nodes
+from .profile import DumpResult, OverfillError, ProfileCharger
+from .program import dump_schedule
+from .trajectory import chute_exit
+
+G = 9.81
+
+
+@dataclass
+class DemDumpStats:
+    parcels: int
+    steps: int
+    particle_steps: int
+    wall_s: float
+    frozen: int
+    simulated_s: float
+
+
+class DemCharger(ProfileCharger):
+    """Charges dumps with the DEM; see the module docstring."""
+
+    def __init__(self, case, throat, materials, material_index):
+        super().__init__(case, throat, materials, material_index)
+        d = case.dem
+        if d.chute == "walls":
+            raise ValueError("dem.chute = 'walls' needs the DEM chute walls (charging/dem/chute.py)")
+        if d.sector_deg < 360.0:
+            raise ValueError("dem.sector_deg < 360 needs the periodic sector (charging/dem/sector.py)")
+        self.registry = build_registry(case)
+        self.classes = parcel_classes(case, material_index, self.registry)
+        self.engine: Engine | None = None
+        self.rng = np.random.default_rng(np.random.SeedSequence([case.case.seed, 0xDE5]))
+        self.case_material = np.zeros(0, np.int64)      # case material index by pid
+        self.slow_s = np.zeros(0)                       # time each pid has been at rest [s]
+        self.mass_initial_kg = 0.0
+        self.mass_inserted_kg = 0.0
+        self.mass_removed_kg = 0.0
+        self.azimuth_rad = 0.0
+        self.stats: list[DemDumpStats] = []
+        d_big = max(c.diameter_m for cl in self.classes.values() for c in cl)
+        self.freeze_depth_m = d.freeze_depth_m if d.freeze_depth_m is not None else 2.0 * d_big
+        #: called about once a second of wall time during a dump with a dict: simulated_s,
+        #: stream_s (the dump's flowing time), parcels, frozen, inserted, to_insert, wall_s
+        self.progress = None
+        self._last_progress = 0.0
+
+    # ---- set-up --------------------------------------------------------------------
+    def _walls(self):
+        t = self.throat
+        walls = [Cylinder(t.radius_m, material="steel", z_min_m=t.throat_bottom_m, z_max_m=t.top_m + 50.0),
+                 Plane((0.0, 0.0, t.domain_bottom_m), (0.0, 0.0, 1.0), material="steel")]
+        if t.max_radius_m > t.radius_m + 1e-9:
+            walls.append(Cone(t.radius_m, t.throat_bottom_m, t.max_radius_m, t.domain_bottom_m, material="steel"))
+        return walls
+
+    def _start(self, burden: Burden) -> None:
+        d = self.case.dem
+        bed, mats = lattice_bed(burden, self.classes, d.initial_bed_depth_m, d.sector_deg, self.rng)
+        tmpl = template_particles(self.classes)
+        self.engine = Engine(bed, self.registry, walls=self._walls(), template=tmpl, dt_s=None,
+                             overlap_guard=d.overlap_guard, max_impact_speed_m_s=d.max_impact_speed_m_s)
+        self.engine.dt_s *= d.time_step_fraction   # below the recommended value: safe
+        self.case_material = mats.copy()
+        self.slow_s = np.zeros(len(mats))
+        self.mass_initial_kg = float(bed.mass_kg.sum()) if len(bed) else 0.0
+
+    # ---- one dump ------------------------------------------------------------------
+    def charge_dump(self, burden: Burden, dump, dump_no: int, cycle_no: int) -> DumpResult:
+        if self.engine is None:
+            self._start(burden)
+        case, d = self.case, self.case.dem
+        eng = self.engine
+        wall0 = time.perf_counter()
+        steps0 = eng.steps_done
+        psteps = 0
+        mi = self.index[dump.material]
+        mat = self.materials[mi]
+        mass_kg = dump.mass_t * 1000.0
+        share = d.sector_deg / 360.0
+        subs, rate = dump_schedule(dump.rings, case.chute.notch_angles_deg, case.chute.rpm, mass_kg,
+                                   case.chute.tilt_rate_deg_s, case.model.tilt_step_deg)
+        classes = self.classes[mi]
+        order, dens = dump_parcels(classes, mass_kg * share, self.rng)
+        masses = np.array([dens[k] * math.pi / 6.0 * classes[k].diameter_m**3 for k in range(len(classes))])
+        release = np.cumsum(masses[order]) / (rate * share)       # time each parcel has left the hopper [s]
+        sub_end = np.cumsum([s.duration_s for s in subs])
+        d_max = max(c.diameter_m for c in classes)
+        spacing = 1.1 * d_max
+        self._unfreeze_top(burden)
+        mu = 0.5 * (mat.chute_friction + mat.burden_friction) if case.chute.liner == "hybrid" else (
+            mat.burden_friction if case.chute.liner == "rockbox" else mat.chute_friction)
+        exits = {}
+        omega = 2.0 * math.pi * case.chute.rpm / 60.0
+        t = 0.0
+        k = 0
+        n = len(order)
+        while k < n:
+            s = min(int(np.searchsorted(sub_end, t, side="right")), len(subs) - 1)
+            tilt = subs[s].tilt_deg
+            if tilt not in exits:
+                exits[tilt] = chute_exit(case.chute.length_m, tilt, case.chute.rpm, mu, self.feed_speed_m_s,
+                                         case.chute.pivot_height_m)
+            ex = exits[tilt]
+            speed = math.sqrt(ex.v_radial_m_s**2 + ex.v_tangential_m_s**2 + ex.v_vertical_m_s**2)
+            interval = max(spacing / max(speed, 0.5), eng.dt_s)
+            due = int(np.searchsorted(release, t + interval, side="right"))
+            if due > k:
+                self.check_chute_clear(burden, tilt)
+                self._release(ex, order[k:due], classes, dens, mi, dump_no, spacing)
+                k = due
+            steps = max(1, int(round(interval / eng.dt_s)))
+            psteps += steps * int(np.sum(eng.particles.frozen == 0))
+            eng.run(steps)
+            t += steps * eng.dt_s
+            self.azimuth_rad = (self.azimuth_rad + omega * steps * eng.dt_s) % (2.0 * math.pi)
+            self._freeze(steps * eng.dt_s)
+            self._report(t, float(sub_end[-1]) + d.settle_time_s, k, n, wall0)
+        stream_s = t
+        settle_end = t + d.settle_time_s
+        chunk = max(1, int(round(0.05 / eng.dt_s)))
+        while t < settle_end:
+            moving = eng.particles.frozen == 0
+            if not moving.any():
+                break
+            v = np.linalg.norm(eng.particles.velocity_m_s[moving], axis=1)
+            if v.max() < d.freeze_speed_m_s:
+                break
+            steps = min(chunk, max(1, int(round((settle_end - t) / eng.dt_s))))
+            psteps += steps * int(moving.sum())
+            eng.run(steps)
+            t += steps * eng.dt_s
+            self._freeze(steps * eng.dt_s)
+            self._report(t, float(sub_end[-1]) + d.settle_time_s, k, n, wall0)
+        self.mass_inserted_kg += float(np.sum(masses[order]))
+        top = self.surface(burden)
+        before = burden.surface().copy()
+        burden.add_layer(top, LayerInfo(mi, dump_no, cycle_no, 0))
+        layer_volume = burden.volume_between(before, burden.surface())
+        self.stats.append(DemDumpStats(n, eng.steps_done - steps0, psteps, time.perf_counter() - wall0,
+                                       int(np.sum(eng.particles.frozen)), t))
+        return DumpResult(mass_kg, mass_kg / mat.bulk_density_kg_m3, layer_volume, sum(s.duration_s for s in subs),
+                          [float(ex.tip_r_m) for ex in exits.values()], len(subs), None)
+
+    def _report(self, t_s, total_s, inserted, to_insert, wall0) -> None:
+        now = time.perf_counter()
+        if self.progress is None or now - self._last_progress < 1.0:
+            return
+        self._last_progress = now
+        p = self.engine.particles
+        self.progress({"simulated_s": t_s, "dump_s": total_s, "parcels": len(p), "frozen": int(np.sum(p.frozen)),
+                       "inserted": inserted, "to_insert": to_insert, "wall_s": now - wall0})
+
+    def _release(self, ex, cls_idx, classes, dens, mi, dump_no, spacing) -> None:
+        """Place one batch at the chute tip: a square grid across the stream, random slots."""
+        m = len(cls_idx)
+        c, s = math.cos(self.azimuth_rad), math.sin(self.azimuth_rad)
+        er, et = np.array([c, s, 0.0]), np.array([-s, c, 0.0])
+        v = ex.v_radial_m_s * er + ex.v_tangential_m_s * et + np.array([0.0, 0.0, ex.v_vertical_m_s])
+        tip = ex.tip_r_m * er + np.array([0.0, 0.0, ex.tip_z_m])
+        vhat = v / np.linalg.norm(v)
+        a = np.cross(vhat, [0.0, 0.0, 1.0])
+        a = et if np.linalg.norm(a) < 1e-9 else a / np.linalg.norm(a)
+        b = np.cross(vhat, a)
+        side = int(math.ceil(math.sqrt(m)))
+        slots = self.rng.permutation(side * side)[:m]
+        u = (slots % side - 0.5 * (side - 1)) * spacing
+        w = (slots // side - 0.5 * (side - 1)) * spacing
+        pos = tip + u[:, None] * a + w[:, None] * b
+        rad = np.array([0.5 * classes[j].diameter_m for j in cls_idx])
+        rho = np.array([dens[j] for j in cls_idx])
+        dm = np.array([classes[j].dem_material for j in cls_idx], np.int32)
+        new = Particles.create(pos, radius_m=rad, density_kg_m3=rho, material=dm, velocity_m_s=v, dump_id=dump_no)
+        pids = self.engine.add_particles(new)
+        self._grow(pids, mi)
+
+    def _grow(self, pids: np.ndarray, mi: int) -> None:
+        top = int(pids.max()) + 1
+        if top > len(self.case_material):
+            self.case_material = np.concatenate([self.case_material, np.full(top - len(self.case_material), -1)])
+            self.slow_s = np.concatenate([self.slow_s, np.zeros(top - len(self.slow_s))])
+        self.case_material[pids] = mi
+        self.slow_s[pids] = 0.0
+
+    # ---- freezing ------------------------------------------------------------------
+    def _local_surface(self, burden: Burden):
+        p = self.engine.particles
+        return polar_surface(p.position_m, p.radius_m, self.throat.radius_m, self.case.dem.surface_bins,
+                             n_sectors=1, sector_deg=self.case.dem.sector_deg)[:2]
+
+    def _freeze(self, dt_s: float) -> None:
+        d = self.case.dem
+        if not d.freeze:
+            return
+        p = self.engine.particles
+        moving = p.frozen == 0
+        if not moving.any():
+            return
+        speed = np.linalg.norm(p.velocity_m_s, axis=1) + np.linalg.norm(p.omega_rad_s, axis=1) * p.radius_m
+        slow = moving & (speed < d.freeze_speed_m_s)
+        self.slow_s[p.pid[moving & ~slow]] = 0.0
+        self.slow_s[p.pid[slow]] += dt_s
+        ready = slow & (self.slow_s[p.pid] >= d.freeze_time_s)
+        if self.freeze_depth_m > 0.0 and ready.any():
+            centres, zr = self._local_surface(None)
+            r = np.hypot(p.position_m[:, 0], p.position_m[:, 1])
+            zs = np.interp(r, centres, zr)
+            ready &= p.position_m[:, 2] + p.radius_m <= zs - self.freeze_depth_m
+        if ready.any():
+            p.frozen[ready] = 1
+            p.velocity_m_s[ready] = 0.0
+            p.omega_rad_s[ready] = 0.0
+            self.engine.rebuild()   # frozen–frozen pairs leave the list
+
+    def _unfreeze_top(self, burden: Burden) -> None:
+        """Before a dump: parcels within freeze_depth of the surface may move again."""
+        d = self.case.dem
+        p = self.engine.particles
+        if not d.freeze or self.freeze_depth_m <= 0.0 or len(p) == 0:
+            return
+        centres, zr = self._local_surface(burden)
+        r = np.hypot(p.position_m[:, 0], p.position_m[:, 1])
+        zs = np.interp(r, centres, zr)
+        top = (p.frozen == 1) & (p.position_m[:, 2] + p.radius_m > zs - self.freeze_depth_m) & (p.dump_id > 0)
+        if top.any():
+            p.frozen[top] = 0
+            self.slow_s[p.pid[top]] = 0.0
+            self.engine.rebuild()
+
+    # ---- the surface and descent ---------------------------------------------------
+    def surface(self, burden: Burden) -> np.ndarray:
+        """The parcels' surface at the burden's nodes, never below the current surface."""
+        p = self.engine.particles
+        z_old = burden.surface()
+        r_nodes = burden.radii(z_old)
+        z = surface_at_nodes(p.position_m, p.radius_m, r_nodes, self.throat.radius_m, self.case.dem.surface_bins,
+                             self.case.dem.sector_deg)
+        z = np.minimum(z, self.throat.top_m)
+        if np.any(z >= self.throat.top_m):
+            raise OverfillError(f"the parcels reach the throat top (z = {self.throat.top_m:g} m)")
+        return np.maximum(z, z_old)
+
+    def descend(self, law, duration_s: float) -> float:
+        """Move the parcels with the kinematic field for `duration_s`; returns the mass removed [kg]."""
+        if self.engine is None or duration_s <= 0.0 or len(self.engine.particles) == 0:
+            return 0.0
+        t = self.throat
+        p = self.engine.particles
+        x, y, z = p.position_m[:, 0], p.position_m[:, 1], p.position_m[:, 2]
+        r = np.hypot(x, y)
+        rw = t.wall_radius(z)
+        xi = np.minimum(r / rw, 1.0)
+        zeta = t.zeta(z) - law.speed(xi * t.radius_m) * duration_s
+        gone = zeta < float(t.zeta(t.domain_bottom_m))
+        z_new = t.z_of_zeta(np.maximum(zeta, float(t.zeta(t.domain_bottom_m))))
+        scale = np.where(r > 0.0, xi * t.wall_radius(z_new) / np.where(r > 0.0, r, 1.0), 1.0)
+        p.position_m[:, 0] *= scale
+        p.position_m[:, 1] *= scale
+        p.position_m[:, 2] = z_new
+        p.velocity_m_s[:] = 0.0
+        p.omega_rad_s[:] = 0.0
+        removed = 0.0
+        if gone.any():
+            removed = float(p.mass_kg[gone].sum())
+            self.engine.remove(gone)
+        else:
+            self.engine.rebuild()
+        self.mass_removed_kg += removed
+        return removed
+
+    # ---- for the cell grid ---------------------------------------------------------
+    def particle_arrays(self) -> dict:
+        """Parcels with what the cell binning needs (coupling.particle_fields)."""
+        p = self.engine.particles if self.engine is not None else Particles.empty()
+        p = p.subset(p.dump_id > 0)          # the initial bed's parcels are a support, not the bed
+        mats = self.case_material[p.pid] if len(p) else np.zeros(0, np.int64)
+        cg = np.ones(len(self.materials))
+        for mi, cl in self.classes.items():
+            cg[mi] = cl[0].diameter_m / cl[0].true_diameter_m
+        props = self.materials
+        return {"position_m": p.position_m, "radius_m": p.radius_m, "material": mats,
+                "true_diameter_m": 2.0 * p.radius_m / cg[mats] if len(p) else np.zeros(0),
+                "shape_factor": np.array([props[m].shape_factor for m in mats]),
+                "ore_fraction": np.array([props[m].ore_solid_fraction for m in mats]),
+                "particle_density_kg_m3": np.array([props[m].particle_density_kg_m3 for m in mats]),
+                "n_materials": len(props), "sector_deg": self.case.dem.sector_deg}
+
+    # ---- figures -------------------------------------------------------------------
+    def conservation(self) -> dict:
+        p = self.engine.particles if self.engine is not None else Particles.empty()
+        held = float(p.mass_kg.sum())
+        supplied = self.mass_initial_kg + self.mass_inserted_kg
+        return {"parcel_mass_rel_error": abs(held + self.mass_removed_kg - supplied) / max(supplied, 1e-300),
+                "parcel_mass_supplied_kg": supplied, "parcel_mass_in_bed_kg": held,
+                "parcel_mass_removed_kg": self.mass_removed_kg, "parcels": len(p),
+                "parcels_frozen": int(np.sum(p.frozen)) if len(p) else 0}

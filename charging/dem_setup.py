@@ -1,0 +1,170 @@
+"""What the DEM charging model builds from a case: contact registry, parcels, the initial bed.
+
+Contact models (one per material pair, `charging.dem.registry`): Hertz normal force,
+Tsuji damping (seed 001 appendix as corrected in seeds/README item 2), Mindlin tangential
+spring with Coulomb cap, constant directional rolling torque −μ_r·R·F_n·ω̂
+(seeds/README item 4).  Pair values: μ = mean of the two materials' `burden_friction`
+(burden on burden), μ = `chute_friction` against the steel walls; e and μ_r the mean of
+the two materials'.  Steel: E = 200 GPa, ν = 0.3.
+
+Coarse-graining (dem.coarse_grain = ℓ, or the material's own `coarse_grain`): a parcel of diameter ℓ·d stands for ℓ³ particles
+of diameter d and keeps the particle's density, E, ν, e, μ and μ_r (the scaling of
+Bierwisch et al. 2009, J. Mech. Phys. Solids 57:10, for cohesionless Hertz contacts:
+with these rules a parcel's dynamics under gravity are the particle's, at a length scale
+ℓ larger; the rolling torque μ_r·R·F_n scales with the parcel radius by construction).
+The gas solve still sees the true diameters: each parcel carries its class's d.
+
+Exact mass: the parcels of one dump are N_c = round(M·f_c / m_c) per size class c, and
+their density is scaled by M·f_c / (N_c·m_c) (a part in N_c at most) so the parcels
+hold exactly the dump's mass; a sector of Θ degrees gets the fraction Θ/360.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .dem import ContactRegistry, Material, PairModel
+from .dem.particles import Particles
+
+STEEL = Material("steel", 2.0e11, 0.3, 7850.0)
+
+
+@dataclass(frozen=True)
+class ParcelClass:
+    material: int          # index into the case's material table (charging.setup)
+    dem_material: int      # index into the registry
+    true_diameter_m: float
+    diameter_m: float      # parcel: coarse_grain × true diameter
+    mass_fraction: float
+    density_kg_m3: float
+
+    @property
+    def mass_kg(self) -> float:
+        return self.density_kg_m3 * math.pi / 6.0 * self.diameter_m**3
+
+
+def burden_materials(case) -> list[str]:
+    """Names of the case materials the DEM represents (the mixed layers are not particles)."""
+    return list(case.materials)
+
+
+def build_registry(case) -> ContactRegistry:
+    """One DEM material per case material plus steel, with the pair models above."""
+    soft = case.dem.youngs_modulus_pa
+    names = burden_materials(case)
+    mats = [Material(n, soft or case.materials[n].youngs_modulus_pa, case.materials[n].poisson_ratio,
+                     case.materials[n].particle_density_kg_m3) for n in names] + [STEEL]
+    pairs = {}
+    for i, a in enumerate(names):
+        ma = case.materials[a]
+        for b in names[i:]:
+            mb = case.materials[b]
+            pairs[(a, b)] = PairModel(normal="hertz", damping="tsuji", tangential="mindlin", rolling="constant_torque",
+                                      restitution=0.5 * (ma.restitution + mb.restitution),
+                                      friction=0.5 * (ma.burden_friction + mb.burden_friction),
+                                      rolling_friction=0.5 * (ma.rolling_friction + mb.rolling_friction))
+        pairs[(a, "steel")] = PairModel(normal="hertz", damping="tsuji", tangential="mindlin",
+                                        rolling="constant_torque", restitution=ma.restitution,
+                                        friction=ma.chute_friction, rolling_friction=ma.rolling_friction)
+    return ContactRegistry(mats, pairs=pairs)
+
+
+def parcel_classes(case, index: dict[str, int], registry: ContactRegistry) -> dict[int, list[ParcelClass]]:
+    """Parcel size classes per case-material index."""
+    out = {}
+    for name, m in case.materials.items():
+        cg = m.coarse_grain or case.dem.coarse_grain
+        mi = index[name]
+        out[mi] = [ParcelClass(mi, registry.index(name), d_mm * 1e-3, cg * d_mm * 1e-3, f, m.particle_density_kg_m3)
+                   for d_mm, f in zip(m.sizes_mm, m.mass_fractions) if f > 0.0]
+    return out
+
+
+def dump_parcels(classes: list[ParcelClass], mass_kg: float, rng: np.random.Generator):
+    """(class index per parcel in release order, density per class) holding exactly mass_kg.
+
+    The release order is a random permutation (a well-mixed hopper)."""
+    counts, dens = [], []
+    for c in classes:
+        m_c = mass_kg * c.mass_fraction
+        n = max(1, int(round(m_c / c.mass_kg))) if m_c > 0.0 else 0
+        counts.append(n)
+        dens.append(c.density_kg_m3 * (m_c / (n * c.mass_kg)) if n else c.density_kg_m3)
+    order = np.repeat(np.arange(len(classes)), counts)
+    return rng.permutation(order), np.array(dens)
+
+
+def estimate_parcels(case, classes: dict[int, list[ParcelClass]], index: dict[str, int], bed_volume_m3: float,
+                     bed_material: int) -> int:
+    """Parcels of the initial bed and of all cycles' dumps (none leave: an upper bound)."""
+    frac = case.dem.sector_deg / 360.0
+    n = 0.0
+    for d in case.program.dumps:
+        cl = classes[index[d.material]]
+        n += sum(d.mass_t * 1e3 * frac * c.mass_fraction / c.mass_kg for c in cl)
+    n *= case.case.cycles
+    d_bed = max(c.diameter_m for c in classes[bed_material])
+    n += bed_volume_m3 * frac / d_bed**3
+    return int(n)
+
+
+def template_particles(classes: dict[int, list[ParcelClass]]) -> Particles:
+    """One particle of every class: what the engine's time step must allow for."""
+    cl = [c for v in classes.values() for c in v]
+    return Particles.create(np.zeros((len(cl), 3)), radius_m=[0.5 * c.diameter_m for c in cl],
+                            density_kg_m3=[c.density_kg_m3 for c in cl], material=[c.dem_material for c in cl])
+
+
+def lattice_bed(burden, classes: dict[int, list[ParcelClass]], depth_m: float, sector_deg: float,
+                rng: np.random.Generator) -> tuple[Particles, np.ndarray]:
+    """Frozen parcels filling the top `depth_m` of the bed (below its surface), layer by layer.
+
+    The support is watertight for the stream: spheres of diameter d = 2.2 × the smallest
+    parcel diameter of all materials (at most the smallest of the materials' largest
+    parcels) on coaxial shells Δr = d apart from the wall inward (one sphere on the
+    axis), d apart along each shell, in horizontal layers 0.866·d apart with every other
+    layer turned by half a spacing; the openings (< 0.21·d in radius) stop every parcel.
+    Each site takes the density and DEM material of the layer it lies in.  Returns
+    (particles, material per parcel (case index)).  These parcels are a support, not the
+    bed: the cell fields below the charged dumps stay the layer bed's
+    (coupling.particle_fields).  `rng` is unused (the packing is regular).
+    """
+    t = burden.throat
+    surf = burden.surface()
+    r_nodes = burden.radii(surf)
+    d_min = min(c.diameter_m for cl in classes.values() for c in cl)
+    dia = min(2.2 * d_min, min(max(c.diameter_m for c in cl) for cl in classes.values()))
+    z_lo = max(float(surf.min()) - depth_m, t.throat_bottom_m)
+    z_hi = float(surf.max())
+    # the shells and layers of one packing for the whole bed
+    radii = np.arange(t.radius_m - 0.5 * dia, 0.5 * dia, -dia)
+    layers = z_lo + 0.5 * dia + np.arange(int(max(z_hi - z_lo, 0.0) / (0.866 * dia)) + 1) * 0.866 * dia
+    pts = [np.column_stack([np.zeros(len(layers)), np.zeros(len(layers)), layers])]
+    for r in radii:
+        n = max(int(2.0 * math.pi * r / dia), 1)
+        for j, z in enumerate(layers):
+            th = (np.arange(n) + 0.5 * (j % 2)) * 2.0 * math.pi / n
+            pts.append(np.column_stack([r * np.cos(th), r * np.sin(th), np.full(n, z)]))
+    pts = np.vstack(pts)
+    r = np.hypot(pts[:, 0], pts[:, 1])
+    z = pts[:, 2]
+    keep = z + 0.5 * dia <= np.interp(r, r_nodes, surf)
+    keep &= z >= np.interp(r, r_nodes, surf) - depth_m
+    if sector_deg < 360.0:
+        keep &= np.mod(np.arctan2(pts[:, 1], pts[:, 0]), 2 * math.pi) < math.radians(sector_deg)
+    pts, r, z = pts[keep], r[keep], z[keep]
+    layer = np.zeros(len(pts), np.int64)
+    for k in range(len(burden.info)):
+        layer[z > np.interp(r, burden.radii(burden.bottom_of(k)), burden.bottom_of(k))] = k
+    mat = np.array([burden.info[k].material for k in layer], np.int64)
+    ok = np.array([m in classes for m in mat], bool)          # a mixed layer: not represented by parcels
+    pts, mat = pts[ok], mat[ok]
+    if len(pts) == 0:
+        return Particles.empty(), np.zeros(0, np.int64)
+    rho = np.array([classes[m][0].density_kg_m3 for m in mat])
+    dm = np.array([classes[m][0].dem_material for m in mat], np.int32)
+    p = Particles.create(pts, radius_m=0.5 * dia, density_kg_m3=rho, material=dm, frozen=True, dump_id=0)
+    return p, mat

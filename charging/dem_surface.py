@@ -1,0 +1,58 @@
+"""The burden surface taken from particles: z(r) and z(r, θ).
+
+The surface of a bed of spheres at (r, θ) is the top of the highest sphere above that
+point.  Per cell of a polar grid (radial bin × azimuthal sector) the surface height is
+max(z_i + R_i) over the particles whose centres lie in the cell; z(r) is the mean of the
+sectors' heights (sectors without particles are left out), and bins without any
+particle are filled by linear interpolation from their neighbours (at the ends: the
+nearest).  Bins narrower than a parcel give a noisy surface; the default is 24 bins
+over the throat radius.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+
+def polar_surface(position_m: np.ndarray, radius_m: np.ndarray, r_max_m: float, n_bins: int,
+                  n_sectors: int = 12, sector_deg: float = 360.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(r bin centres [m], z(r) [m], z(r, θ) [m] (n_bins, n_sectors), NaN where empty)."""
+    edges = np.linspace(0.0, r_max_m, n_bins + 1)
+    centres = 0.5 * (edges[1:] + edges[:-1])
+    zmap = np.full((n_bins, n_sectors), np.nan)
+    if len(position_m) == 0:
+        return centres, np.full(n_bins, np.nan), zmap
+    x, y, z = position_m[:, 0], position_m[:, 1], position_m[:, 2]
+    r = np.hypot(x, y)
+    ib = np.clip((r / r_max_m * n_bins).astype(np.int64), 0, n_bins - 1)
+    th = np.mod(np.arctan2(y, x), 2.0 * math.pi)
+    js = np.clip((th / math.radians(sector_deg) * n_sectors).astype(np.int64), 0, n_sectors - 1)
+    flat = ib * n_sectors + js
+    top = np.full(n_bins * n_sectors, -np.inf)
+    np.maximum.at(top, flat, z + radius_m)
+    top[~np.isfinite(top)] = np.nan
+    zmap = top.reshape(n_bins, n_sectors)
+    with np.errstate(invalid="ignore"):
+        counts = np.sum(np.isfinite(zmap), axis=1)
+        zr = np.where(counts > 0, np.nansum(np.nan_to_num(zmap, nan=0.0), axis=1) / np.maximum(counts, 1), np.nan)
+    return centres, fill_gaps(zr), zmap
+
+
+def fill_gaps(z: np.ndarray) -> np.ndarray:
+    """Linear interpolation over NaN entries (nearest value at the ends)."""
+    ok = np.isfinite(z)
+    if ok.all() or not ok.any():
+        return z
+    k = np.arange(len(z))
+    return np.interp(k, k[ok], z[ok])
+
+
+def surface_at_nodes(position_m, radius_m, node_r_m: np.ndarray, r_max_m: float, n_bins: int,
+                     sector_deg: float = 360.0) -> np.ndarray:
+    """z(r) of the particles at the given radii (linear between bin centres, flat beyond)."""
+    centres, zr, _ = polar_surface(position_m, radius_m, r_max_m, n_bins, sector_deg=sector_deg)
+    if not np.isfinite(zr).any():
+        return np.full(len(node_r_m), -np.inf)
+    return np.interp(node_r_m, centres, zr)

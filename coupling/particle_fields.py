@@ -1,0 +1,147 @@
+"""Cell fields from particles (the DEM path): porosity, Sauter diameter, shape, ore fraction.
+
+Volume binning on the axisymmetric (r, z) cell grid:
+
+* every parcel's volume V_i = (4/3)·π·R_i³ is spread over the cells by K fixed sample
+  points in its sphere (K = 32, the same quasi-uniform set for every parcel), so a parcel
+  larger than a cell shares its volume correctly;
+* because parcels may be as large as cells (coarse-graining), the solid volume S and the
+  cell volume under the surface V are both summed over a window of (2·h_r + 1) ×
+  (2·h_z + 1) cells around each cell, h = ceil(d_parcel,mean / (2·cell size)); then
+  ε = 1 − S_window / V_window (a box-filtered solid fraction);
+* cells cut by the burden surface z_s(r): the cell volume counted in V is the part below
+  the surface, π·(r₂² − r₁²)·clip(z_s(r_c) − z₁, 0, Δz); a cell with nothing below the
+  surface is free board (ε = 1, as on the fast path);
+* Sauter diameter d₃₂ = Σ V_i / Σ (V_i / d_i), with d_i the TRUE particle diameter of
+  the parcel's class (the gas sees the particles, not the parcels); shape factor
+  φ = (Σ V_i / Σ (V_i/(φ_i d_i))) / d₃₂; ore fraction = ore solid volume / solid volume;
+  all with the same window;
+* where the parcels' bed has a floor (the initial bed was turned into parcels only
+  to `dem.initial_bed_depth_m`), cells lower than one window above that floor keep the
+  layer-mapped fields of the fast path;
+* the surface is the upper envelope of the parcels, so a cell just under it may hold no
+  parcel centre's volume: such burden cells (and any with ε > EPS_MAX) get ε = EPS_MAX =
+  0.95, a near-void the gas passes freely, with the layer's d, φ and ore fraction.
+A sector of Θ degrees holds Θ/360 of every ring's volume.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+K_POINTS = 32
+EPS_MAX = 0.95
+
+
+def ball_points(k: int = K_POINTS) -> np.ndarray:
+    """k fixed points uniformly distributed in the unit ball (deterministic)."""
+    rng = np.random.default_rng(20261214)
+    pts = []
+    while len(pts) < k:
+        p = rng.uniform(-1.0, 1.0, 3)
+        if p @ p <= 1.0:
+            pts.append(p)
+    pts = np.array(pts)
+    return pts - pts.mean(axis=0)       # centred: the volume's centroid is the sphere's
+
+
+def _window_sum(a: np.ndarray, hr: int, hz: int) -> np.ndarray:
+    """Sum of a over the (2hr+1) × (2hz+1) window around each cell (clipped at the edges)."""
+    c = np.pad(np.cumsum(np.cumsum(a, axis=0), axis=1), ((1, 0), (1, 0)))
+    nr, nz = a.shape
+    i = np.arange(nr)
+    j = np.arange(nz)
+    i0, i1 = np.clip(i - hr, 0, nr), np.clip(i + hr + 1, 0, nr)
+    j0, j1 = np.clip(j - hz, 0, nz), np.clip(j + hz + 1, 0, nz)
+    return c[i1][:, j1] - c[i0][:, j1] - c[i1][:, j0] + c[i0][:, j0]
+
+
+def bin_particles(r_edges_m, z_edges_m, position_m, radius_m, true_diameter_m, shape_factor, ore_fraction,
+                  particle_density_kg_m3, material, n_materials: int, surface_z_m: np.ndarray,
+                  sector_deg: float = 360.0) -> dict[str, np.ndarray]:
+    """Particle cell fields; see the module docstring.  surface_z_m at the cell-centre radii."""
+    r_edges_m = np.asarray(r_edges_m, float)
+    z_edges_m = np.asarray(z_edges_m, float)
+    nr, nz = len(r_edges_m) - 1, len(z_edges_m) - 1
+    share = sector_deg / 360.0
+    ring = math.pi * np.diff(r_edges_m**2) * share
+    dz = np.diff(z_edges_m)
+    below = np.clip(surface_z_m[:, None] - z_edges_m[None, :-1], 0.0, dz[None, :])
+    v_below = ring[:, None] * below
+    out = {k: np.zeros((nr, nz)) for k in ("solid", "inv_d", "inv_phid", "ore", "mass")}
+    by_mat = np.zeros((n_materials, nr, nz))
+    n = len(radius_m)
+    counts = np.zeros((nr, nz))
+    if n:
+        pts = ball_points()
+        vol = (4.0 / 3.0) * math.pi * radius_m**3 / len(pts)
+        x = position_m[:, None, 0] + radius_m[:, None] * pts[None, :, 0]
+        y = position_m[:, None, 1] + radius_m[:, None] * pts[None, :, 1]
+        z = position_m[:, None, 2] + radius_m[:, None] * pts[None, :, 2]
+        r = np.hypot(x, y).ravel()
+        ir = np.clip(np.searchsorted(r_edges_m, r, side="right") - 1, 0, nr - 1)
+        iz = np.clip(np.searchsorted(z_edges_m, z.ravel(), side="right") - 1, 0, nz - 1)
+        flat = ir * nz + iz
+        w = np.repeat(vol, len(pts))
+        rep = lambda a: np.repeat(np.asarray(a, float), len(pts))  # noqa: E731
+        size = nr * nz
+        out["solid"] = np.bincount(flat, w, size).reshape(nr, nz)
+        out["inv_d"] = np.bincount(flat, w / rep(true_diameter_m), size).reshape(nr, nz)
+        out["inv_phid"] = np.bincount(flat, w / (rep(shape_factor) * rep(true_diameter_m)), size).reshape(nr, nz)
+        out["ore"] = np.bincount(flat, w * rep(ore_fraction), size).reshape(nr, nz)
+        out["mass"] = np.bincount(flat, w * rep(particle_density_kg_m3), size).reshape(nr, nz)
+        mats = np.repeat(np.asarray(material, np.int64), len(pts))
+        by_mat = np.bincount(mats * size + flat, w, n_materials * size).reshape(n_materials, nr, nz)
+        counts = np.bincount(flat, None, size).reshape(nr, nz)
+        d_mean = 2.0 * float(np.mean(radius_m))
+    else:
+        d_mean = 0.0
+    dr = float(np.min(np.diff(r_edges_m)))
+    dzm = float(np.min(dz))
+    hr = int(math.ceil(0.5 * d_mean / dr)) if n else 0
+    hz = int(math.ceil(0.5 * d_mean / dzm)) if n else 0
+    sw = {k: _window_sum(v, hr, hz) for k, v in out.items()}
+    vw = _window_sum(v_below, hr, hz)
+    filled = (v_below > 0.0) & (sw["solid"] > 0.0)
+    one = np.where(filled, 1.0, 0.0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        porosity = np.where(filled, 1.0 - sw["solid"] / np.where(filled, vw, 1.0), 1.0)
+        d32 = np.where(filled, sw["solid"] / np.where(filled, sw["inv_d"], 1.0), 0.0)
+        phi = np.where(filled, sw["solid"] / np.where(filled, sw["inv_phid"], 1.0) / np.where(filled, d32, 1.0), 0.0)
+        ore = np.where(filled, sw["ore"] / np.where(filled, sw["solid"], 1.0), 0.0)
+        rho = np.where(filled, sw["mass"] / np.where(filled, sw["solid"], 1.0), 0.0)
+    porosity = np.clip(porosity, 0.0, 1.0)
+    material_out = np.where(filled, np.argmax(by_mat, axis=0), -1).astype(np.int32) if n else np.full((nr, nz), -1, np.int32)
+    return {"porosity": porosity, "sauter_diameter_m": d32 * one, "shape_factor": phi * one, "ore_fraction": ore,
+            "particle_density_kg_m3": rho, "material": material_out, "window_cells": np.array([hr, hz]),
+            "parcel_count_points": counts, "solid_volume_m3": out["solid"]}
+
+
+def bed_floor(position_m, radius_m, r_edges_m) -> np.ndarray:
+    """Lowest parcel bottom per radial cell column (+inf where there is none)."""
+    nr = len(r_edges_m) - 1
+    floor = np.full(nr, np.inf)
+    if len(radius_m):
+        r = np.hypot(position_m[:, 0], position_m[:, 1])
+        ir = np.clip(np.searchsorted(r_edges_m, r, side="right") - 1, 0, nr - 1)
+        np.minimum.at(floor, ir, position_m[:, 2] - radius_m)
+    return floor
+
+
+def merge_with_layers(layer_cells: dict, dem_cells: dict, z_edges_m, floor_z_m: np.ndarray, window_z: int) -> dict:
+    """Particle fields above the parcels' floor (plus one window), the layer fields below."""
+    z_lo = np.asarray(z_edges_m)[:-1]
+    dz = float(np.min(np.diff(z_edges_m)))
+    use = z_lo[None, :] >= (floor_z_m[:, None] + (window_z + 1) * dz)
+    # the free board above the surface is free board in both
+    burden = layer_cells["burden_fraction"] > 0.0
+    void = use & burden & (dem_cells["porosity"] > EPS_MAX)
+    dem_ok = use & ~void
+    out = dict(layer_cells)
+    for k in ("porosity", "sauter_diameter_m", "shape_factor", "ore_fraction", "particle_density_kg_m3", "material"):
+        out[k] = np.where(dem_ok, dem_cells[k], layer_cells[k])
+    out["porosity"] = np.where(void, EPS_MAX, out["porosity"])
+    out["from_particles"] = (dem_ok.astype(np.int8) + 2 * void.astype(np.int8))   # 1: parcels, 2: near-void
+    return out

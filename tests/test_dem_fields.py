@@ -1,0 +1,69 @@
+"""The DEM path's conversions, checked against exact results: parcels, surface, cell fields, descent."""
+
+import math
+
+import numpy as np
+import pytest
+
+from charging.dem_setup import ParcelClass, dump_parcels
+from charging.dem_surface import polar_surface
+from coupling.particle_fields import ball_points, bin_particles
+
+
+def test_dump_parcels_hold_the_dump_mass_exactly():
+    rng = np.random.default_rng(3)
+    classes = [ParcelClass(0, 0, d * 1e-3, 8 * d * 1e-3, f, 3300.0) for d, f in ((10, 0.2), (15, 0.3), (20, 0.5))]
+    for mass in (1.0, 37.3, 12_345.0, 1.2e5):
+        order, dens = dump_parcels(classes, mass, rng)
+        m = np.array([dens[k] * math.pi / 6 * classes[k].diameter_m**3 for k in range(3)])
+        assert math.fsum(m[order]) == pytest.approx(mass, rel=1e-12)
+        # class shares by mass match the fractions to within one parcel
+        for k, c in enumerate(classes):
+            share = np.sum(order == k) * m[k]
+            assert abs(share - mass * c.mass_fraction) <= m[k] * (1 + 1e-9) or np.sum(order == k) == 1
+
+
+def test_surface_of_a_cone_of_spheres():
+    """Sphere centres on the cone z = 0.5·r: the surface is the cone lifted by R, taken at
+    each bin's outer edge (the highest sphere of a bin), within 5 mm."""
+    rng = np.random.default_rng(1)
+    n, R = 200_000, 0.02
+    r = 3.0 * np.sqrt(rng.uniform(0, 1, n))
+    th = rng.uniform(0, 2 * math.pi, n)
+    pos = np.column_stack([r * np.cos(th), r * np.sin(th), 0.5 * r])
+    centres, zr, zmap = polar_surface(pos, np.full(n, R), 3.0, 30)
+    outer_edge = centres + 0.5 * 3.0 / 30
+    np.testing.assert_allclose(zr, 0.5 * outer_edge + R, atol=0.005)
+    assert zmap.shape == (30, 12) and np.isfinite(zmap).all()
+
+
+def test_cubic_lattice_has_the_exact_porosity():
+    """Spheres of diameter a on a simple cubic lattice of spacing a: ε = 1 − π/6 in the interior."""
+    a = 0.05
+    g = np.arange(-1.0 + a / 2, 1.0, a)
+    gz = np.arange(a / 2, 1.0, a)
+    x, y, z = np.meshgrid(g, g, gz, indexing="ij")
+    pos = np.column_stack([x.ravel(), y.ravel(), z.ravel()])
+    keep = np.hypot(pos[:, 0], pos[:, 1]) < 0.95
+    pos = pos[keep]
+    n = len(pos)
+    r_edges = np.linspace(0.0, 1.0, 11)
+    z_edges = np.linspace(0.0, 1.5, 16)
+    rc = 0.5 * (r_edges[1:] + r_edges[:-1])
+    out = bin_particles(r_edges, z_edges, pos, np.full(n, a / 2), np.full(n, 0.01), np.full(n, 0.7),
+                        np.full(n, 1.0), np.full(n, 3000.0), np.zeros(n, int), 1, np.full(len(rc), 1.0))
+    eps = out["porosity"]
+    interior = eps[2:7, 2:8]
+    np.testing.assert_allclose(interior, 1 - math.pi / 6, atol=0.01)
+    assert np.all(eps[:, 10:] == 1.0)                      # above the surface: free board
+    np.testing.assert_allclose(out["sauter_diameter_m"][2:7, 2:8], 0.01, rtol=1e-12)   # the TRUE diameter
+    np.testing.assert_allclose(out["ore_fraction"][2:7, 2:8], 1.0)
+    # every parcel's volume is binned once
+    assert out["solid_volume_m3"].sum() == pytest.approx(n * math.pi / 6 * a**3, rel=1e-12)
+
+
+def test_ball_points_are_centred_in_the_unit_ball():
+    p = ball_points()
+    assert p.shape == (32, 3)
+    np.testing.assert_allclose(p.mean(axis=0), 0.0, atol=1e-15)
+    assert np.all(np.einsum("ij,ij->i", p, p) <= 1.0 + 1e-9)

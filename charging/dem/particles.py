@@ -48,13 +48,14 @@ class Particles:
         n = len(pos)
         rad = np.broadcast_to(np.asarray(radius_m, np.float64), (n,)).copy()
         rho = np.broadcast_to(np.asarray(density_kg_m3, np.float64), (n,))
-        if n and (np.any(rad <= 0.0) or not np.all(np.isfinite(rad))):
-            raise ValueError("radius_m must be finite and > 0 for every particle")
-        if n and np.any(rho <= 0.0):
-            raise ValueError("density_kg_m3 must be > 0 for every particle")
+        _require(pos, np.all(np.isfinite(pos), axis=1), "position_m", "finite")
+        _require(rad, np.isfinite(rad) & (rad > 0.0), "radius_m", "finite and > 0, i.e. in (0, inf) m")
+        _require(rho, np.isfinite(rho) & (rho > 0.0), "density_kg_m3", "finite and > 0, i.e. in (0, inf) kg/m³")
         mass = rho * (4.0 / 3.0) * np.pi * rad**3
         vel = np.zeros((n, 3)) if velocity_m_s is None else np.array(np.broadcast_to(velocity_m_s, (n, 3)), np.float64)
         omg = np.zeros((n, 3)) if omega_rad_s is None else np.array(np.broadcast_to(omega_rad_s, (n, 3)), np.float64)
+        _require(vel, np.all(np.isfinite(vel), axis=1), "velocity_m_s", "finite")
+        _require(omg, np.all(np.isfinite(omg), axis=1), "omega_rad_s", "finite")
         return cls(position_m=pos, velocity_m_s=vel, omega_rad_s=omg, force_n=np.zeros((n, 3)),
                    torque_n_m=np.zeros((n, 3)), radius_m=rad, mass_kg=mass,
                    inertia_kg_m2=0.4 * mass * rad**2,
@@ -102,6 +103,13 @@ class Particles:
         w2 = np.einsum("ij,ij->i", self.omega_rad_s[m], self.omega_rad_s[m])
         inert = np.where(np.isfinite(self.inertia_kg_m2[m]), self.inertia_kg_m2[m], 0.0)
         return float(0.5 * np.sum(self.mass_kg[m] * v2)), float(0.5 * np.sum(inert * w2))
+
+
+def _require(values: np.ndarray, ok: np.ndarray, name: str, allowed: str) -> None:
+    """Refuse the first particle whose value is not allowed, naming it and the allowed range."""
+    if ok.size and not np.all(ok):
+        k = int(np.argmin(ok))
+        raise ValueError(f"{name} = {values[k].tolist()} (particle {k}) is not allowed: it must be {allowed}")
 
 
 def draw_rolling_coefficients(rng: np.random.Generator, n: int, distribution: str, **p) -> np.ndarray:

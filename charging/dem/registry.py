@@ -75,12 +75,14 @@ class Material:
         return self.youngs_modulus_pa / (2.0 * (1.0 + self.poisson_ratio))
 
     def validate(self) -> None:
-        if not self.youngs_modulus_pa > 0.0:
-            raise ValueError(f"material {self.name!r}: youngs_modulus_pa = {self.youngs_modulus_pa} must be > 0")
+        if not (math.isfinite(self.youngs_modulus_pa) and self.youngs_modulus_pa > 0.0):
+            raise ValueError(f"material {self.name!r}: youngs_modulus_pa = {self.youngs_modulus_pa} must be "
+                             "finite and > 0, i.e. in (0, inf) Pa")
         if not -1.0 < self.poisson_ratio < 0.5:
             raise ValueError(f"material {self.name!r}: poisson_ratio = {self.poisson_ratio} must be in (-1, 0.5)")
-        if self.density_kg_m3 < 0.0:
-            raise ValueError(f"material {self.name!r}: density_kg_m3 = {self.density_kg_m3} must be >= 0")
+        if not (math.isfinite(self.density_kg_m3) and self.density_kg_m3 >= 0.0):
+            raise ValueError(f"material {self.name!r}: density_kg_m3 = {self.density_kg_m3} must be finite and "
+                             ">= 0, i.e. in [0, inf) kg/m³ (0 only for wall materials)")
 
 
 @dataclass(frozen=True)
@@ -181,8 +183,10 @@ class ContactRegistry:
         cr = _pick(ROLLING_MODELS, pm.rolling, "rolling", pair)
         if not 0.0 < pm.restitution <= 1.0:
             raise ValueError(f"pair {pair}: restitution = {pm.restitution} must be in (0, 1]")
-        if pm.friction < 0.0 or pm.rolling_friction < 0.0:
-            raise ValueError(f"pair {pair}: friction and rolling_friction must be >= 0")
+        for name in ("friction", "rolling_friction"):
+            value = getattr(pm, name)
+            if not (math.isfinite(value) and value >= 0.0):
+                raise ValueError(f"pair {pair}: {name} = {value} must be finite and >= 0, i.e. in [0, inf)")
         if cd == DAMP_TSUJI and cn != NORMAL_HERTZ:
             raise ValueError(f"pair {pair}: damping 'tsuji' needs normal 'hertz'")
         if cd == DAMP_LINEAR and cn != NORMAL_HOOKE:

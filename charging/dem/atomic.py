@@ -1,0 +1,38 @@
+"""Atomic file writes for the DEM output: a temporary file beside the target, then os.replace.
+
+A reader (ParaView, a restarting run) sees either the old file or the complete new one,
+never a partial one; if writing fails the temporary file is removed and the target is
+left as it was.  (coupling/atomic.py does the same for the fast path; charging/ does not
+import coupling/, so this is its own copy.)
+"""
+
+from __future__ import annotations
+
+import os
+import secrets
+from collections.abc import Callable
+from pathlib import Path
+
+
+def temp_path(path: Path) -> Path:
+    """A hidden temporary name in the target's folder, with the target's extension
+    (writers such as VTK's choose the format by it)."""
+    return path.with_name(f".{path.stem}.tmp{secrets.token_hex(4)}{path.suffix}")
+
+
+def atomic_write(path: str | os.PathLike, write: Callable[[Path], None]) -> Path:
+    """Run ``write(tmp)`` on a temporary file, then rename it onto ``path``; returns ``path``."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = temp_path(path)
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    return path
+
+
+def atomic_write_text(path: str | os.PathLike, text: str) -> Path:
+    return atomic_write(path, lambda tmp: tmp.write_text(text, encoding="utf-8"))

@@ -47,7 +47,7 @@ G = 9.81
 
 @dataclass
 class DemDumpStats:
-    parcels: int
+    parcels_inserted: int
     steps: int
     particle_steps: int
     wall_s: float
@@ -322,6 +322,36 @@ class DemCharger(ProfileCharger):
                 "ore_fraction": np.array([props[m].ore_solid_fraction for m in mats]),
                 "particle_density_kg_m3": np.array([props[m].particle_density_kg_m3 for m in mats]),
                 "n_materials": len(props), "sector_deg": self.case.dem.sector_deg}
+
+    # ---- restart -------------------------------------------------------------------
+    def save(self, path) -> dict:
+        """Write the engine state (charging.dem.state, atomic) to `path`; returns the
+        charger's own state, for the run's checkpoint (arrays and a JSON-able dict)."""
+        from .dem.state import rng_state_json, save_state
+        if self.engine is None:
+            return {"dem_scalars": {"started": False}}
+        save_state(path, self.engine, rng=self.rng)
+        return {"dem_case_material": self.case_material, "dem_slow_s": self.slow_s,
+                "dem_scalars": {"started": True, "mass_initial_kg": self.mass_initial_kg,
+                                "mass_inserted_kg": self.mass_inserted_kg, "mass_removed_kg": self.mass_removed_kg,
+                                "azimuth_rad": self.azimuth_rad, "rng": rng_state_json(self.rng),
+                                "stats": [vars(st) for st in self.stats]}}
+
+    def restore(self, path, saved: dict) -> None:
+        """Continue from a checkpoint written by `save` (bit for bit, see charging.dem.state)."""
+        from .dem.state import restore_engine, rng_from_json
+        sc = saved["dem_scalars"]
+        if not sc.get("started"):
+            return
+        self.engine = restore_engine(path, self.registry, self._walls(), template=template_particles(self.classes))
+        self.case_material = np.asarray(saved["dem_case_material"], np.int64).copy()
+        self.slow_s = np.asarray(saved["dem_slow_s"], float).copy()
+        self.mass_initial_kg = float(sc["mass_initial_kg"])
+        self.mass_inserted_kg = float(sc["mass_inserted_kg"])
+        self.mass_removed_kg = float(sc["mass_removed_kg"])
+        self.azimuth_rad = float(sc["azimuth_rad"])
+        self.rng = rng_from_json(sc["rng"])
+        self.stats = [DemDumpStats(**st) for st in sc["stats"]]
 
     # ---- figures -------------------------------------------------------------------
     def conservation(self) -> dict:

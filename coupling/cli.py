@@ -61,7 +61,7 @@ def run_case(case, out: Path, *, resume: bool = False, force: bool = False, quie
     from .model import build_model
     from .simulation import RunState, Simulation
     from .writers import (CheckpointWriter, PlotWriter, ProgressWriter, SummaryWriter, VtkWriter, WarningWriter,
-                          latest_checkpoint)
+                          dem_state_path, latest_checkpoint)
 
     model = build_model(case)
     out = Path(out)
@@ -77,6 +77,9 @@ def run_case(case, out: Path, *, resume: bool = False, force: bool = False, quie
                     raise UsageError(f"{out}: the run there was made from a different case; "
                                      "use --force to start over or --out for another folder")
                 state = RunState.from_dict(model, saved["state"])
+                restore = getattr(model.charger, "restore", None)
+                if restore is not None and state.charger_state:
+                    restore(dem_state_path(out, state.dumps_done), state.charger_state)
                 print(f"resuming {case.case.name} after dump {state.dumps_done} ({cp.name})", file=sys.stderr)
         elif force:
             shutil.rmtree(out)

@@ -48,9 +48,11 @@ class RunState:
     dumps: list = field(default_factory=list)
     cycles: list = field(default_factory=list)
     rng_state: dict | None = None
+    charger_state: dict | None = None   # the DEM charger's arrays and scalars (dem_*)
 
     def to_dict(self) -> dict:
         d = self.burden.to_arrays()
+        d.update(self.charger_state or {})
         d.update(cycle=self.cycle, next_dump=self.next_dump, dumps_done=self.dumps_done, time_s=self.time_s,
                  initial_mass_kg=self.initial_kg, charged_mass_kg=self.charged_kg, dump_records=self.dumps,
                  cycle_records=self.cycles, rng_state=self.rng_state)
@@ -59,9 +61,10 @@ class RunState:
     @classmethod
     def from_dict(cls, model: ThroatModel, d: dict) -> "RunState":
         burden = Burden.from_arrays(model.throat, model.materials, d)
+        extra = {k: v for k, v in d.items() if k.startswith("dem_")}
         return cls(burden, int(d["cycle"]), int(d["next_dump"]), int(d["dumps_done"]), float(d["time_s"]),
                    np.asarray(d["initial_mass_kg"], float), np.asarray(d["charged_mass_kg"], float),
-                   list(d["dump_records"]), list(d["cycle_records"]), d["rng_state"])
+                   list(d["dump_records"]), list(d["cycle_records"]), d["rng_state"], extra or None)
 
 
 class Simulation:
@@ -164,6 +167,10 @@ class Simulation:
         }
         if gas_fig is not None:
             record["gas"] = gas_fig
+        dem_stats = getattr(self.model.charger, "stats", None)
+        if dem_stats:
+            record["dem"] = dict(vars(dem_stats[-1]), dt_s=self.model.charger.engine.dt_s,
+                                 **self.model.charger.conservation())
         st.dumps.append(record)
         st.dumps_done = dump_no
         cycle_record = None

@@ -22,6 +22,11 @@ def checkpoint_path(out: Path, dump_no: int) -> Path:
     return out / CHECKPOINTS / f"dump_{dump_no:05d}.h5"
 
 
+def dem_state_path(out: Path, dump_no: int) -> Path:
+    """The DEM engine's state after a dump (charging.dem.state), beside the run checkpoint."""
+    return out / CHECKPOINTS / f"dem_{dump_no:05d}.h5"
+
+
 def latest_checkpoint(out: Path) -> Path | None:
     found = sorted((out / CHECKPOINTS).glob("dump_*.h5"))
     return found[-1] if found else None
@@ -50,6 +55,9 @@ class CheckpointWriter(Writer):
     def after_dump(self, sim, record, cells, cycle_record):
         from . import __version__
         g = sim.model.grid
+        save = getattr(sim.model.charger, "save", None)
+        if save is not None:   # the DEM engine first: a checkpoint never names a missing engine file
+            sim.state.charger_state = save(dem_state_path(self.out, record["dump"]))
         h5io.write_checkpoint(checkpoint_path(self.out, record["dump"]), sim.model.case, __version__, record,
                               sim.state.to_dict(), cells, (g.r_edges_m, g.z_edges_m))
         h5io.fault_point("after_checkpoint")
@@ -103,6 +111,11 @@ class VtkWriter(Writer):
             mat.append(b.info[first].material)
             dump.append(b.info[first].dump)
             cyc.append(b.info[first].cycle)
+        eng = getattr(sim.model.charger, "engine", None)
+        if eng is not None and sim.model.case.dem.particle_output:
+            from charging.dem.output import write_vtp
+            ppath = write_vtp(vdir / f"particles_{n:05d}.vtp", eng.particles, t, eng.steps_done)
+            vtk_out.append_pvd(self.out / "particles.pvd", t, ppath.resolve())
         path = vtk_out.write_polylines(vdir / f"stocklines_{n:05d}.vtp", lines,
                                        line_data={"material": np.array(mat, np.int32),
                                                   "dump": np.array(dump, np.int32),

@@ -1,6 +1,6 @@
 """The `bfsim` command line.
 
-    bfsim run CASE.toml [--out DIR] [--resume | --force] [--quiet]
+    bfsim run CASE.toml [--out DIR] [--resume | --force] [--quiet] [--max-wall-min MIN]
     bfsim check CASE.toml
     bfsim sweep SWEEP.toml [--out DIR] [--workers N | --scheduler ADDRESS] [--retry-failed]
     bfsim --version
@@ -8,7 +8,8 @@
 Exit status: 0 done; 2 the case (or the output folder) was refused before any
 work, with the file, key, value and allowed range named and no traceback;
 3 the model stopped the run (e.g. a dump that overfills the throat): what was
-done up to the last complete dump is kept and can be resumed.
+done up to the last complete dump is kept and can be resumed; 4 the run stopped
+at the --max-wall-min limit after a dump's checkpoint: continue it with --resume.
 """
 
 from __future__ import annotations
@@ -54,7 +55,8 @@ class RunStopped(Exception):
     """The model stopped a run (exit status 3); completed dumps are kept."""
 
 
-def run_case(case, out: Path, *, resume: bool = False, force: bool = False, quiet: bool = True) -> dict:
+def run_case(case, out: Path, *, resume: bool = False, force: bool = False, quiet: bool = True,
+             max_wall_min: float | None = None) -> dict:
     """Run a loaded case into `out` with every writer; the summary.  Raises CaseError or
     UsageError before any work for user errors, RunStopped when the model stops the run."""
     from . import h5io
@@ -95,7 +97,7 @@ def run_case(case, out: Path, *, resume: bool = False, force: bool = False, quie
         writers.append(PlotWriter(out))
     sim = Simulation(model, writers, state)
     try:
-        return sim.run()
+        return sim.run(None if max_wall_min is None else 60.0 * max_wall_min)
     except (RuntimeError, ValueError) as exc:
         raise RunStopped(f"{case.path}: the run stopped at dump {sim.state.dumps_done + 1}: {exc}\n"
                          f"  dumps 1..{sim.state.dumps_done} are saved in {out}; fix the case and start over "
@@ -105,12 +107,20 @@ def run_case(case, out: Path, *, resume: bool = False, force: bool = False, quie
 def cmd_run(args) -> int:
     case = load_case(args.case)
     out = _output_dir(case, args)
+    if args.max_wall_min is not None and not args.max_wall_min > 0:
+        raise UsageError(f"--max-wall-min {args.max_wall_min}: must be > 0 (minutes)")
     try:
-        summary = run_case(case, out, resume=args.resume, force=args.force, quiet=args.quiet)
+        summary = run_case(case, out, resume=args.resume, force=args.force, quiet=args.quiet,
+                           max_wall_min=args.max_wall_min)
     except RunStopped as exc:
         print(f"bfsim: {exc}", file=sys.stderr)
         return 3
     c = summary["conservation"]
+    if not summary["complete"]:
+        print(f"{case.case.name}: stopped at the wall-time limit ({args.max_wall_min:g} min) after dump "
+              f"{len(summary['dumps'])} of {case.case.cycles * len(case.program.dumps)}; its checkpoint is in "
+              f"{out}/checkpoints; continue with: bfsim run {args.case} --out {out} --resume", file=sys.stderr)
+        return 4
     print(f"{case.case.name}: {len(summary['dumps'])} dumps in {len(summary['cycles'])} cycles -> {out}/ "
           f"(mass balance {c['mass_rel_error']:.1e} relative)")
     return 0
@@ -147,6 +157,9 @@ def main(argv=None) -> int:
     g.add_argument("--resume", action="store_true", help="continue the run in the output folder from its last dump")
     g.add_argument("--force", action="store_true", help="replace what the output folder holds")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
+    r.add_argument("--max-wall-min", type=float, metavar="MIN",
+                   help="stop cleanly at the first dump checkpoint after MIN minutes of wall time (exit status 4); "
+                        "continue with --resume")
     c = sub.add_parser("check", help="validate a case file without running it")
     c.add_argument("case")
     w = sub.add_parser("sweep", help="run a what-if sweep: one independent run per point")

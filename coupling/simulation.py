@@ -76,6 +76,7 @@ class Simulation:
         self.state = state or self._fresh_state()
         self.radii = records.stations(self.state.burden, model.case.output.radial_stations)
         self.last_cells = None
+        self.stopped_at_wall_limit = False
 
     def _fresh_state(self) -> RunState:
         burden = self.model.new_burden()
@@ -207,7 +208,11 @@ class Simulation:
         self.last_cells = cells
         return rec
 
-    def run(self) -> dict:
+    def run(self, max_wall_s: float | None = None) -> dict:
+        """Run to the end, or (max_wall_s) stop after the first dump that ends past that
+        much wall time: its checkpoint is written, `summary["complete"]` is false and the
+        run continues with --resume."""
+        t_start = time.perf_counter()
         for w in self.writers:
             w.start(self)
         if self.total_dumps == 0 and not self.state.cycles:
@@ -216,6 +221,9 @@ class Simulation:
                 w.after_static(self, rec, self.last_cells)
         while not self.finished:
             self.step()
+            if max_wall_s is not None and not self.finished and time.perf_counter() - t_start >= max_wall_s:
+                self.stopped_at_wall_limit = True
+                break
         summary = self.summary()
         for w in self.writers:
             w.finish(self, summary)

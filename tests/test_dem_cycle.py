@@ -1,0 +1,152 @@
+"""The DEM in the whole cycle: parcel mass, the fast path's outputs, resume, wall-time stop, refusals."""
+
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from cases import CaseError, loads_case
+from coupling.model import build_model
+
+from .conftest import ROOT, edit_case
+
+QUICK = (ROOT / "cases" / "demo-dem-quick.toml").read_text()
+ONE_CYCLE = edit_case(QUICK, "cycles = 2", "cycles = 1")
+
+
+def bfsim(args, env_extra=None):
+    env = dict(os.environ, FIPY_SOLVERS="scipy", PYTHONPATH=str(ROOT))
+    env.pop("BFSIM_KILL_AT", None)
+    env.update(env_extra or {})
+    return subprocess.run([sys.executable, "-m", "coupling.cli", *args], capture_output=True, text=True, env=env,
+                          cwd=ROOT, timeout=600)
+
+
+def figures(summary: dict) -> dict:
+    s = json.loads(json.dumps(summary))
+    for d in s["dumps"]:
+        d.pop("wall_s")
+        d.get("dem", {}).pop("wall_s", None)
+    for c in s["cycles"]:
+        c.pop("wall_s")
+    s.pop("case_file")
+    return s
+
+
+@pytest.fixture(scope="module")
+def one_cycle(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("dem")
+    case = tmp / "quick.toml"
+    case.write_text(ONE_CYCLE)
+    out = tmp / "out"
+    res = bfsim(["run", str(case), "--out", str(out), "--quiet"])
+    assert res.returncode == 0, res.stderr
+    return case, out, json.loads((out / "summary.json").read_text())
+
+
+def test_parcel_mass_is_conserved_and_layers_are_made(one_cycle):
+    _, _, s = one_cycle
+    c = s["conservation"]
+    assert c["parcel_mass_rel_error"] <= 1e-9
+    assert c["parcel_mass_in_bed_kg"] + c["parcel_mass_removed_kg"] == pytest.approx(c["parcel_mass_supplied_kg"],
+                                                                                       rel=1e-12)
+    # every dump put exactly its mass into parcels (no sector: the whole mass)
+    case = loads_case(ONE_CYCLE)
+    inserted = c["parcel_mass_supplied_kg"] - s["dumps"][0]["dem"]["parcel_mass_supplied_kg"] + \
+        sum(d.mass_t for d in case.program.dumps[:1]) * 1e3
+    assert inserted == pytest.approx(sum(d.mass_t for d in case.program.dumps) * 1e3, rel=1e-12)
+    for d in s["dumps"]:
+        assert d["layer_volume_m3"] > 0.0, "a dump must raise the surface somewhere"
+        assert d["dem"]["parcels_inserted"] > 0
+    assert s["charging_model"] == "dem"
+
+
+def test_dem_writes_the_fast_path_fields(one_cycle, tmp_path):
+    _, out, s = one_cycle
+    prof = tmp_path / "profile.toml"
+    prof.write_text(edit_case(ONE_CYCLE, 'charging = "dem"', 'charging = "profile"'))
+    res = bfsim(["run", str(prof), "--out", str(tmp_path / "p"), "--quiet"])
+    assert res.returncode == 0, res.stderr
+    p = json.loads((tmp_path / "p" / "summary.json").read_text())
+    assert set(p["cycles"][0]) <= set(s["cycles"][0])
+    assert set(p["dumps"][0]) <= set(s["dumps"][0])
+    assert set(p) == set(s)
+    for f in ("cells.pvd", "stocklines.pvd", "particles.pvd", "run.h5"):
+        assert (out / f).exists(), f
+    import pyvista as pv
+    mesh = pv.read(sorted((out / "vtk").glob("particles_*.vtp"))[-1])
+    assert mesh.n_points == s["conservation"]["parcels"]
+    assert {"radius_m", "velocity_m_s", "material", "dump_id"} <= set(mesh.point_data)
+    cells = pv.read(sorted((out / "vtk").glob("cells_*.vtu"))[-1])
+    eps = np.asarray(cells.cell_data["porosity"])
+    assert np.all((eps > 0.0) & (eps <= 1.0))
+
+
+def test_killed_dem_run_resumes_to_the_same_figures(one_cycle, tmp_path):
+    case, ref, s = one_cycle
+    out = tmp_path / "out"
+    killed = bfsim(["run", str(case), "--out", str(out), "--quiet"], {"BFSIM_KILL_AT": "after_checkpoint:1"})
+    assert killed.returncode == -9, killed.stderr
+    resumed = bfsim(["run", str(case), "--out", str(out), "--quiet", "--resume"])
+    assert resumed.returncode == 0, resumed.stderr
+    assert figures(json.loads((out / "summary.json").read_text())) == figures(s)
+
+
+def test_max_wall_min_stops_at_a_checkpoint_and_resumes(one_cycle, tmp_path):
+    case, ref, s = one_cycle
+    out = tmp_path / "out"
+    stop = bfsim(["run", str(case), "--out", str(out), "--quiet", "--max-wall-min", "1e-6"])
+    assert stop.returncode == 4, stop.stderr
+    assert "--resume" in stop.stderr and "after dump 1 of 2" in stop.stderr
+    part = json.loads((out / "summary.json").read_text())
+    assert part["complete"] is False and len(part["dumps"]) == 1
+    resumed = bfsim(["run", str(case), "--out", str(out), "--quiet", "--resume"])
+    assert resumed.returncode == 0, resumed.stderr
+    assert figures(json.loads((out / "summary.json").read_text())) == figures(s)
+
+
+def test_descending_parcels_follow_the_layers():
+    """A parcel on the surface moves with the burden's surface node at its relative radius."""
+    case = loads_case(ONE_CYCLE)
+    model = build_model(case)
+    from coupling.simulation import Simulation
+    sim = Simulation(model)
+    burden = sim.state.burden
+    ch = model.charger
+    ch._start(burden)
+    th = model.throat
+    x0 = ch.engine.particles.by_pid("position_m")
+    xi0 = np.hypot(x0[:, 0], x0[:, 1]) / th.wall_radius(x0[:, 2])
+    t = 3600.0
+    removed = ch.descend(model.law, t)
+    assert removed == 0.0                       # an hour moves the bed ~7 m: nothing reaches -2 m? see below
+    x1 = ch.engine.particles.by_pid("position_m")
+    # the exact field (descent.kinematic): ζ drops by u(ξR)·t, ξ is kept
+    expect_zeta = th.zeta(x0[:, 2]) - model.law.speed(xi0 * th.radius_m) * t
+    np.testing.assert_allclose(th.zeta(x1[:, 2]), expect_zeta, atol=1e-9)
+    xi1 = np.hypot(x1[:, 0], x1[:, 1]) / th.wall_radius(x1[:, 2])
+    np.testing.assert_allclose(xi1, xi0, atol=1e-12)
+    # and the burden's own surface nodes move by the same law (descent.descend)
+    from descent import descend
+    s0 = burden.surface().copy()
+    descend(burden, model.law, t)
+    np.testing.assert_allclose(th.zeta(burden.surface()),
+                               th.zeta(s0) - model.law.speed(burden.xi * th.radius_m) * t, atol=1e-9)
+
+
+def test_a_dem_case_too_large_is_refused_before_work():
+    text = edit_case(QUICK, "[dem]\n", "[dem]\nmax_particles = 100\n")
+    with pytest.raises(CaseError, match="dem.max_particles") as e:
+        build_model(loads_case(text, "big.toml"))
+    assert "coarse_grain" in str(e.value)
+
+
+def test_unsupported_dem_options_are_refused_clearly(tmp_path):
+    case = tmp_path / "c.toml"
+    case.write_text(edit_case(QUICK, "[dem]\n", "[dem]\nchute = \"nozzle\"\n"))
+    res = bfsim(["run", str(case), "--out", str(tmp_path / "o"), "--quiet"])
+    assert res.returncode == 2 and "dem.chute" in res.stderr and "Traceback" not in res.stderr
+    assert not (tmp_path / "o").exists()

@@ -4,12 +4,12 @@ inputs, plus the invariants of the parallel/serial pair and of the neighbour lis
 import numpy as np
 import pytest
 
-from charging.dem import Cone, ContactRegistry, Cylinder, Engine, Material, PairModel, Particles, Plane
+from charging.dem import Cone, ContactRegistry, Cylinder, Engine, Material, PairModel, Particles, Plane, Plate
 from charging.dem import neighbours as nbm
 from charging.dem import reference as ref
 from charging.dem.forces import contact, forces_parallel, forces_serial
 from charging.dem.integrate import kick_drift_serial
-from charging.dem.walls import pack_walls, wall_geometry
+from charging.dem.walls import geometry_tuple, pack_walls, wall_geometry
 
 RNG = np.random.default_rng(np.random.SeedSequence(20261214))
 STEEL = Material("steel", 2.0e8, 0.3, 7800.0)
@@ -73,7 +73,11 @@ WALLS = [Plane((0.0, 0.0, -0.01), (0.1, 0.0, 1.0), material="steel"),
          Cylinder(0.05, material="steel", omega_rad_s=2.0),
          Cylinder(0.01, material="steel", inside=False, z_min_m=-0.05, z_max_m=0.05),
          Cone(0.0, 0.02, 0.06, -0.01, material="steel", omega_rad_s=-1.0),
-         Cone(0.03, -0.02, 0.03, 0.02, material="steel")]
+         Cone(0.03, -0.02, 0.03, 0.02, material="steel"),
+         Plate((0.005, -0.01, 0.002), (1.0, 0.2, 0.1), (0.0, 1.0, -0.3), 0.03, 0.015, material="steel",
+               velocity_m_s=(0.1, -0.2, 0.05), omega_rad_s=(0.5, -1.5, 2.0), origin_m=(0.0, 0.0, 0.3)),
+         Plate((0.0, 0.0, 0.0), (0.0, 0.0, 1.0), (0.6, 0.8, 0.0), 0.01, 0.04, material="steel", two_sided=False,
+               omega_rad_s=(0.0, 0.0, 1.4), origin_m=(0.02, 0.0, 0.0))]
 
 
 @pytest.mark.parametrize("w", range(len(WALLS)))
@@ -82,17 +86,30 @@ def test_wall_geometry_matches_reference(w):
     x = RNG.uniform(-0.06, 0.06, size=(60, 3))
     x[0] = [0.0, 0.0, 0.03]  # on the axis
     radius = np.full(60, 0.004)
+    if isinstance(WALLS[w], Plate):   # points near the plate, its edges and corners
+        x[1:] = RNG.uniform(-0.045, 0.045, size=(59, 3)) * [1.0, 1.0, 0.2] + geom[0][0:3]
+        radius[:] = 0.012
     d_ref, n_ref, u_ref, om_ref = ref.wall_ref(kind[0], geom[0], x, radius)
-    g = geom[0]
+    g = geometry_tuple(geom[0])
+    contacts = 0
     for i in range(len(x)):
-        got = wall_geometry(kind[0], *g[0:6], *g[9:13], *x[i], radius[i])
+        got = wall_geometry(kind[0], g, *x[i], radius[i])
         if d_ref[i] <= -0.5:
             assert got[0] <= 0.0
             continue
+        if isinstance(WALLS[w], Plate):  # plates: δ outside contact is only "≤ 0"
+            assert (got[0] > 0.0) == (d_ref[i] > 0.0)
+            if d_ref[i] <= 0.0:
+                if WALLS[w].two_sided:
+                    assert got[0] == pytest.approx(d_ref[i], rel=1e-12, abs=1e-15)
+                continue
+            contacts += 1
         assert got[0] == pytest.approx(d_ref[i], rel=1e-12, abs=1e-15)
         np.testing.assert_allclose(got[1:4], n_ref[i], atol=1e-12)
         np.testing.assert_allclose(got[4:7], u_ref[i], atol=1e-12)
-        assert got[7] == om_ref[i]
+        np.testing.assert_allclose(got[7:10], om_ref[i], atol=0.0)
+    if isinstance(WALLS[w], Plate):
+        assert contacts >= 10
 
 
 def _cluster(model, n=18, walls=True, parallel=False, seed=7):
@@ -105,7 +122,11 @@ def _cluster(model, n=18, walls=True, parallel=False, seed=7):
                          velocity_m_s=rng.normal(scale=0.05, size=(n, 3)),
                          omega_rad_s=rng.normal(scale=3.0, size=(n, 3)),
                          rolling_coef=rng.uniform(0.0, 0.4, n))
-    wl = [Plane((0, 0, -0.0045), (0, 0, 1), material="steel"), Cylinder(0.0184, material="steel")] if walls else []
+    # a moving, rotating plate touches the y = +1 column on its face, edges and corner
+    plate = Plate((0.0, 0.0145, 0.002), (1.0, 0.0, 0.1), (0.0, 0.0, 1.0), 0.008, 0.004, material="steel",
+                  velocity_m_s=(0.02, 0.0, -0.01), omega_rad_s=(0.3, -2.0, 1.0), origin_m=(0.0, 0.0, 0.1))
+    wl = [Plane((0, 0, -0.0045), (0, 0, 1), material="steel"), Cylinder(0.0184, material="steel"),
+          plate] if walls else []
     # loose guard: the random cluster overlaps strongly, which the kernels must still get right
     return Engine(p, _registry(model), wl, parallel=parallel, overlap_guard=0.9, skin_m=0.002)
 

@@ -12,7 +12,7 @@ from .engine import Engine, OverlapError
 from .particles import Particles, draw_rolling_coefficients
 from .registry import ContactRegistry, Material, PairModel
 from .timestep import UnsafeTimestepError
-from .walls import Cone, Cylinder, Plane
+from .walls import Cone, Cylinder, Plane, Plate
 
 __all__ = ["Engine", "OverlapError", "Particles", "draw_rolling_coefficients", "ContactRegistry",
-           "Material", "PairModel", "UnsafeTimestepError", "Cone", "Cylinder", "Plane"]
+           "Material", "PairModel", "UnsafeTimestepError", "Cone", "Cylinder", "Plane", "Plate"]

@@ -315,11 +315,11 @@ class Engine:
         ri, rj = p.radius_m[own], p.radius_m[nl.partner]
         delta = np.maximum(ri + rj - r, 0.0)
         total = float(np.sum(self._spring_energy(p.material[own], p.material[nl.partner], delta, ri * rj / (ri + rj))))
-        from .walls import wall_geometry
+        from .walls import geometry_tuple, wall_geometry
         for w in range(len(self.walls)):
+            g = geometry_tuple(self.wall_geom[w])
             for i in range(len(p)):
-                g = self.wall_geom[w]
-                dl = wall_geometry(self.wall_kind[w], *g[0:6], *g[9:13], *p.position_m[i], p.radius_m[i])[0]
+                dl = wall_geometry(self.wall_kind[w], g, *p.position_m[i], p.radius_m[i])[0]
                 if dl > 0.0:
                     total += float(self._spring_energy(np.array([p.material[i]]), np.array([self.wall_material[w]]),
                                                        np.array([dl]), np.array([p.radius_m[i]]))[0])

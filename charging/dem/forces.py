@@ -35,7 +35,9 @@ from .contact_rolling import rolling_torque
 from .contact_tangential import tangential_force, tangential_stiffness
 from .pairs import NB, K, pair_rows
 from .registry import DAMP_NONE, P_CN, P_CT, P_CTN, P_GR, P_KN, P_KR, P_KT, P_MU, P_MUR, ROLL_NONE
-from .walls import wall_geometry
+from .walls import NGEOM, wall_geometry
+
+assert NGEOM == 24, "_walls_of passes the 24 geometry slots of a wall as one tuple"
 
 
 @jit_inline
@@ -115,9 +117,12 @@ def _walls_of(i, pos, vel, omg, rad, mass, inertia, mat, rollc, wkind, wmat, wge
     nw = wkind.shape[0]
     for w in range(nw):
         k = i * nw + w
-        delta, nx, ny, nz, uwx, uwy, uwz, om = wall_geometry(
-            wkind[w], wgeom[w, 0], wgeom[w, 1], wgeom[w, 2], wgeom[w, 3], wgeom[w, 4], wgeom[w, 5],
-            wgeom[w, 9], wgeom[w, 10], wgeom[w, 11], wgeom[w, 12], xi, yi, zi, ri)
+        delta, nx, ny, nz, uwx, uwy, uwz, omx, omy, omz = wall_geometry(
+            wkind[w], (wgeom[w, 0], wgeom[w, 1], wgeom[w, 2], wgeom[w, 3], wgeom[w, 4], wgeom[w, 5],
+                       wgeom[w, 6], wgeom[w, 7], wgeom[w, 8], wgeom[w, 9], wgeom[w, 10], wgeom[w, 11],
+                       wgeom[w, 12], wgeom[w, 13], wgeom[w, 14], wgeom[w, 15], wgeom[w, 16], wgeom[w, 17],
+                       wgeom[w, 18], wgeom[w, 19], wgeom[w, 20], wgeom[w, 21], wgeom[w, 22], wgeom[w, 23]),
+            xi, yi, zi, ri)
         if delta <= 0.0:
             if wtouch[k]:
                 for c in range(6):
@@ -136,7 +141,7 @@ def _walls_of(i, pos, vel, omg, rad, mass, inertia, mat, rollc, wkind, wmat, wge
              params[mati, matw, P_CT], params[mati, matw, P_MU], params[mati, matw, P_MUR],
              params[mati, matw, P_KR], params[mati, matw, P_GR], params[mati, matw, P_CTN]), dt, delta, (nx, ny, nz),
             (uwx - vxi - (sy * nz - sz * ny), uwy - vyi - (sz * nx - sx * nz), uwz - vzi - (sx * ny - sy * nx)),
-            (wxi, wyi, wzi - om), ri, mi, (ii, math.inf), ri, ri, li, 0.0, ai, 0.0,
+            (wxi - omx, wyi - omy, wzi - omz), ri, mi, (ii, math.inf), ri, ri, li, 0.0, ai, 0.0,
             (whist[k, 0], whist[k, 1], whist[k, 2], whist[k, 3], whist[k, 4], whist[k, 5]))
         whist[k, 0], whist[k, 1], whist[k, 2] = h0, h1, h2
         whist[k, 3], whist[k, 4], whist[k, 5] = h3, h4, h5

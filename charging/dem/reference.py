@@ -11,7 +11,7 @@ import numpy as np
 
 from .registry import (DAMP_NONE, NORMAL_HERTZ, P_CN, P_CT, P_GR, P_KN, P_KR, P_KT, P_MU, P_MUR,
                        ROLL_AREA, ROLL_CONSTANT, ROLL_SDS, TANG_LINEAR, TANG_MINDLIN)
-from .walls import WALL_CONE, WALL_CYLINDER, WALL_PLANE
+from .walls import WALL_CONE, WALL_CYLINDER, WALL_PLANE, WALL_PLATE
 
 
 def _dot(a, b):
@@ -95,13 +95,55 @@ def contact_ref(code, par, dt, delta, n, v, w, rstar, mstar, ired, ri, rj, li, l
     return f, ti, tj, h
 
 
+def plate_ref(g, x, radius):
+    """Twin of the plate branch of walls.wall_geometry, by brute force.
+
+    The nearest point of the rectangle is found as the best of its interior projection
+    (when the foot of the perpendicular lies inside), its four edges (segment projections)
+    and its corners, not by clamping: an independent statement of the same distance.
+    """
+    c, u, w = g[0:3], g[3:6], g[6:9]
+    hu, hw = g[18], g[19]
+    m = np.cross(u, w)
+    p = x - c
+    s = p @ m
+    a, b = p @ u, p @ w
+    cand = []
+    inside = (np.abs(a) <= hu) & (np.abs(b) <= hw)
+    foot = c + a[:, None] * u + b[:, None] * w
+    cand.append(np.where(inside[:, None], foot, np.nan))
+    corners = [c + su * hu * u + sw * hw * w for su in (-1, 1) for sw in (-1, 1)]
+    for e0, e1 in ((0, 1), (2, 3), (0, 2), (1, 3)):
+        q0, q1 = corners[e0], corners[e1]
+        seg = q1 - q0
+        t = np.clip((x - q0) @ seg / (seg @ seg), 0.0, 1.0)
+        cand.append(q0 + t[:, None] * seg)
+    cand = np.stack(cand)                                   # (5, K, 3)
+    dist = np.linalg.norm(x[None] - cand, axis=-1)
+    dist = np.where(np.isnan(dist), np.inf, dist)
+    best = np.argmin(dist, axis=0)
+    q = cand[best, np.arange(len(x))]
+    d = dist[best, np.arange(len(x))]
+    diff = q - x
+    n = np.where(d[:, None] > 0, diff / np.where(d > 0, d, 1.0)[:, None],
+                 np.where(s[:, None] < 0, m, -m))
+    delta = radius - d
+    if g[20] > 0:                                           # one-sided
+        delta = np.where((s < 0) & (delta > 0), -1.0, delta)
+    omega = g[12:15]
+    vel = g[9:12] + np.cross(omega, q - g[15:18])
+    return delta, n, vel, np.tile(omega, (len(x), 1))
+
+
 def wall_ref(kind, g, x, radius):
-    """Vectorised twin of walls.wall_geometry: (δ, n, wall velocity at contact, Ω)."""
+    """Vectorised twin of walls.wall_geometry: (δ, n, wall velocity at contact, Ω vector)."""
     k = len(x)
     if kind == WALL_PLANE:
         nrm = g[3:6]
         d = (x - g[0:3]) @ nrm
-        return radius - d, np.tile(-nrm, (k, 1)), np.tile(g[9:12], (k, 1)), np.zeros(k)
+        return radius - d, np.tile(-nrm, (k, 1)), np.tile(g[9:12], (k, 1)), np.zeros((k, 3))
+    if kind == WALL_PLATE:
+        return plate_ref(g, x, radius)
     rel = x[:, :2] - g[0:2]
     r = np.linalg.norm(rel, axis=-1)
     er = np.where(r[:, None] > 0, rel / np.where(r > 0, r, 1.0)[:, None], np.array([1.0, 0.0]))
@@ -127,7 +169,7 @@ def wall_ref(kind, g, x, radius):
     vel = np.tile(g[9:12], (k, 1)).astype(float)
     vel[:, 0] -= om * (c[:, 1] - g[1])
     vel[:, 1] += om * (c[:, 0] - g[0])
-    return radius - d, n, vel, np.full(k, om)
+    return radius - d, n, vel, np.column_stack([np.zeros(k), np.zeros(k), np.full(k, om)])
 
 
 def all_forces_ref(pos, vel, omg, rad, mass, inertia, mat, rollc, pid, codes, params, dt,
@@ -178,7 +220,7 @@ def all_forces_ref(pos, vel, omg, rad, mass, inertia, mat, rollc, pid, codes, pa
                 hist = wall_hist.get(key, np.zeros(6))
                 fi, ti, _tj, h = contact_ref(codes[mat[i], wmat[w]], params[mat[i], wmat[w]], dt,
                                              delta[i:i + 1], nn[i:i + 1], v[None],
-                                             (omg[i] - np.array([0.0, 0.0, om[i]]))[None],
+                                             (omg[i] - om[i])[None],
                                              rad[i:i + 1], mass[i:i + 1], inertia[i:i + 1], rad[i:i + 1],
                                              rad[i:i + 1], np.array([li]), np.array([0.0]), rollc[i:i + 1],
                                              np.array([0.0]), hist[None])

@@ -1,4 +1,4 @@
-"""Analytic walls: plane, vertical cylinder, cone (a revolved segment).
+"""Analytic walls: plane, vertical cylinder, cone (a revolved segment), finite plate.
 
 A wall contact uses the same contact models as a particle pair, with the wall's material
 (registry pair (particle material, wall material)), the wall taken as locally flat and
@@ -8,7 +8,9 @@ the Hertz stiffness by 1.7 %; it is neglected.)
 
 Geometry kernels return the overlap δ = R_i − (distance of the centre to the surface), the
 unit normal n from the particle centre towards the wall, and the velocity of the wall's
-material point at the contact (translation plus rotation Ω about the wall's vertical axis).
+material point at the contact (translation plus rotation Ω about the wall's vertical axis;
+for a plate, a general rigid-body motion), and the wall's angular velocity vector (it enters
+the rolling resistance through the relative angular velocity ω_i − Ω_wall).
 
 * ``Plane``: one-sided, particles on the side its normal points to.
 * ``Cylinder``: vertical, one-sided (particles ``inside`` or outside), optional z range.
@@ -16,6 +18,15 @@ material point at the contact (translation plus rotation Ω about the wall's ver
   rotated about the vertical axis; two-sided, with its rim circles as edges.  The distance
   is exact (the nearest point of a circle about the axis lies in the particle's meridian
   plane).  With r0 = r1 it is a finite cylinder, with z0 = z1 an annulus.
+* ``Plate``: a finite rectangle (centre c, in-plane unit axes u, w, half-lengths a, b),
+  two-sided by default (a sheet: both faces and its rounded edges and corners act), or
+  one-sided (only particles whose centre lies on the side of n = u × w).  Exact distance:
+  with p = x − c, the nearest point of the rectangle is q = c + clamp(p·u, −a, a)·u +
+  clamp(p·w, −b, b)·w (the rectangle is convex and u ⟂ w, so clamping each in-plane
+  coordinate is the Euclidean projection), d = |x − q|, n = (q − x)/d.  Its material
+  moves as a rigid body, v(q) = v0 + ω × (q − o), with a full angular-velocity vector ω
+  about the point o (the chute rotates about the furnace axis and tilts about its pivot:
+  charging/dem/chute.py).  Plates are the building blocks of the chute and its liner ribs.
 """
 
 from __future__ import annotations
@@ -27,10 +38,14 @@ import numpy as np
 
 from ._jit import jit_inline as jit
 
-WALL_PLANE, WALL_CYLINDER, WALL_CONE = 0, 1, 2
-NGEOM = 16
+WALL_PLANE, WALL_CYLINDER, WALL_CONE, WALL_PLATE = 0, 1, 2, 3
+NGEOM = 24
 G_VEL = 9      # slots 9..11: translation velocity of the wall [m/s]
-G_OMEGA = 12   # rotation rate about the wall's vertical axis [rad/s] (cylinder, cone)
+G_OMEGA = 12   # rotation rate about the wall's vertical axis [rad/s] (cylinder, cone);
+#                plate: slots 12..14 the angular-velocity vector ω [rad/s]
+G_ORIGIN = 15  # plate: slots 15..17 the point o that ω turns about [m]
+G_HALF = 18    # plate: slots 18, 19 the half-lengths along u and w [m]
+G_SIDED = 20   # plate: 0 two-sided, 1 one-sided (particles on the side of n = u × w)
 
 
 @dataclass(frozen=True)
@@ -107,6 +122,69 @@ class Cone:
         return WALL_CONE, g
 
 
+@dataclass(frozen=True)
+class Plate:
+    """A finite rectangle: centre, in-plane axes u and w (made orthonormal), half-lengths.
+
+    Its material point q moves with v(q) = velocity_m_s + omega_rad_s × (q − origin_m).
+    ``two_sided=False``: contact only for particle centres on the side of n = u × w.
+    """
+
+    centre_m: tuple[float, float, float]
+    axis_u: tuple[float, float, float]
+    axis_w: tuple[float, float, float]
+    half_u_m: float
+    half_w_m: float
+    material: str = "wall"
+    two_sided: bool = True
+    velocity_m_s: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    omega_rad_s: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    origin_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+    def pack(self) -> tuple[int, np.ndarray]:
+        u = np.asarray(self.axis_u, float)
+        w = np.asarray(self.axis_w, float)
+        lu = float(np.linalg.norm(u))
+        if not lu > 0.0:
+            raise ValueError(f"Plate axis_u {self.axis_u} has zero length")
+        u = u / lu
+        w = w - (w @ u) * u   # Gram–Schmidt: w ⟂ u
+        lw = float(np.linalg.norm(w))
+        if not lw > 1e-12 * max(1.0, float(np.linalg.norm(self.axis_w))):
+            raise ValueError(f"Plate axes {self.axis_u}, {self.axis_w} are parallel or zero")
+        if not (self.half_u_m > 0.0 and self.half_w_m > 0.0):
+            raise ValueError(f"Plate half-lengths {self.half_u_m}, {self.half_w_m} must be > 0")
+        g = np.zeros(NGEOM)
+        g[0:3] = self.centre_m
+        g[3:6] = u
+        g[6:9] = w / lw
+        g[G_VEL:G_VEL + 3] = self.velocity_m_s
+        g[G_OMEGA:G_OMEGA + 3] = self.omega_rad_s
+        g[G_ORIGIN:G_ORIGIN + 3] = self.origin_m
+        g[G_HALF], g[G_HALF + 1] = self.half_u_m, self.half_w_m
+        g[G_SIDED] = 0.0 if self.two_sided else 1.0
+        if not np.all(np.isfinite(g)):
+            raise ValueError("Plate: all geometry and motion values must be finite")
+        return WALL_PLATE, g
+
+
+def plate_geometry(centre_m, axis_u, axis_w, half_u_m, half_w_m, velocity_m_s, omega_rad_s, origin_m,
+                   two_sided=True, out=None) -> np.ndarray:
+    """The packed row of a Plate without building the dataclass (the chute's hot path).
+
+    The axes must already be orthonormal (not checked: the chute builds them so)."""
+    g = np.zeros(NGEOM) if out is None else out
+    g[0:3] = centre_m
+    g[3:6] = axis_u
+    g[6:9] = axis_w
+    g[G_VEL:G_VEL + 3] = velocity_m_s
+    g[G_OMEGA:G_OMEGA + 3] = omega_rad_s
+    g[G_ORIGIN:G_ORIGIN + 3] = origin_m
+    g[G_HALF], g[G_HALF + 1] = half_u_m, half_w_m
+    g[G_SIDED] = 0.0 if two_sided else 1.0
+    return g
+
+
 def pack_walls(walls, material_index) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(kind int32[W], material int32[W], geometry float64[W, NGEOM]) for the kernels."""
     w = len(walls)
@@ -119,17 +197,61 @@ def pack_walls(walls, material_index) -> tuple[np.ndarray, np.ndarray, np.ndarra
     return kind, mat, np.ascontiguousarray(geom)
 
 
-@jit
-def wall_geometry(kind, g0, g1, g2, g3, g4, g5, vx, vy, vz, om, x, y, z, radius):
-    """(δ, n_x, n_y, n_z, v_x, v_y, v_z, Ω) of the particle at (x, y, z) against a wall.
+def geometry_tuple(g) -> tuple:
+    """A packed geometry row as the tuple ``wall_geometry`` takes (Python callers, tests)."""
+    return tuple(float(x) for x in g[:NGEOM])
 
-    g0..g5 are the wall's geometry slots 0..5 (see the classes' ``pack``), (vx, vy, vz) and
-    om its slots G_VEL.. and G_OMEGA.  δ ≤ 0 means no contact (the rest is then
-    meaningless).  Scalars only (inlined into the contact loop).
+
+@jit
+def wall_geometry(kind, g, x, y, z, radius):
+    """(δ, n_x, n_y, n_z, v_x, v_y, v_z, Ω_x, Ω_y, Ω_z) of the particle at (x, y, z) against a wall.
+
+    g is the wall's packed geometry row as a tuple of NGEOM floats (see the classes'
+    ``pack``): slots 0..8 the shape, G_VEL.. the translation velocity, G_OMEGA the rotation
+    rate about the vertical axis (Ω = (0, 0, g[G_OMEGA]); plate: the vector ω in slots
+    12..14).  δ ≤ 0 means no contact (the rest is then meaningless).  Scalars and tuples
+    only (inlined into the contact loop).
     """
+    vx, vy, vz = g[9], g[10], g[11]
     if kind == WALL_PLANE:
-        d = (x - g0) * g3 + (y - g1) * g4 + (z - g2) * g5
-        return radius - d, -g3, -g4, -g5, vx, vy, vz, 0.0
+        d = (x - g[0]) * g[3] + (y - g[1]) * g[4] + (z - g[2]) * g[5]
+        return radius - d, -g[3], -g[4], -g[5], vx, vy, vz, 0.0, 0.0, 0.0
+    if kind == WALL_PLATE:
+        px, py, pz = x - g[0], y - g[1], z - g[2]
+        ux, uy, uz = g[3], g[4], g[5]
+        wx, wy, wz = g[6], g[7], g[8]
+        a = px * ux + py * uy + pz * uz
+        b = px * wx + py * wy + pz * wz
+        a = min(max(a, -g[18]), g[18])
+        b = min(max(b, -g[19]), g[19])
+        dx = px - a * ux - b * wx      # x − q, q the nearest point of the rectangle
+        dy = py - a * uy - b * wy
+        dz = pz - a * uz - b * wz
+        d2 = dx * dx + dy * dy + dz * dz
+        if d2 >= radius * radius:
+            return radius - math.sqrt(d2), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+        mx = uy * wz - uz * wy         # plate normal u × w
+        my = uz * wx - ux * wz
+        mz = ux * wy - uy * wx
+        s = px * mx + py * my + pz * mz
+        if g[20] > 0.0 and s < 0.0:    # one-sided: centre behind the plate
+            return -1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+        d = math.sqrt(d2)
+        if d > 0.0:
+            nx, ny, nz = -dx / d, -dy / d, -dz / d
+        elif s < 0.0:
+            nx, ny, nz = mx, my, mz
+        else:
+            nx, ny, nz = -mx, -my, -mz
+        # material velocity at q = x − (x − q): v0 + ω × (q − o)
+        rx = x - dx - g[15]
+        ry = y - dy - g[16]
+        rz = z - dz - g[17]
+        ox, oy, oz = g[12], g[13], g[14]
+        return (radius - d, nx, ny, nz, vx + oy * rz - oz * ry, vy + oz * rx - ox * rz,
+                vz + ox * ry - oy * rx, ox, oy, oz)
+    om = g[12]
+    g0, g1, g2, g3, g4, g5 = g[0], g[1], g[2], g[3], g[4], g[5]
     rx = x - g0
     ry = y - g1
     r = math.sqrt(rx * rx + ry * ry)
@@ -139,7 +261,7 @@ def wall_geometry(kind, g0, g1, g2, g3, g4, g5, vx, vy, vz, om, x, y, z, radius)
         ex, ey = 1.0, 0.0
     if kind == WALL_CYLINDER:
         if z < g3 or z > g4:
-            return -1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+            return -1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
         if g5 > 0.0:
             d = g2 - r
             nx, ny, nz = ex, ey, 0.0
@@ -161,4 +283,4 @@ def wall_geometry(kind, g0, g1, g2, g3, g4, g5, vx, vy, vz, om, x, y, z, radius)
     # wall velocity at the contact point c = x + d·n (rotation about the wall's axis)
     cx = rx + d * nx
     cy = ry + d * ny
-    return radius - d, nx, ny, nz, vx - om * cy, vy + om * cx, vz, om
+    return radius - d, nx, ny, nz, vx - om * cy, vy + om * cx, vz, 0.0, 0.0, om

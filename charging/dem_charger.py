@@ -35,6 +35,8 @@ import numpy as np
 
 from .burden import Burden, LayerInfo
 from .dem import Cone, Cylinder, Engine, Plane
+from .dem.chute import ChuteDriver, TiltProgram, UChute
+from .dem.insertion import place_kernel
 from .dem.particles import Particles
 from .dem_setup import build_registry, dump_parcels, lattice_bed, parcel_classes, template_particles
 from .dem_surface import polar_surface, surface_at_nodes
@@ -61,8 +63,15 @@ class DemCharger(ProfileCharger):
     def __init__(self, case, throat, materials, material_index):
         super().__init__(case, throat, materials, material_index)
         d = case.dem
+        self.uchute = None
         if d.chute == "walls":
-            raise ValueError("dem.chute = 'walls' needs the DEM chute walls (charging/dem/chute.py)")
+            ch = case.chute
+            if d.rib_height_m > d.chute_side_height_m and ch.liner != "straight":
+                raise ValueError(f"dem.rib_height_m = {d.rib_height_m} must not exceed dem.chute_side_height_m "
+                                 f"= {d.chute_side_height_m}")
+            self.uchute = UChute(ch.length_m, ch.width_m, d.chute_side_height_m, ch.pivot_height_m, ch.liner,
+                                 rib_height_m=d.rib_height_m, rib_spacing_m=d.rib_spacing_m,
+                                 rib_fraction=ch.hybrid_rib_fraction)
         if d.sector_deg < 360.0:
             raise ValueError("dem.sector_deg < 360 needs the periodic sector (charging/dem/sector.py)")
         self.registry = build_registry(case)
@@ -71,6 +80,7 @@ class DemCharger(ProfileCharger):
         self.rng = np.random.default_rng(np.random.SeedSequence([case.case.seed, 0xDE5]))
         self.case_material = np.zeros(0, np.int64)      # case material index by pid
         self.slow_s = np.zeros(0)                       # time each pid has been at rest [s]
+        self.support = np.zeros(0, bool)                # pids of the support's bottom layers (never thawed)
         self.mass_initial_kg = 0.0
         self.mass_inserted_kg = 0.0
         self.mass_removed_kg = 0.0
@@ -78,6 +88,10 @@ class DemCharger(ProfileCharger):
         self.stats: list[DemDumpStats] = []
         d_big = max(c.diameter_m for cl in self.classes.values() for c in cl)
         self.freeze_depth_m = d.freeze_depth_m if d.freeze_depth_m is not None else 2.0 * d_big
+        d_min = min(c.diameter_m for cl in self.classes.values() for c in cl)
+        d_bed = min(2.2 * d_min, min(max(c.diameter_m for c in cl) for cl in self.classes.values()))
+        self.initial_bed_depth_m = (d.initial_bed_depth_m if d.initial_bed_depth_m is not None
+                                    else self.freeze_depth_m + 3.0 * d_bed)
         #: called about once a second of wall time during a dump with a dict: simulated_s,
         #: stream_s (the dump's flowing time), parcels, frozen, inserted, to_insert, wall_s
         self.progress = None
@@ -86,7 +100,10 @@ class DemCharger(ProfileCharger):
     # ---- set-up --------------------------------------------------------------------
     def _walls(self):
         t = self.throat
-        walls = [Cylinder(t.radius_m, material="steel", z_min_m=t.throat_bottom_m, z_max_m=t.top_m + 50.0),
+        chute = []
+        if self.uchute is not None:   # the chute's plates first (ChuteDriver: first_wall = 0)
+            chute = self.uchute.plates(self.case.chute.notch_angles_deg[0], 0.0)
+        walls = chute + [Cylinder(t.radius_m, material="steel", z_min_m=t.throat_bottom_m, z_max_m=t.top_m + 50.0),
                  Plane((0.0, 0.0, t.domain_bottom_m), (0.0, 0.0, 1.0), material="steel")]
         if t.max_radius_m > t.radius_m + 1e-9:
             walls.append(Cone(t.radius_m, t.throat_bottom_m, t.max_radius_m, t.domain_bottom_m, material="steel"))
@@ -94,13 +111,22 @@ class DemCharger(ProfileCharger):
 
     def _start(self, burden: Burden) -> None:
         d = self.case.dem
-        bed, mats = lattice_bed(burden, self.classes, d.initial_bed_depth_m, d.sector_deg, self.rng)
+        bed, mats = lattice_bed(burden, self.classes, self.initial_bed_depth_m, d.sector_deg, self.rng)
         tmpl = template_particles(self.classes)
         self.engine = Engine(bed, self.registry, walls=self._walls(), template=tmpl, dt_s=None,
                              overlap_guard=d.overlap_guard, max_impact_speed_m_s=d.max_impact_speed_m_s)
         self.engine.dt_s *= d.time_step_fraction   # below the recommended value: safe
         self.case_material = mats.copy()
         self.slow_s = np.zeros(len(mats))
+        # the lowest two layers of the support never move: nothing is under them but the shaft
+        self.support = np.zeros(len(mats), bool)
+        if len(bed):
+            r = np.hypot(bed.position_m[:, 0], bed.position_m[:, 1])
+            edges = np.linspace(0.0, self.throat.radius_m, 25)
+            ib = np.clip(np.searchsorted(edges, r) - 1, 0, 23)
+            low = np.full(24, np.inf)
+            np.minimum.at(low, ib, bed.position_m[:, 2])
+            self.support[bed.pid] = bed.position_m[:, 2] <= low[ib] + 2.0 * bed.radius_m.max() * 0.866 + 1e-9
         self.mass_initial_kg = float(bed.mass_kg.sum()) if len(bed) else 0.0
 
     # ---- one dump ------------------------------------------------------------------
@@ -133,6 +159,8 @@ class DemCharger(ProfileCharger):
         t = 0.0
         k = 0
         n = len(order)
+        if self.uchute is not None:
+            t, k = self._stream_on_chute(dump, subs, order, classes, dens, release, mi, dump_no, wall0, d)
         while k < n:
             s = min(int(np.searchsorted(sub_end, t, side="right")), len(subs) - 1)
             tilt = subs[s].tilt_deg
@@ -180,6 +208,67 @@ class DemCharger(ProfileCharger):
         return DumpResult(mass_kg, mass_kg / mat.bulk_density_kg_m3, layer_volume, sum(s.duration_s for s in subs),
                           [float(ex.tip_r_m) for ex in exits.values()], len(subs), None)
 
+    def _stream_on_chute(self, dump, subs, order, classes, dens, release, mi, dump_no, wall0, d):
+        """dem.chute = 'walls': parcels fall from the spout onto the moving DEM chute.
+
+        The spout exit is a vertical cylinder of radius dem.spout_radius_m on the axis,
+        dem.spout_gap_m above the pivot; parcels leave it downwards at the feed speed of
+        seed 000 Eq. 1, placed without overlap (charging.dem.insertion.place_kernel).  The
+        chute follows the dump's rings at the tilt rate and turns at rpm (ChuteDriver)."""
+        case, eng = self.case, self.engine
+        ch = case.chute
+        prog = TiltProgram.from_rings(dump.rings, ch.notch_angles_deg, ch.rpm, ch.tilt_rate_deg_s)
+        last = getattr(self, "chute_tilt_deg", float(ch.notch_angles_deg[0]))
+        if abs(prog.tilts_deg[0] - last) > 1e-9:   # to the first notch with the hopper closed
+            move = TiltProgram((last, prog.tilts_deg[0]), (0.0, 0.0), ch.tilt_rate_deg_s)
+            pre = ChuteDriver(eng, self.uchute, move, ch.rpm, azimuth0_deg=math.degrees(self.azimuth_rad))
+            pre.advance(move.duration_s())
+            self.azimuth_rad = math.radians(pre.state(eng.time_s)[2]) % (2.0 * math.pi)
+        driver = ChuteDriver(eng, self.uchute, prog, ch.rpm, azimuth0_deg=math.degrees(self.azimuth_rad))
+        per = driver.chunk_steps()
+        d_max = max(c.diameter_m for c in classes)
+        height = max(2.5 * d_max, 0.1)
+        centre = np.array([0.0, 0.0, ch.pivot_height_m + d.spout_gap_m])
+        if not d.spout_radius_m > 0.5 * d_max:
+            raise ValueError(f"dem.spout_radius_m = {d.spout_radius_m} m cannot pass a parcel of "
+                             f"{d_max:.3g} m diameter")
+        v = np.array([0.0, 0.0, -self.feed_speed_m_s])
+        t, k, n = 0.0, 0, len(order)
+        backlog = 0
+        while k < n:
+            driver.set_walls(eng.time_s + 0.5 * per * eng.dt_s)
+            eng.run(per)
+            t += per * eng.dt_s
+            due = int(np.searchsorted(release, t, side="right"))
+            if due > k:
+                idx = order[k:due]
+                rad = np.array([0.5 * classes[j].diameter_m for j in idx])
+                p = eng.particles
+                near = np.all(np.abs(p.position_m - (centre + [0.0, 0.0, 0.5 * height])) <=
+                              [d.spout_radius_m + d_max, d.spout_radius_m + d_max, 0.5 * height + d_max], axis=1)
+                u = self.rng.random((len(idx), 30, 3))
+                pos, ok = place_kernel(np.ascontiguousarray(p.position_m[near]), np.ascontiguousarray(p.radius_m[near]),
+                                       rad, u, centre, d.spout_radius_m, height, 2.0 * d_max, eng.wall_kind,
+                                       eng.wall_geom)
+                ok = ok.astype(bool)
+                run_ok = int(np.argmin(ok)) if not ok.all() else len(ok)   # keep the release order
+                if run_ok:
+                    sel = idx[:run_ok]
+                    new = Particles.create(pos[:run_ok], radius_m=rad[:run_ok],
+                                           density_kg_m3=np.array([dens[j] for j in sel]),
+                                           material=np.array([classes[j].dem_material for j in sel], np.int32),
+                                           velocity_m_s=v, dump_id=dump_no)
+                    self._grow(eng.add_particles(new), mi)
+                    k += run_ok
+                backlog = due - k
+            self.azimuth_rad = math.radians(driver.state(eng.time_s)[2]) % (2.0 * math.pi)
+            self._freeze(per * eng.dt_s)
+            self._report(t, float(release[-1]) + d.settle_time_s, k, n, wall0)
+        self.max_backlog = max(getattr(self, "max_backlog", 0), backlog)
+        self.chute_tilt_deg = float(driver.state(eng.time_s)[0])
+        # the chute stays where the program left it while the bed settles
+        return t, k
+
     def _report(self, t_s, total_s, inserted, to_insert, wall0) -> None:
         now = time.perf_counter()
         if self.progress is None or now - self._last_progress < 1.0:
@@ -217,6 +306,7 @@ class DemCharger(ProfileCharger):
         if top > len(self.case_material):
             self.case_material = np.concatenate([self.case_material, np.full(top - len(self.case_material), -1)])
             self.slow_s = np.concatenate([self.slow_s, np.zeros(top - len(self.slow_s))])
+            self.support = np.concatenate([self.support, np.zeros(top - len(self.support), bool)])
         self.case_material[pids] = mi
         self.slow_s[pids] = 0.0
 
@@ -251,7 +341,8 @@ class DemCharger(ProfileCharger):
             self.engine.rebuild()   # frozen–frozen pairs leave the list
 
     def _unfreeze_top(self, burden: Burden) -> None:
-        """Before a dump: parcels within freeze_depth of the surface may move again."""
+        """Before a dump: parcels within freeze_depth of the surface may move again (also the
+        initial bed's: a frozen parcel hit by the stream would be an infinitely heavy one)."""
         d = self.case.dem
         p = self.engine.particles
         if not d.freeze or self.freeze_depth_m <= 0.0 or len(p) == 0:
@@ -259,16 +350,22 @@ class DemCharger(ProfileCharger):
         centres, zr = self._local_surface(burden)
         r = np.hypot(p.position_m[:, 0], p.position_m[:, 1])
         zs = np.interp(r, centres, zr)
-        top = (p.frozen == 1) & (p.position_m[:, 2] + p.radius_m > zs - self.freeze_depth_m) & (p.dump_id > 0)
+        top = (p.frozen == 1) & (p.position_m[:, 2] + p.radius_m > zs - self.freeze_depth_m)
+        top &= ~self.support[p.pid]
         if top.any():
             p.frozen[top] = 0
             self.slow_s[p.pid[top]] = 0.0
             self.engine.rebuild()
 
     # ---- the surface and descent ---------------------------------------------------
+    def in_bed(self) -> Particles:
+        """The parcels in the furnace below the throat top (not those held on the chute's ribs)."""
+        p = self.engine.particles
+        return p.subset(p.position_m[:, 2] - p.radius_m < self.throat.top_m)
+
     def surface(self, burden: Burden) -> np.ndarray:
         """The parcels' surface at the burden's nodes, never below the current surface."""
-        p = self.engine.particles
+        p = self.in_bed()
         z_old = burden.surface()
         r_nodes = burden.radii(z_old)
         z = surface_at_nodes(p.position_m, p.radius_m, r_nodes, self.throat.radius_m, self.case.dem.surface_bins,
@@ -284,19 +381,21 @@ class DemCharger(ProfileCharger):
             return 0.0
         t = self.throat
         p = self.engine.particles
-        x, y, z = p.position_m[:, 0], p.position_m[:, 1], p.position_m[:, 2]
+        inside = p.position_m[:, 2] - p.radius_m < t.top_m     # not the parcels held on the chute's ribs
+        x, y, z = p.position_m[inside, 0], p.position_m[inside, 1], p.position_m[inside, 2]
         r = np.hypot(x, y)
         rw = t.wall_radius(z)
         xi = np.minimum(r / rw, 1.0)
         zeta = t.zeta(z) - law.speed(xi * t.radius_m) * duration_s
-        gone = zeta < float(t.zeta(t.domain_bottom_m))
+        gone = np.zeros(len(p), bool)
+        gone[inside] = zeta < float(t.zeta(t.domain_bottom_m))
         z_new = t.z_of_zeta(np.maximum(zeta, float(t.zeta(t.domain_bottom_m))))
         scale = np.where(r > 0.0, xi * t.wall_radius(z_new) / np.where(r > 0.0, r, 1.0), 1.0)
-        p.position_m[:, 0] *= scale
-        p.position_m[:, 1] *= scale
-        p.position_m[:, 2] = z_new
-        p.velocity_m_s[:] = 0.0
-        p.omega_rad_s[:] = 0.0
+        p.position_m[inside, 0] *= scale
+        p.position_m[inside, 1] *= scale
+        p.position_m[inside, 2] = z_new
+        p.velocity_m_s[inside] = 0.0
+        p.omega_rad_s[inside] = 0.0
         removed = 0.0
         if gone.any():
             removed = float(p.mass_kg[gone].sum())
@@ -310,6 +409,7 @@ class DemCharger(ProfileCharger):
     def particle_arrays(self) -> dict:
         """Parcels with what the cell binning needs (coupling.particle_fields)."""
         p = self.engine.particles if self.engine is not None else Particles.empty()
+        p = self.in_bed()
         p = p.subset(p.dump_id > 0)          # the initial bed's parcels are a support, not the bed
         mats = self.case_material[p.pid] if len(p) else np.zeros(0, np.int64)
         cg = np.ones(len(self.materials))
@@ -332,6 +432,7 @@ class DemCharger(ProfileCharger):
             return {"dem_scalars": {"started": False}}
         save_state(path, self.engine, rng=self.rng)
         return {"dem_case_material": self.case_material, "dem_slow_s": self.slow_s,
+                "dem_support": self.support.astype(np.uint8),
                 "dem_scalars": {"started": True, "mass_initial_kg": self.mass_initial_kg,
                                 "mass_inserted_kg": self.mass_inserted_kg, "mass_removed_kg": self.mass_removed_kg,
                                 "azimuth_rad": self.azimuth_rad, "rng": rng_state_json(self.rng),
@@ -346,6 +447,7 @@ class DemCharger(ProfileCharger):
         self.engine = restore_engine(path, self.registry, self._walls(), template=template_particles(self.classes))
         self.case_material = np.asarray(saved["dem_case_material"], np.int64).copy()
         self.slow_s = np.asarray(saved["dem_slow_s"], float).copy()
+        self.support = np.asarray(saved["dem_support"], np.uint8).astype(bool)
         self.mass_initial_kg = float(sc["mass_initial_kg"])
         self.mass_inserted_kg = float(sc["mass_inserted_kg"])
         self.mass_removed_kg = float(sc["mass_removed_kg"])

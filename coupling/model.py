@@ -49,7 +49,7 @@ def _check_dem_size(case: Case, throat: Throat, charger, index) -> None:
     """Refuse a DEM case whose parcel count would exceed dem.max_particles, before any work."""
     from charging.dem_setup import estimate_parcels
     first = case.program.dumps[0].material if case.program.dumps else next(iter(case.materials))
-    bed = throat.area_m2 * case.dem.initial_bed_depth_m
+    bed = throat.area_m2 * charger.initial_bed_depth_m
     n = estimate_parcels(case, charger.classes, index, bed, index[first])
     if n > case.dem.max_particles:
         raise _err(case, "dem.max_particles", case.dem.max_particles,

@@ -106,7 +106,7 @@ class Engine:
             self._parallel = bool(value)
             self.rebuild()  # the prange variant needs the partner slots and the reverse index
 
-    def _check_materials(self, p: Particles) -> None:
+    def _check_materials(self, p: Particles) -> None:  # noqa: D401
         nm = len(self.registry.materials)
         if len(p) and (p.material.min() < 0 or p.material.max() >= nm):
             raise ValueError(f"particle material ids must be in [0, {nm - 1}]")
@@ -255,6 +255,18 @@ class Engine:
         self._list_pid = p.pid.copy()
         self.rebuilds += 1
 
+    def _check_finite(self) -> None:
+        """Stop, naming the particle, when a position or velocity is no longer finite."""
+        p = self.particles
+        bad = ~(np.isfinite(p.position_m).all(axis=1) & np.isfinite(p.velocity_m_s).all(axis=1))
+        if bad.any():
+            k = int(np.argmax(bad))
+            raise OverlapError(
+                f"particle pid {int(p.pid[k])} (material {self.registry.materials[p.material[k]].name!r}, radius "
+                f"{p.radius_m[k]:.4g} m) has a non-finite position or velocity at step {self.steps_done} "
+                f"(t = {self.time_s:.6g} s); it was at {np.array2string(p.position_m_at_build(k), precision=4)} m "
+                f"at the last neighbour-list build")
+
     def _check_overlap(self) -> None:
         if len(self.worst) == 0:
             return
@@ -287,6 +299,7 @@ class Engine:
             left -= done
             self.steps_done += done
             self.time_s = self.steps_done * self.dt_s
+            self._check_finite()
             resume = False
             if status == REBUILD:
                 self.rebuild()

@@ -7,7 +7,10 @@
 Particles may be added (``add_particles``: insertion) and removed (``remove``: sampling
 planes, the domain bottom) between calls of ``run``; walls may be replaced
 (``set_wall``: the rotating, tilting chute).  An engine may start empty when it is given
-``template`` particles (the sizes and materials to come) for its time step.
+``template`` particles (the sizes and materials to come) for its time step.  Particles may
+be frozen and unfrozen (``freeze``/``unfreeze``, freeze.py), and the domain may be a
+periodic sector about the furnace axis (``sector=Sector(Θ)``, sector.py: seam contacts and
+the wrap at each rebuild).  The cost controls are described in docs/dem-costs.md.
 
 Construction refuses an unsafe Δt (timestep.UnsafeTimestepError names the safe value) and
 material pairs without a contact model.  ``run`` stops with OverlapError, naming the
@@ -24,6 +27,7 @@ from . import neighbours as nbm
 from .forces import forces_parallel, forces_serial
 from .particles import Particles
 from .registry import NORMAL_HERTZ, ContactRegistry, P_KN
+from .sector import SeamList, Sector, seam_forces
 from .stepper import OK, OVERLAP, REBUILD, run_parallel, run_serial
 from .timestep import advise, check_timestep
 from .walls import pack_walls
@@ -57,7 +61,7 @@ class Engine:
     def __init__(self, particles: Particles, registry: ContactRegistry, walls=(), dt_s: float | None = None,
                  gravity_m_s2=(0.0, 0.0, -9.81), skin_m: float | None = None, overlap_guard: float = 0.1,
                  parallel: bool = False, viscous_kg_s: float = 0.0, max_impact_speed_m_s: float = 5.0,
-                 template: Particles | None = None):
+                 template: Particles | None = None, sector: Sector | None = None):
         n = len(particles)
         probe = particles if template is None else Particles.concat([particles, template])
         if len(probe) == 0:
@@ -67,6 +71,11 @@ class Engine:
         self.particles = particles
         self.walls = list(walls)
         self.wall_kind, self.wall_material, self.wall_geom = pack_walls(self.walls, registry.index)
+        self.sector = sector
+        self.seam = SeamList.empty()
+        self._seam_pid = (np.zeros(0, np.int64), np.zeros(0, np.int64))
+        if sector is not None:
+            sector.check_walls(self.walls, self.wall_kind, self.wall_geom)
         self.max_impact_speed_m_s = float(max_impact_speed_m_s)
         self.advice = advise(registry, probe.material, probe.radius_m, probe.mass_kg,
                              self.wall_material, max_impact_speed_m_s)
@@ -162,6 +171,34 @@ class Engine:
             self._evaluate_forces()
         return gone
 
+    def freeze(self, mask: np.ndarray) -> int:
+        """Freeze the slots where ``mask`` is true: they stop moving (v = ω = 0) and their
+        pairs with other frozen particles leave the neighbour list (they cost nothing);
+        they still give contacts to moving particles.  The contact history of a pair of
+        two frozen particles is dropped (it restarts from zero if they are unfrozen).
+        Returns how many particles changed state."""
+        return self._set_frozen(mask, 1)
+
+    def unfreeze(self, mask: np.ndarray) -> int:
+        """Unfreeze the slots where ``mask`` is true (they start again from rest)."""
+        return self._set_frozen(mask, 0)
+
+    def _set_frozen(self, mask, value: int) -> int:
+        p = self.particles
+        mask = np.asarray(mask, bool)
+        if mask.shape != (len(p),):
+            raise ValueError("freeze/unfreeze: the mask needs one entry per particle slot")
+        change = mask & (p.frozen != value)
+        k = int(change.sum())
+        if k == 0:
+            return 0
+        p.frozen[change] = value
+        for a in (p.velocity_m_s, p.omega_rad_s, p.velocity_pred_m_s, p.omega_pred_rad_s):
+            a[change] = 0.0
+        self.rebuild()
+        self._evaluate_forces()
+        return k
+
     def _slot_map(self) -> np.ndarray:
         """Slot of the current list for each current slot (identity unless add/remove pending)."""
         if self._old_slot is not None:
@@ -199,7 +236,12 @@ class Engine:
         self.particles.omega_pred_rad_s[:] = self.particles.omega_rad_s
         fn = forces_parallel if self.parallel else forces_serial
         fn(self._pt(), self.nlist.as_tuple(), self._wl(), self._md(), 0.0, 0.0, 0.0, 0.0, 0.0, self.worst)
+        if len(self.seam.i):
+            seam_forces(self._pt(), self.seam.as_tuple(), self._md(), 0.0, *self._cs(), self.worst)
         self._check_overlap()
+
+    def _cs(self) -> tuple[float, float]:
+        return (self.sector.cos, self.sector.sin) if self.sector is not None else (1.0, 0.0)
 
     def rebuild(self, _shuffle: np.random.Generator | None = None) -> None:
         """Sort particles by cell, rebuild the half list, carry the contact history by pid.
@@ -207,11 +249,13 @@ class Engine:
         ``_shuffle`` (tests only) permutes the particles within each cell at random, so that
         slots change while the list stays valid.
         """
+        old_contacts = self.sector.before_rebuild(self) if self.sector is not None else None
         p = self.particles
         n = len(p)
         base = self._slot_map()
         self._old_slot = None
         if n == 0:
+            self.seam = SeamList.empty()
             z = np.zeros(0, np.int32)
             self.nlist = NeighbourList(np.zeros(1, np.int64), z, np.zeros((0, 6)), np.zeros(0, np.uint8),
                                        np.zeros((0, 6)), np.zeros(1, np.int64), z, np.zeros((0, 6)),
@@ -253,6 +297,8 @@ class Engine:
                                    partner_sum)
         p.position_at_build_m[:] = p.position_m
         self._list_pid = p.pid.copy()
+        if self.sector is not None:
+            self.sector.after_rebuild(self, old_contacts)
         self.rebuilds += 1
 
     def _check_overlap(self) -> None:
@@ -280,10 +326,11 @@ class Engine:
             self.time_s = self.steps_done * self.dt_s
             return
         resume = False
+        cs, sn = self._cs()
         while left > 0:
             done, status, _slot = runner(left, resume, self._pt(), self.nlist.as_tuple(), self._wl(),
                                          self._md(), self.dt_s, gx, gy, gz, self.viscous_kg_s,
-                                         half_skin2, self.overlap_guard, self.worst)
+                                         half_skin2, self.overlap_guard, self.worst, self.seam.as_tuple(), cs, sn)
             left -= done
             self.steps_done += done
             self.time_s = self.steps_done * self.dt_s
@@ -300,7 +347,7 @@ class Engine:
     def nbytes(self) -> int:
         """Memory held by the engine's arrays (particles, list, wall history, scratch)."""
         return (self.particles.nbytes() + self.nlist.nbytes() + self.wall_hist.nbytes
-                + self.wall_touch.nbytes + self.worst.nbytes)
+                + self.wall_touch.nbytes + self.worst.nbytes + sum(a.nbytes for a in self.seam.as_tuple()))
 
     def contacts(self) -> int:
         """Particle–particle contacts at the last force evaluation."""
@@ -315,6 +362,16 @@ class Engine:
         ri, rj = p.radius_m[own], p.radius_m[nl.partner]
         delta = np.maximum(ri + rj - r, 0.0)
         total = float(np.sum(self._spring_energy(p.material[own], p.material[nl.partner], delta, ri * rj / (ri + rj))))
+        if len(self.seam.i):   # periodic sector: contacts with the +Θ images
+            si, sj = self.seam.i, self.seam.j
+            img = p.position_m[sj].copy()
+            c, s = self._cs()
+            xj, yj = p.position_m[sj, 0], p.position_m[sj, 1]
+            img[:, 0], img[:, 1] = c * xj - s * yj, s * xj + c * yj
+            r = np.linalg.norm(img - p.position_m[si], axis=1)
+            ri, rj = p.radius_m[si], p.radius_m[sj]
+            total += float(np.sum(self._spring_energy(p.material[si], p.material[sj], np.maximum(ri + rj - r, 0.0),
+                                                      ri * rj / (ri + rj))))
         from .walls import wall_geometry
         for w in range(len(self.walls)):
             for i in range(len(p)):

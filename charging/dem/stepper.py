@@ -8,6 +8,9 @@
   ``resume=True`` (which starts that step at the force evaluation);
 * ``OVERLAP``: after the last completed step some contact overlapped more than
   ``guard`` × the smaller radius; ``slot`` is the particle (the caller names it).
+
+``sm`` is the seam list of a periodic sector (sector.py; empty arrays without one) and
+(cs, sn) = (cos Θ, sin Θ): its contacts are added after the ordinary forces and kick.
 """
 
 from __future__ import annotations
@@ -15,6 +18,7 @@ from __future__ import annotations
 from ._jit import jit
 from .forces import forces_parallel, forces_serial
 from .integrate import kick_drift_parallel, kick_drift_serial
+from .sector import seam_forces
 
 OK, REBUILD, OVERLAP = 0, 1, 2
 
@@ -31,12 +35,14 @@ def _worst(worst):
 
 
 @jit
-def run_serial(nsteps, resume, pt, nb, wl, md, dt, gx, gy, gz, viscous_kg_s, half_skin2, guard, worst):
+def run_serial(nsteps, resume, pt, nb, wl, md, dt, gx, gy, gz, viscous_kg_s, half_skin2, guard, worst, sm, cs, sn):
     for s in range(nsteps):
         if not (resume and s == 0):
             if kick_drift_serial(pt, dt, gx, gy, gz, viscous_kg_s, half_skin2) > 0:
                 return s, REBUILD, 0
         forces_serial(pt, nb, wl, md, dt, gx, gy, gz, viscous_kg_s, worst)
+        if sm[0].shape[0] > 0:
+            seam_forces(pt, sm, md, dt, cs, sn, worst)
         m, k = _worst(worst)
         if m > guard:
             return s + 1, OVERLAP, k
@@ -44,12 +50,14 @@ def run_serial(nsteps, resume, pt, nb, wl, md, dt, gx, gy, gz, viscous_kg_s, hal
 
 
 @jit
-def run_parallel(nsteps, resume, pt, nb, wl, md, dt, gx, gy, gz, viscous_kg_s, half_skin2, guard, worst):
+def run_parallel(nsteps, resume, pt, nb, wl, md, dt, gx, gy, gz, viscous_kg_s, half_skin2, guard, worst, sm, cs, sn):
     for s in range(nsteps):
         if not (resume and s == 0):
             if kick_drift_parallel(pt, dt, gx, gy, gz, viscous_kg_s, half_skin2) > 0:
                 return s, REBUILD, 0
         forces_parallel(pt, nb, wl, md, dt, gx, gy, gz, viscous_kg_s, worst)
+        if sm[0].shape[0] > 0:
+            seam_forces(pt, sm, md, dt, cs, sn, worst)
         m, k = _worst(worst)
         if m > guard:
             return s + 1, OVERLAP, k

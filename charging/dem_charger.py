@@ -388,8 +388,8 @@ class DemCharger(ProfileCharger):
         xi = np.minimum(r / rw, 1.0)
         zeta = t.zeta(z) - law.speed(xi * t.radius_m) * duration_s
         gone = np.zeros(len(p), bool)
-        gone[inside] = zeta < float(t.zeta(t.domain_bottom_m))
         z_new = t.z_of_zeta(np.maximum(zeta, float(t.zeta(t.domain_bottom_m))))
+        gone[inside] = z_new - p.radius_m[inside] <= t.domain_bottom_m   # reached the domain bottom
         scale = np.where(r > 0.0, xi * t.wall_radius(z_new) / np.where(r > 0.0, r, 1.0), 1.0)
         p.position_m[inside, 0] *= scale
         p.position_m[inside, 1] *= scale

@@ -124,8 +124,9 @@ def lattice_bed(burden, classes: dict[int, list[ParcelClass]], depth_m: float, s
 
     The support is watertight for the stream: spheres of diameter d = 2.2 × the smallest
     parcel diameter of all materials (at most the smallest of the materials' largest
-    parcels) on coaxial shells Δr = d apart from the wall inward (one sphere on the
-    axis), d apart along each shell, in horizontal layers 0.866·d apart with every other
+    parcels) on m coaxial shells Δr = (R − d/2)/m ≥ d apart from the wall inward (the
+    innermost at r = Δr, and a sphere on the axis in every other layer), 1.001·d apart
+    along each shell, in horizontal layers 0.866·d apart with every other
     layer turned by half a spacing; the openings (< 0.21·d in radius) stop every parcel.
     Each site takes the density and DEM material of the layer it lies in.  Returns
     (particles, material per parcel (case index)).  These parcels are a support, not the
@@ -137,14 +138,19 @@ def lattice_bed(burden, classes: dict[int, list[ParcelClass]], depth_m: float, s
     r_nodes = burden.radii(surf)
     d_min = min(c.diameter_m for cl in classes.values() for c in cl)
     dia = min(2.2 * d_min, min(max(c.diameter_m for c in cl) for cl in classes.values()))
+    gap = 1.001 * dia     # spacing: the support's spheres do not touch (no δ = 0 contacts)
     z_lo = max(float(surf.min()) - depth_m, t.throat_bottom_m)
     z_hi = float(surf.max())
     # the shells and layers of one packing for the whole bed
-    radii = np.arange(t.radius_m - 0.5 * dia, 0.5 * dia, -dia)
-    layers = z_lo + 0.5 * dia + np.arange(int(max(z_hi - z_lo, 0.0) / (0.866 * dia)) + 1) * 0.866 * dia
-    pts = [np.column_stack([np.zeros(len(layers)), np.zeros(len(layers)), layers])]
+    # m shells from the wall inward, spaced s >= gap so that the innermost lies at r = s
+    m = max(int((t.radius_m - 0.5 * gap) / gap), 1)
+    s_r = (t.radius_m - 0.5 * gap) / m
+    radii = t.radius_m - 0.5 * gap - s_r * np.arange(m)
+    layers = z_lo + 0.5 * gap + np.arange(int(max(z_hi - z_lo, 0.0) / (0.866 * gap)) + 1) * 0.866 * gap
+    axis = layers[::2]                      # on the axis every other layer: 1.73 d apart vertically
+    pts = [np.column_stack([np.zeros(len(axis)), np.zeros(len(axis)), axis])]
     for r in radii:
-        n = max(int(2.0 * math.pi * r / dia), 1)
+        n = max(int(2.0 * math.pi * r / gap), 1)
         for j, z in enumerate(layers):
             th = (np.arange(n) + 0.5 * (j % 2)) * 2.0 * math.pi / n
             pts.append(np.column_stack([r * np.cos(th), r * np.sin(th), np.full(n, z)]))

@@ -118,17 +118,25 @@ def test_descending_parcels_follow_the_layers():
     ch = model.charger
     ch._start(burden)
     th = model.throat
-    x0 = ch.engine.particles.by_pid("position_m")
+    p0 = ch.engine.particles
+    order = np.argsort(p0.pid)
+    x0, m0, r0, pid0 = p0.position_m[order], p0.mass_kg[order], p0.radius_m[order], p0.pid[order]
     xi0 = np.hypot(x0[:, 0], x0[:, 1]) / th.wall_radius(x0[:, 2])
     t = 3600.0
-    removed = ch.descend(model.law, t)
-    assert removed == 0.0                       # an hour moves the bed ~7 m: nothing reaches -2 m? see below
-    x1 = ch.engine.particles.by_pid("position_m")
     # the exact field (descent.kinematic): ζ drops by u(ξR)·t, ξ is kept
     expect_zeta = th.zeta(x0[:, 2]) - model.law.speed(xi0 * th.radius_m) * t
-    np.testing.assert_allclose(th.zeta(x1[:, 2]), expect_zeta, atol=1e-9)
+    leaves = th.z_of_zeta(np.maximum(expect_zeta, th.zeta(th.domain_bottom_m))) - r0 <= th.domain_bottom_m
+    assert 0 < leaves.sum() < len(leaves)         # an hour takes the lower part of this bed out
+    removed = ch.descend(model.law, t)
+    assert removed == pytest.approx(m0[leaves].sum(), rel=1e-12)
+    assert ch.mass_removed_kg == removed
+    p1 = ch.engine.particles
+    assert np.array_equal(np.sort(p1.pid), pid0[~leaves])
+    x1 = p1.by_pid("position_m")
+    np.testing.assert_allclose(th.zeta(x1[:, 2]), expect_zeta[~leaves], atol=1e-9)
     xi1 = np.hypot(x1[:, 0], x1[:, 1]) / th.wall_radius(x1[:, 2])
-    np.testing.assert_allclose(xi1, xi0, atol=1e-12)
+    np.testing.assert_allclose(xi1, xi0[~leaves], atol=1e-12)
+    assert ch.conservation()["parcel_mass_rel_error"] <= 1e-12
     # and the burden's own surface nodes move by the same law (descent.descend)
     from descent import descend
     s0 = burden.surface().copy()

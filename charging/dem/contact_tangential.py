@@ -78,7 +78,9 @@ def tangential_force(stiffness_n_m, eta_n_s_m, cap_n, nx, ny, nz, vtx, vty, vtz,
     fy *= s
     fz *= s
     slip = s < 1.0
-    inv_k = 1.0 / stiffness_n_m
+    # S_t = 8·G*·sqrt(R*·δ) is 0 at a contact that only just touches (δ = 0): its cap is 0,
+    # so is the force, and the spring is reset (1/S_t would give 0·inf = NaN)
+    inv_k = 1.0 / max(stiffness_n_m, 1e-300)
     hx = (fx - eta_n_s_m * vtx) * inv_k if slip else hx
     hy = (fy - eta_n_s_m * vty) * inv_k if slip else hy
     hz = (fz - eta_n_s_m * vtz) * inv_k if slip else hz

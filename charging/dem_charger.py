@@ -38,6 +38,7 @@ from .dem import Cone, Cylinder, Engine, Plane
 from .dem.chute import ChuteDriver, TiltProgram, UChute
 from .dem.insertion import place_kernel
 from .dem.particles import Particles
+from .dem.sector import Sector
 from .dem_setup import build_registry, dump_parcels, lattice_bed, parcel_classes, template_particles
 from .dem_surface import polar_surface, surface_at_nodes
 from .profile import DumpResult, OverfillError, ProfileCharger
@@ -72,8 +73,13 @@ class DemCharger(ProfileCharger):
             self.uchute = UChute(ch.length_m, ch.width_m, d.chute_side_height_m, ch.pivot_height_m, ch.liner,
                                  rib_height_m=d.rib_height_m, rib_spacing_m=d.rib_spacing_m,
                                  rib_fraction=ch.hybrid_rib_fraction)
+        self.sector = None
+        self.r_axis_m = 0.0
         if d.sector_deg < 360.0:
-            raise ValueError("dem.sector_deg < 360 needs the periodic sector (charging/dem/sector.py)")
+            if d.chute == "walls":
+                raise ValueError(f"dem.sector_deg = {d.sector_deg:g}: a periodic sector needs walls symmetric about "
+                                 "the axis; the DEM chute is not; use dem.chute = 'trajectory' or 360 deg")
+            self.sector = Sector(d.sector_deg)
         self.registry = build_registry(case)
         self.classes = parcel_classes(case, material_index, self.registry)
         self.engine: Engine | None = None
@@ -89,6 +95,16 @@ class DemCharger(ProfileCharger):
         d_big = max(c.diameter_m for cl in self.classes.values() for c in cl)
         self.freeze_depth_m = d.freeze_depth_m if d.freeze_depth_m is not None else 2.0 * d_big
         d_min = min(c.diameter_m for cl in self.classes.values() for c in cl)
+        if self.sector is not None:   # the axis region a periodic sector must leave out (sector.py)
+            self.r_axis_m = self.sector.r_min_m(2.0 * 0.5 * d_big + 0.4 * 0.5 * d_big) + 0.5 * d_big
+            tips = [case.chute.length_m * math.sin(math.radians(a)) for a in case.chute.notch_angles_deg]
+            if self.r_axis_m >= 0.5 * throat.radius_m:
+                raise ValueError(f"dem.sector_deg = {d.sector_deg:g}: the axis region the sector must leave out "
+                                 f"(r < {self.r_axis_m:.2f} m, set by the largest parcel) is over half the throat "
+                                 "radius; use a wider sector or smaller parcels")
+            if min(tips) <= self.r_axis_m:
+                raise ValueError(f"dem.sector_deg = {d.sector_deg:g}: a notch puts the chute tip at r = {min(tips):.2f} m, "
+                                 f"inside the axis region the sector leaves out (r < {self.r_axis_m:.2f} m)")
         d_bed = min(2.2 * d_min, min(max(c.diameter_m for c in cl) for cl in self.classes.values()))
         self.initial_bed_depth_m = (d.initial_bed_depth_m if d.initial_bed_depth_m is not None
                                     else self.freeze_depth_m + 3.0 * d_bed)
@@ -105,16 +121,20 @@ class DemCharger(ProfileCharger):
             chute = self.uchute.plates(self.case.chute.notch_angles_deg[0], 0.0)
         walls = chute + [Cylinder(t.radius_m, material="steel", z_min_m=t.throat_bottom_m, z_max_m=t.top_m + 50.0),
                  Plane((0.0, 0.0, t.domain_bottom_m), (0.0, 0.0, 1.0), material="steel")]
+        if self.sector is not None:
+            walls.append(Cylinder(self.r_axis_m, material="pole", inside=False))
         if t.max_radius_m > t.radius_m + 1e-9:
             walls.append(Cone(t.radius_m, t.throat_bottom_m, t.max_radius_m, t.domain_bottom_m, material="steel"))
         return walls
 
     def _start(self, burden: Burden) -> None:
         d = self.case.dem
-        bed, mats = lattice_bed(burden, self.classes, self.initial_bed_depth_m, d.sector_deg, self.rng)
+        bed, mats = lattice_bed(burden, self.classes, self.initial_bed_depth_m, d.sector_deg, self.rng,
+                                r_axis_m=self.r_axis_m)
         tmpl = template_particles(self.classes)
         self.engine = Engine(bed, self.registry, walls=self._walls(), template=tmpl, dt_s=None,
-                             overlap_guard=d.overlap_guard, max_impact_speed_m_s=d.max_impact_speed_m_s)
+                             overlap_guard=d.overlap_guard, max_impact_speed_m_s=d.max_impact_speed_m_s,
+                             sector=self.sector)
         self.engine.dt_s *= d.time_step_fraction   # below the recommended value: safe
         self.case_material = mats.copy()
         self.slow_s = np.zeros(len(mats))
@@ -281,7 +301,10 @@ class DemCharger(ProfileCharger):
     def _release(self, ex, cls_idx, classes, dens, mi, dump_no, spacing) -> None:
         """Place one batch at the chute tip: a square grid across the stream, random slots."""
         m = len(cls_idx)
-        c, s = math.cos(self.azimuth_rad), math.sin(self.azimuth_rad)
+        phi = self.azimuth_rad
+        if self.sector is not None:   # the chute seen in the sector: its azimuth modulo Θ
+            phi = math.fmod(phi, self.sector.theta_rad)
+        c, s = math.cos(phi), math.sin(phi)
         er, et = np.array([c, s, 0.0]), np.array([-s, c, 0.0])
         v = ex.v_radial_m_s * er + ex.v_tangential_m_s * et + np.array([0.0, 0.0, ex.v_vertical_m_s])
         tip = ex.tip_r_m * er + np.array([0.0, 0.0, ex.tip_z_m])
@@ -444,7 +467,8 @@ class DemCharger(ProfileCharger):
         sc = saved["dem_scalars"]
         if not sc.get("started"):
             return
-        self.engine = restore_engine(path, self.registry, self._walls(), template=template_particles(self.classes))
+        self.engine = restore_engine(path, self.registry, self._walls(), template=template_particles(self.classes),
+                                     sector=self.sector)
         self.case_material = np.asarray(saved["dem_case_material"], np.int64).copy()
         self.slow_s = np.asarray(saved["dem_slow_s"], float).copy()
         self.support = np.asarray(saved["dem_support"], np.uint8).astype(bool)

@@ -30,6 +30,7 @@ from .dem import ContactRegistry, Material, PairModel
 from .dem.particles import Particles
 
 STEEL = Material("steel", 2.0e11, 0.3, 7850.0)
+POLE = Material("pole", 2.0e11, 0.3, 7850.0)   # the frictionless axis cylinder of a periodic sector
 
 
 @dataclass(frozen=True)
@@ -56,7 +57,7 @@ def build_registry(case) -> ContactRegistry:
     soft = case.dem.youngs_modulus_pa
     names = burden_materials(case)
     mats = [Material(n, soft or case.materials[n].youngs_modulus_pa, case.materials[n].poisson_ratio,
-                     case.materials[n].particle_density_kg_m3) for n in names] + [STEEL]
+                     case.materials[n].particle_density_kg_m3) for n in names] + [STEEL, POLE]
     pairs = {}
     for i, a in enumerate(names):
         ma = case.materials[a]
@@ -66,6 +67,8 @@ def build_registry(case) -> ContactRegistry:
                                       restitution=0.5 * (ma.restitution + mb.restitution),
                                       friction=0.5 * (ma.burden_friction + mb.burden_friction),
                                       rolling_friction=0.5 * (ma.rolling_friction + mb.rolling_friction))
+        pairs[(a, "pole")] = PairModel(normal="hertz", damping="tsuji", tangential="none", rolling="none",
+                                       restitution=ma.restitution, friction=0.0)
         pairs[(a, "steel")] = PairModel(normal="hertz", damping="tsuji", tangential="mindlin",
                                         rolling="constant_torque", restitution=ma.restitution,
                                         friction=ma.chute_friction, rolling_friction=ma.rolling_friction)
@@ -119,7 +122,7 @@ def template_particles(classes: dict[int, list[ParcelClass]]) -> Particles:
 
 
 def lattice_bed(burden, classes: dict[int, list[ParcelClass]], depth_m: float, sector_deg: float,
-                rng: np.random.Generator) -> tuple[Particles, np.ndarray]:
+                rng: np.random.Generator, r_axis_m: float = 0.0) -> tuple[Particles, np.ndarray]:
     """Frozen parcels filling the top `depth_m` of the bed (below its surface), layer by layer.
 
     The support is watertight for the stream: spheres of diameter d = 2.2 × the smallest
@@ -149,15 +152,16 @@ def lattice_bed(burden, classes: dict[int, list[ParcelClass]], depth_m: float, s
     layers = z_lo + 0.5 * gap + np.arange(int(max(z_hi - z_lo, 0.0) / (0.866 * gap)) + 1) * 0.866 * gap
     axis = layers[::2]                      # on the axis every other layer: 1.73 d apart vertically
     pts = [np.column_stack([np.zeros(len(axis)), np.zeros(len(axis)), axis])]
-    for r in radii:
-        n = max(int(2.0 * math.pi * r / gap), 1)
+    tiles = max(int(round(360.0 / sector_deg)), 1)   # a shell's count is a multiple of the sectors:
+    for r in radii:                                    # its image across the seam is its own sites
+        n = tiles * max(int(2.0 * math.pi * r / (gap * tiles)), 1)
         for j, z in enumerate(layers):
             th = (np.arange(n) + 0.5 * (j % 2)) * 2.0 * math.pi / n
             pts.append(np.column_stack([r * np.cos(th), r * np.sin(th), np.full(n, z)]))
     pts = np.vstack(pts)
     r = np.hypot(pts[:, 0], pts[:, 1])
     z = pts[:, 2]
-    keep = z + 0.5 * dia <= np.interp(r, r_nodes, surf)
+    keep = (z + 0.5 * dia <= np.interp(r, r_nodes, surf)) & (r >= r_axis_m + 0.5 * gap)
     keep &= z >= np.interp(r, r_nodes, surf) - depth_m
     if sector_deg < 360.0:
         keep &= np.mod(np.arctan2(pts[:, 1], pts[:, 0]), 2 * math.pi) < math.radians(sector_deg)

@@ -134,6 +134,16 @@ def save_state(path: str | os.PathLike, engine: Engine, rng: np.random.Generator
             _put(g, "params", engine.registry.params, "SI (registry P_* slots)")
             g = f.create_group("scratch")
             _put(g, "worst", engine.worst, "1")
+            if engine.sector is not None:   # the periodic sector's seam list and its springs
+                g = f.create_group("sector")
+                g.attrs["theta_deg"] = float(engine.sector.theta_deg)
+                g.attrs["wraps"] = int(engine.sector.wraps)
+                _put(g, "i", engine.seam.i.astype(np.int32), "-")
+                _put(g, "j", engine.seam.j.astype(np.int32), "-")
+                _put(g, "hist", engine.seam.hist, "m")
+                _put(g, "touch", engine.seam.touch.astype(np.uint8), "-")
+                _put(g, "i_pid", np.asarray(engine._seam_pid[0], np.int64), "-")
+                _put(g, "j_pid", np.asarray(engine._seam_pid[1], np.int64), "-")
 
     return atomic_write(Path(path), write)
 
@@ -190,7 +200,7 @@ def _check_walls(f: h5py.File, walls, registry, path) -> np.ndarray:
 
 
 def restore_engine(path: str | os.PathLike, registry, walls=(), template: Particles | None = None,
-                   parallel: bool | None = None) -> Engine:
+                   parallel: bool | None = None, sector=None) -> Engine:
     """An Engine in exactly the saved state (see the module docstring for the guarantee).
 
     ``registry`` must be the one the state was saved with (checked: materials, codes and
@@ -215,6 +225,18 @@ def restore_engine(path: str | os.PathLike, registry, walls=(), template: Partic
         whist = np.ascontiguousarray(f["walls"]["hist"][()], np.float64).reshape(-1, 6)
         wtouch = np.ascontiguousarray(f["walls"]["touch"][()], np.uint8)
         worst = np.ascontiguousarray(f["scratch"]["worst"][()], np.float64)
+        seam = None
+        if "sector" in f:
+            gs = f["sector"]
+            if sector is None or abs(float(gs.attrs["theta_deg"]) - sector.theta_deg) > 1e-12:
+                raise StateFormatError(f"{path}: the state is of a {float(gs.attrs['theta_deg']):g} deg periodic "
+                                       "sector; restore it with the same sector=")
+            seam = (np.ascontiguousarray(gs["i"][()], np.int32), np.ascontiguousarray(gs["j"][()], np.int32),
+                    np.ascontiguousarray(gs["hist"][()], np.float64).reshape(-1, 6),
+                    np.ascontiguousarray(gs["touch"][()], np.uint8), int(gs.attrs["wraps"]),
+                    (np.asarray(gs["i_pid"][()], np.int64), np.asarray(gs["j_pid"][()], np.int64)))
+        elif sector is not None:
+            raise StateFormatError(f"{path}: the state has no periodic sector; restore it without sector=")
     n, nw, e = len(parts), len(walls), len(partner)
     if len(start) != n + 1 or start[0] != 0 or start[-1] != e or np.any(np.diff(start) < 0) \
             or len(hist) != e or len(touch) != e or (e and (partner.min() < 0 or partner.max() >= n)):
@@ -232,7 +254,7 @@ def restore_engine(path: str | os.PathLike, registry, walls=(), template: Partic
     eng = Engine(Particles.empty(), registry, walls, dt_s=float(h["dt_s"]),
                  gravity_m_s2=tuple(h["gravity_m_s2"]), skin_m=float(h["skin_m"]),
                  overlap_guard=float(h["overlap_guard"]), parallel=par, viscous_kg_s=float(h["viscous_kg_s"]),
-                 max_impact_speed_m_s=float(h["max_impact_speed_m_s"]), template=probe)
+                 max_impact_speed_m_s=float(h["max_impact_speed_m_s"]), template=probe, sector=sector)
     # hand the engine the saved arrays as they are: no rebuild, no force evaluation
     if par:
         rstart, rentry = nbm.reverse_index(start, partner, n)
@@ -252,4 +274,9 @@ def restore_engine(path: str | os.PathLike, registry, walls=(), template: Partic
     eng.steps_done = int(h["steps_done"])
     eng.time_s = float(h["time_s"])
     eng.rebuilds = int(h["rebuilds"])
+    if seam is not None:
+        from .sector import SeamList
+        eng.seam = SeamList(*seam[:4])
+        sector.wraps = seam[4]
+        eng._seam_pid = seam[5]
     return eng

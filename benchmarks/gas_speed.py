@@ -9,11 +9,12 @@ flow is 7,000 Nm³/min of top gas at 2.5 bar, 420 K.
 For each grid: one warm-up solve (imports, FiPy mesh build, first-call costs), then
 the median of ``--repeat`` solves (wall clock, and CPU time of this process: on a
 shared machine the CPU time is the quiet-machine figure); beside it the time of
-``scipy.sparse.linalg.spsolve`` on the final linear system (the matrix FiPy built for
-the last iteration) and ``overhead`` = solve_s / (iterations · spsolve_s), i.e. the
-whole nonlinear solve against that many bare sparse solves.  The baseline is the
-plain loop: Picard (lagged coefficient, under-relaxed θ = 0.5, no Anderson) with
-FiPy's own ``LinearLUSolver(tolerance=1e-14)``.
+``scipy.sparse.linalg.spsolve`` on the final linear system (FiPy's matrix for the last
+iteration) and ``overhead`` = solve_s / (iterations · spsolve_s), i.e. the whole
+nonlinear solve against that many bare sparse solves; then the same solve with
+``assembly="fipy"`` (each step's matrix built by FiPy's terms: the reference path, the
+default before issue 6).  The baseline is the plain loop: Picard (lagged coefficient,
+under-relaxed θ = 0.5, no Anderson) with FiPy's terms and ``LinearLUSolver(tolerance=1e-14)``.
 
     FIPY_SOLVERS=scipy .venv/bin/python benchmarks/gas_speed.py [--json] [--repeat N]
 """
@@ -76,10 +77,16 @@ def run_case(nr, nz, repeat, gas, picard=True):
         "converged": sol.converged, "centre_flow_index": sol.centre_flow_index,
         "wall_flow_index": sol.wall_flow_index,
     }
+    # The same solve with the matrix built by FiPy's terms each step (the reference path).
+    solve_gas(**args, assembly="fipy")
+    f_wall, f_cpu, fsol = _timed(lambda: solve_gas(**args, assembly="fipy"), repeat)
+    row.update(fipy_terms_s=f_wall, fipy_terms_cpu_s=f_cpu, fipy_terms_iterations=fsol.iterations,
+               fast_vs_fipy_terms_p_rel=float(np.max(np.abs(sol.pressure_pa - fsol.pressure_pa))
+                                              / sol.pressure_drop_pa))
     if picard:
-        # The plain loop: lagged coefficient, under-relaxed flux (θ = 0.5), FiPy's own LU each time.
+        # The plain loop: lagged coefficient, under-relaxed flux (θ = 0.5), FiPy's terms and LU each time.
         p_wall, p_cpu, pic = _timed(lambda: solve_gas(**args, method="picard", anderson_memory=0,
-                                                      linear_solver="fipy"), 1)
+                                                      linear_solver="fipy", assembly="fipy"), 1)
         row.update(picard_s=p_wall, picard_cpu_s=p_cpu, picard_iterations=pic.iterations,
                    picard_converged=pic.converged,
                    picard_vs_newton_dp_rel=abs(pic.pressure_drop_pa / sol.pressure_drop_pa - 1))
@@ -102,13 +109,15 @@ def main(argv=None):
         return
     print("wall = perf_counter, cpu = process_time (the machine may be shared: cpu is the quiet-machine figure)")
     print(f"{'grid':>9} {'cells':>6} {'iter':>4} {'solve wall/cpu s':>17} {'spsolve wall/cpu s':>19} "
-          f"{'overhead':>8} {'picard it':>9} {'picard wall/cpu s':>18} {'dp Pa':>8} {'mass err':>8}")
+          f"{'overhead':>8} {'FiPy terms wall/cpu s':>21} {'picard it':>9} {'picard wall/cpu s':>18} {'dp Pa':>8} "
+          f"{'mass err':>8}")
     for r in rows:
         pic = (f"{r['picard_iterations']:>9} {r['picard_s']:>8.3f}/{r['picard_cpu_s']:<8.3f}"
                if "picard_s" in r else f"{'-':>9} {'-':>18}")
         print(f"{r['nr']:>4}x{r['nz']:<4} {r['cells']:>6} {r['iterations']:>4} "
               f"{r['solve_s']:>8.3f}/{r['solve_cpu_s']:<8.3f} {r['spsolve_s']:>9.4f}/{r['spsolve_cpu_s']:<9.4f} "
-              f"{r['overhead']:>8.2f} {pic} {r['pressure_drop_pa']:>8.1f} {r['mass_balance_rel_error']:>8.1e}")
+              f"{r['overhead']:>8.2f} {r['fipy_terms_s']:>10.3f}/{r['fipy_terms_cpu_s']:<10.3f} {pic} "
+              f"{r['pressure_drop_pa']:>8.1f} {r['mass_balance_rel_error']:>8.1e}")
 
 
 if __name__ == "__main__":

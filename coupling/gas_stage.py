@@ -60,20 +60,27 @@ class GasStage:
             raise ValueError("gas.inlet_profile_weight: no flow enters the open bottom of the grid")
         return weight * mass_kg_s / total
 
-    def solve(self, cells: dict, layers: dict | None, surface_z_at_centres: np.ndarray, radii_m: np.ndarray):
+    def arguments(self, cells: dict, layers: dict | None, surface_z_at_centres: np.ndarray) -> dict:
+        """The keyword arguments of `gasflow.solve_gas` for a mapped grid."""
         g = self.case.gas
         kw = {}
         if layers is not None:  # the layer stack: series across layers (and parallel along them if anisotropic)
             kw = dict(layer_fractions=layers["fractions"], layer_porosity=layers["porosity"],
                       layer_diameter_m=layers["diameter_m"], layer_shape_factor=layers["shape_factor"])
-        sol = gasflow.solve_gas(
-            self.grid.r_edges_m, self.grid.z_edges_m, cells["porosity"], cells["sauter_diameter_m"],
-            cells["shape_factor"], cells["burden_fraction"], cells["interior_fraction"],
-            self.inlet_mass_flux(cells["interior_fraction"][:, 0]), g.top_pressure_bar_abs * 1e5, self.props,
+        return dict(
+            r_edges_m=self.grid.r_edges_m, z_edges_m=self.grid.z_edges_m, porosity=cells["porosity"],
+            diameter_m=cells["sauter_diameter_m"], shape_factor=cells["shape_factor"],
+            burden_fraction=cells["burden_fraction"], interior_fraction=cells["interior_fraction"],
+            inlet_mass_flux_kg_m2_s=self.inlet_mass_flux(cells["interior_fraction"][:, 0]),
+            top_pressure_pa=g.top_pressure_bar_abs * 1e5, gas=self.props,
             anisotropic=g.anisotropic, tol=g.tolerance, max_iter=g.max_iterations, probe_depth_m=g.probe_depth_m,
             surface_z_m=surface_z_at_centres, particle_density_kg_m3=cells["particle_density_kg_m3"], **kw)
+
+    def solve(self, cells: dict, layers: dict | None, surface_z_at_centres: np.ndarray, radii_m: np.ndarray):
+        sol = gasflow.solve_gas(**self.arguments(cells, layers, surface_z_at_centres))
         # no warm start from the previous solve: each solve depends on its bed alone, so a resumed run gives
-        # the same figures to the last bit (a warm start saves about one of seven iterations)
+        # the same figures to the last bit (a warm start from the last cycle saves one of ten iterations on
+        # cases/demo.toml, measured for issue 6: not worth carrying the fluxes in the checkpoint)
         rc = sol.r_centres_m
         u_probe = np.interp(radii_m, rc, sol.probe_u_z_m_s)
         fluid = sol.fluidised if sol.fluidised is not None else np.zeros(self.grid.shape, bool)

@@ -11,6 +11,7 @@ and renamed into place, so a killed run never leaves half a file.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import os
@@ -37,6 +38,13 @@ def unit_of(name: str) -> str:
 
 
 def package_versions() -> dict[str, str]:
+    return dict(_package_versions())
+
+
+@functools.lru_cache(maxsize=1)
+def _package_versions() -> dict[str, str]:
+    # read once per process: importlib.metadata parses every package's METADATA, about 16 ms a
+    # checkpoint, which was a sixth of a sweep point's time
     import importlib.metadata as md
     out = {}
     for pkg in ("bfsim", "numpy", "scipy", "numba", "h5py", "pyvista", "fipy"):

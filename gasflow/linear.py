@@ -1,4 +1,4 @@
-"""A FiPy linear solver that reuses an LU factorisation across the nonlinear iterations.
+"""A linear solver (plain, and as a FiPy solver) that reuses a factorisation across the nonlinear iterations.
 
 Successive Newton/Picard matrices differ only by the change of the face
 coefficients, which shrinks as the iteration converges.  The matrix L is the
@@ -14,11 +14,14 @@ has reached the rounding floor of the matrix and is accepted: the floor is
 ~1e-15·‖b‖ for a typical bed and ~1e-9·‖b‖ at a neighbour permeability contrast
 of 1e6.
 
-The factorisation is SuperLU (``scipy.sparse.linalg.splu``) with the minimum-degree
-ordering of A+Aᵀ and diagonal pivots: the matrix is a symmetric diffusion M-matrix,
-for which that is stable and has about half the fill of FiPy's default (COLAMD with
-partial pivoting).  A fresh factor that stops above 1e-8·‖b‖ is redone with
-partial pivoting.
+The factorisation is a banded Cholesky factor of −L (numba kernels below) when the half
+bandwidth is at most ``BAND_MAX`` (it is nr in FiPy's numbering; 40 for the 40×90 demo grid,
+where it is built in about 3.5 ms against SuperLU's 8–9 ms), and otherwise (or when numba's
+JIT is disabled, or a pivot is not positive) SuperLU (``scipy.sparse.linalg.splu``) with the
+minimum-degree ordering of A+Aᵀ and diagonal pivots: the matrix is a symmetric diffusion
+M-matrix, for which both are stable; SuperLU's ordering has about half the fill of FiPy's
+default (COLAMD with partial pivoting).  A fresh factor that stops above 1e-8·‖b‖ is redone
+with SuperLU and partial pivoting.
 
 The tolerance is explicit and tight (TOOLCHAIN trap 2: FiPy's default lets a
 solve be skipped).
@@ -27,32 +30,121 @@ solve be skipped).
 from __future__ import annotations
 
 import numpy as np
-from fipy.solvers.scipy import LinearLUSolver
+from numba import config as _numba_config
+from numba import njit
 from scipy.sparse.linalg import splu
 
+#: the banded Cholesky factor is used up to this half bandwidth (FiPy numbering: nr); beyond, SuperLU
+BAND_MAX = 96
 
-class ReusedLUSolver(LinearLUSolver):
-    """LU with factor reuse; see the module docstring.  Counts ``factorizations`` and ``steps``."""
+
+@njit(cache=True)
+def _band_factor(indptr, indices, data, bw):  # pragma: no cover (jitted)
+    """Cholesky factor of C = −A (A symmetric negative definite, CSR) in lower band storage
+    ab[j, i − j] = C[i, j], i ≥ j; (ab, ok) with ok False at a non-positive pivot."""
+    n = indptr.size - 1
+    ab = np.zeros((n, bw + 1))
+    for i in range(n):
+        for p in range(indptr[i], indptr[i + 1]):
+            j = indices[p]
+            if j <= i:
+                ab[j, i - j] = -data[p]
+    for j in range(n):
+        d = ab[j, 0]
+        if not d > 0.0:
+            return ab, False
+        lj = np.sqrt(d)
+        ab[j, 0] = lj
+        m = min(bw, n - 1 - j)
+        inv = 1.0 / lj
+        for i in range(1, m + 1):
+            ab[j, i] *= inv
+        for k in range(1, m + 1):
+            lk = ab[j, k]
+            if lk != 0.0:
+                for i in range(k, m + 1):
+                    ab[j + k, i - k] -= ab[j, i] * lk
+    return ab, True
+
+
+@njit(cache=True)
+def _band_solve(ab, b):  # pragma: no cover (jitted)
+    """x = −C⁻¹ b = A⁻¹ b from the band factor of C = −A."""
+    n, w1 = ab.shape
+    bw = w1 - 1
+    y = b.copy()
+    for j in range(n):
+        y[j] /= ab[j, 0]
+        yj = y[j]
+        m = min(bw, n - 1 - j)
+        for i in range(1, m + 1):
+            y[j + i] -= ab[j, i] * yj
+    for j in range(n - 1, -1, -1):
+        m = min(bw, n - 1 - j)
+        acc = y[j]
+        for i in range(1, m + 1):
+            acc -= ab[j, i] * y[j + i]
+        y[j] = acc / ab[j, 0]
+    return -y
+
+
+class _BandFactor:
+    """Banded Cholesky of −A (numba): about 3× faster to build than SuperLU's factor at 40×90."""
+
+    def __init__(self, ab):
+        self.ab = ab
+
+    def solve(self, r):
+        return _band_solve(self.ab, np.ascontiguousarray(r, dtype=float))
+
+
+def _bandwidth(a):
+    rows = np.repeat(np.arange(a.shape[0]), np.diff(a.indptr))
+    return int(np.max(np.abs(rows - a.indices))) if a.nnz else 0
+
+
+class ReusedLU:
+    """LU with factor reuse; see the module docstring.  Counts ``factorizations`` and ``steps``.
+
+    ``_solve_(L, x, b)`` is FiPy's solver interface; this plain class needs no FiPy (the fast path
+    calls it directly, and so does not import FiPy at all); ``ReusedLUSolver`` is the FiPy solver.
+    """
 
     def __init__(self, tolerance=1e-13, iterations=25):
-        super().__init__(tolerance=tolerance, iterations=iterations)
+        self.tolerance = tolerance
+        self.iterations = iterations
         self._lu = None
         self._shape = None
         self.factorizations = 0
         self.steps = 0
+        self.last_iterations = 0
+        self.last_residual = 0.0
+
+    def _setConvergence(self, suite, code, iterations, residual, **kw):
+        self.last_iterations = iterations
+        self.last_residual = residual
 
     def reset(self):
         self._lu = None
 
     def _factor(self, a, pivoting=False):
+        self._shape = a.shape
+        self.factorizations += 1
+        if not pivoting and not _numba_config.DISABLE_JIT:
+            a = a.tocsr()
+            bw = _bandwidth(a)
+            if bw <= BAND_MAX:
+                ab, ok = _band_factor(a.indptr.astype(np.int64), a.indices.astype(np.int64),
+                                      a.data.astype(float), bw)
+                if ok:
+                    self._lu = _BandFactor(ab)
+                    return
         csc = a.tocsc()
         if pivoting:
             self._lu = splu(csc, permc_spec="COLAMD")
         else:
             self._lu = splu(csc, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
                             options=dict(SymmetricMode=True))
-        self._shape = a.shape
-        self.factorizations += 1
 
     def _pcg(self, a, b, x, target, max_steps):
         """Conjugate gradients on −L (SPD), preconditioned by the stored factor; returns (x, ‖r‖, ok).
@@ -133,3 +225,28 @@ class ReusedLUSolver(LinearLUSolver):
     accept_stale = 1e-11
     #: a solve stopping above this residual (relative to ‖b‖) is redone with a pivoting factor
     floor_limit = 1e-8
+
+
+def _fipy_solver_class():
+    from fipy.solvers.scipy import LinearLUSolver
+
+    class ReusedLUSolver(ReusedLU, LinearLUSolver):
+        """ReusedLU as a FiPy solver (``eq.solve(var, solver=...)``)."""
+
+        def __init__(self, tolerance=1e-13, iterations=25):
+            LinearLUSolver.__init__(self, tolerance=tolerance, iterations=iterations)
+            ReusedLU.__init__(self, tolerance=tolerance, iterations=iterations)
+
+        def _setConvergence(self, *args, **kw):
+            ReusedLU._setConvergence(self, *args, **kw)
+            LinearLUSolver._setConvergence(self, *args, **kw)
+
+    return ReusedLUSolver
+
+
+def __getattr__(name):      # ReusedLUSolver is built on first use, so that importing this module needs no FiPy
+    if name == "ReusedLUSolver":
+        cls = _fipy_solver_class()
+        globals()[name] = cls
+        return cls
+    raise AttributeError(name)

@@ -42,8 +42,171 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import config as _numba_config
+from numba import njit
 
 from .medium import Medium
+
+
+@njit(cache=True)
+def _parallel_kernel(f, a, b, x, n, t, floor2, iters):  # pragma: no cover (jitted)
+    """ResistanceModel._parallel_numpy cell by cell: updates x (Nc, M) in place, returns (R, R')."""
+    nc, m = f.shape
+    r = np.empty(m)
+    rt = np.empty(m)
+    rk = np.empty(nc)
+    hp = np.empty(nc)
+    w = np.empty(nc)
+    for c in range(m):
+        t2 = t[c] * t[c] + floor2
+        wsum = 0.0
+        gnum = 0.0
+        for k in range(nc):
+            xk = x[k, c]
+            mag = np.sqrt(xk * xk + t2)
+            rk[k] = a[k, c] + b[k, c] * mag
+            hp[k] = rk[k] + b[k, c] * xk * xk / mag
+            w[k] = f[k, c] / hp[k]
+            wsum += w[k]
+            gnum += w[k] * xk * rk[k]
+        g = gnum / wsum
+        for _ in range(iters):
+            res_m = 0.0
+            wres = 0.0
+            for k in range(nc):
+                res_m += f[k, c] * x[k, c]
+                wres += w[k] * (x[k, c] * rk[k] - g)
+            res_m -= n[c]
+            dg = (-res_m + wres) / wsum
+            wsum = 0.0
+            for k in range(nc):
+                xk = x[k, c] + (dg - (x[k, c] * rk[k] - g)) / hp[k]
+                x[k, c] = xk
+                mag = np.sqrt(xk * xk + t2)
+                rk[k] = a[k, c] + b[k, c] * mag
+                hp[k] = rk[k] + b[k, c] * xk * xk / mag
+                w[k] = f[k, c] / hp[k]
+                wsum += w[k]
+            g = g + dg
+        sf = 0.0
+        for k in range(nc):
+            sf += f[k, c] / rk[k]
+        r[c] = 1.0 / sf
+        rt[c] = 1.0 / wsum
+    return r, rt
+
+
+@njit(cache=True)
+def _faces_kernel(mr_f, mz_f, ic, active, a_ser, b_ser, bf, mid, xk_m, rp_i, rpt_i, rp_o, rpt_o,
+                  f0_m, fb_m, a0, b0, hz, hr, floor2):  # pragma: no cover (jitted)
+    """ResistanceModel.evaluate (without r_burden_z) cell by cell; see evaluate for the rules.
+
+    mid[i, j] is the cell's index among the multi-component cells (−1: none); xk_m (Nc, M) their
+    components' radial fluxes at the centre; rp_*, rpt_* (M,) the parallel-split radial R, R' of
+    their inner and outer half cells.
+    """
+    nr, nz = ic.shape
+    nc = bf.shape[0]
+    inf = np.inf
+    rlo = np.empty((nr, nz))
+    rlo_t = np.empty((nr, nz))
+    rhi = np.empty((nr, nz))
+    rhi_t = np.empty((nr, nz))
+    rin = np.empty((nr, nz))
+    rin_t = np.empty((nr, nz))
+    rout = np.empty((nr, nz))
+    rout_t = np.empty((nr, nz))
+    for j in range(nz):
+        for i in range(nr):
+            if not active[i, j]:
+                rlo[i, j] = inf
+                rlo_t[i, j] = inf
+                rhi[i, j] = inf
+                rhi_t[i, j] = inf
+                rin[i, j] = inf
+                rin_t[i, j] = inf
+                rout[i, j] = inf
+                rout_t[i, j] = inf
+                continue
+            c = ic[i, j]
+            mr_c = 0.5 * (mr_f[i, j] + mr_f[i + 1, j]) * c
+            mz_c = 0.5 * (mz_f[i, j] + mz_f[i, j + 1]) * c
+            m = mid[i, j]
+            a = a_ser[i, j]
+            b = b_ser[i, j]
+            # vertical half cells: series over the components, tangential = their radial flux
+            for side in range(2):
+                n = mz_f[i, j + side] * c
+                n2 = n * n
+                if m < 0:
+                    mag = np.sqrt(n2 + mr_c * mr_c + floor2)
+                    r = a + b * mag
+                    rt = r + b * n2 / mag
+                else:
+                    sm = 0.0
+                    sd = 0.0
+                    for k in range(nc):
+                        t = xk_m[k, m]
+                        mag = np.sqrt(n2 + t * t + floor2)
+                        sm += bf[k, i, j] * mag
+                        sd += bf[k, i, j] / mag
+                    r = a + sm
+                    rt = r + sd * n2
+                if side == 0:
+                    rlo[i, j] = r * c
+                    rlo_t[i, j] = rt * c
+                else:
+                    rhi[i, j] = r * c
+                    rhi_t[i, j] = rt * c
+            # radial half cells: series (one tangential flux), or the parallel split of the burden
+            # with the free-board share in series
+            for side in range(2):
+                n = mr_f[i + side, j] * c
+                n2 = n * n
+                mag = np.sqrt(n2 + mz_c * mz_c + floor2)
+                if m < 0:
+                    r = a + b * mag
+                    rt = r + b * n2 / mag
+                else:
+                    r0 = a0 + b0 * mag
+                    if side == 0:
+                        r = f0_m[m] * r0 + fb_m[m] * rp_i[m]
+                        rt = f0_m[m] * (r0 + b0 * n2 / mag) + fb_m[m] * rpt_i[m]
+                    else:
+                        r = f0_m[m] * r0 + fb_m[m] * rp_o[m]
+                        rt = f0_m[m] * (r0 + b0 * n2 / mag) + fb_m[m] * rpt_o[m]
+                if side == 0:
+                    rin[i, j] = r * c
+                    rin_t[i, j] = rt * c
+                else:
+                    rout[i, j] = r * c
+                    rout_t[i, j] = rt * c
+    rz = np.empty((nr, nz + 1))
+    rz_t = np.empty((nr, nz + 1))
+    for i in range(nr):
+        rz[i, 0] = inf
+        rz_t[i, 0] = inf
+        for j in range(nz - 1):
+            wl = hz[j] / (hz[j] + hz[j + 1])
+            wu = 1.0 - wl
+            rz[i, j + 1] = wl * rhi[i, j] + wu * rlo[i, j + 1]
+            rz_t[i, j + 1] = wl * rhi_t[i, j] + wu * rlo_t[i, j + 1]
+        rz[i, nz] = rhi[i, nz - 1]
+        rz_t[i, nz] = rhi_t[i, nz - 1]
+    rr = np.empty((nr + 1, nz))
+    rr_t = np.empty((nr + 1, nz))
+    for j in range(nz):
+        rr[0, j] = inf
+        rr_t[0, j] = inf
+        rr[nr, j] = inf
+        rr_t[nr, j] = inf
+    for i in range(nr - 1):
+        wi = hr[i] / (hr[i] + hr[i + 1])
+        wo = 1.0 - wi
+        for j in range(nz):
+            rr[i + 1, j] = wi * rout[i, j] + wo * rin[i + 1, j]
+            rr_t[i + 1, j] = wi * rout_t[i, j] + wo * rin_t[i + 1, j]
+    return rz, rz_t, rr, rr_t, rlo
 
 
 @dataclass
@@ -53,7 +216,7 @@ class FaceResistance:
     rr: np.ndarray       # (nr+1, nz)
     rr_t: np.ndarray
     r_bottom_cell: np.ndarray  # (nr, nz) vertical resistance of each cell's lower half (per full area)
-    r_burden_z: np.ndarray     # (nr, nz) the burden components' own vertical resistance (per open area)
+    r_burden_z: np.ndarray | None  # (nr, nz) the burden components' own vertical resistance (per open area)
 
 
 class ResistanceModel:
@@ -92,6 +255,13 @@ class ResistanceModel:
         tot = burden.sum(axis=0)
         self.burden_w = burden / np.where(tot > 0, tot, 1.0)
         self.has_burden = tot > 0
+        # for the kernel
+        nr, nz = chi.shape
+        self.mid = np.full((nr, nz), -1, dtype=np.int64)
+        if self.n_multi:
+            self.mid[self.idx] = np.arange(self.n_multi)
+        self.active_c = np.ascontiguousarray(medium.active)
+        self.bf_c = np.ascontiguousarray(self.bf, dtype=float)
 
     # -- component laws -------------------------------------------------------------
     def _series(self, n, t):
@@ -111,6 +281,21 @@ class ResistanceModel:
 
     def _parallel(self, key, n, t, iters):
         """Local Newton for the parallel split of a normal radial flux n over the components."""
+        if _numba_config.DISABLE_JIT:          # as plain Python the kernel would be slow: numpy instead
+            return self._parallel_numpy(key, n, t, iters)
+        x = self.x_state.get(key)
+        if x is None:
+            x = np.broadcast_to(n, self.f_m.shape).copy()
+            iters = max(iters, 8)
+        else:
+            x = x.copy()
+        r, rt = _parallel_kernel(self.f_m, self.a_m, self.b_m, x, np.ascontiguousarray(n, dtype=float),
+                                 np.ascontiguousarray(t, dtype=float), self.floor2, iters)
+        self.x_state[key] = x
+        return r, rt, x
+
+    def _parallel_numpy(self, key, n, t, iters):
+        """The same local Newton in numpy (the reference of the kernel; tests compare them)."""
         f, a, b = self.f_m, self.a_m, self.b_m
         x = self.x_state.get(key)
         if x is None:
@@ -139,7 +324,35 @@ class ResistanceModel:
         return r, rt, x
 
     # -- faces --------------------------------------------------------------------
-    def evaluate(self, mr_f, mz_f, iters=3) -> FaceResistance:
+    def _evaluate_kernel(self, mr_f, mz_f, iters):
+        """evaluate(burden=False) with the cell loop in numba (_faces_kernel); the same rules."""
+        ic = self.inv_chi
+        mr_f = np.ascontiguousarray(mr_f, dtype=float)
+        mz_f = np.ascontiguousarray(mz_f, dtype=float)
+        if self.n_multi:
+            sel = self.idx
+            mr_c = (0.5 * (mr_f[:-1] + mr_f[1:]) * ic)[sel]
+            mz_c = (0.5 * (mz_f[:, :-1] + mz_f[:, 1:]) * ic)[sel]
+            _, _, xm = self._parallel("c", mr_c, mz_c, iters)
+            xm = xm.copy()
+            xm[0] = mr_c                    # the free board carries the full radial flux (series)
+            rp_i, rpt_i, _ = self._parallel("i", mr_f[:-1][sel] * ic[sel], mz_c, iters)
+            rp_o, rpt_o, _ = self._parallel("o", mr_f[1:][sel] * ic[sel], mz_c, iters)
+            f0, fb, a0, b0 = self.f0_m, self.fb_m, self.a0, self.b0
+        else:
+            xm = np.zeros((1, 1))
+            rp_i = rpt_i = rp_o = rpt_o = f0 = fb = np.zeros(1)
+            a0 = b0 = 0.0
+        rz, rz_t, rr, rr_t, rlo = _faces_kernel(mr_f, mz_f, ic, self.active_c, self.a_series, self.b_series,
+                                                self.bf_c, self.mid, np.ascontiguousarray(xm), rp_i, rpt_i,
+                                                rp_o, rpt_o, f0, fb, a0, b0, self.hz, self.hr, self.floor2)
+        return FaceResistance(rz=rz, rz_t=rz_t, rr=rr, rr_t=rr_t, r_bottom_cell=rlo, r_burden_z=None)
+
+    def evaluate(self, mr_f, mz_f, iters=3, burden=True) -> FaceResistance:
+        """Face resistances at the face fluxes; ``burden=False`` skips ``r_burden_z`` (None then),
+        which only the reported fluidisation check needs."""
+        if not burden and not _numba_config.DISABLE_JIT:
+            return self._evaluate_kernel(mr_f, mz_f, iters)
         med = self.m
         ic = self.inv_chi
         mr_c = 0.5 * (mr_f[:-1] + mr_f[1:]) * ic        # per open area, cell centre
@@ -200,6 +413,8 @@ class ResistanceModel:
         rr_t[1:-1] = wi * rout_t[:-1] + wo * rin_t[1:]
 
         # The burden's own vertical resistance at the cell centre (fluidisation check).
-        mag = np.sqrt(mz_c * mz_c + xk * xk + self.floor2)
-        rb = np.einsum("k...,k...->...", self.burden_w, med.a + med.b * mag)
+        rb = None
+        if burden:
+            mag = np.sqrt(mz_c * mz_c + xk * xk + self.floor2)
+            rb = np.einsum("k...,k...->...", self.burden_w, med.a + med.b * mag)
         return FaceResistance(rz=rz, rz_t=rz_t, rr=rr, rr_t=rr_t, r_bottom_cell=rlo, r_burden_z=rb)

@@ -43,12 +43,18 @@ Newton's tangential lag limits it to linear convergence (rate ~0.1 per step on
 layered beds): 7–10 solves to 1e-8 where under-relaxed Picard needs ~20 and plain
 Picard more than 200.  Anderson acceleration (Walker & Ni 2011) of the face fluxes
 is applied on top (memory 4).  If Newton stalls (residual growing 3 times in a row)
-the loop falls back to under-relaxed Picard.
+the loop falls back to under-relaxed Picard.  Once the relative pressure change is below
+``CHORD_BELOW`` (0.1, i.e. from the third step on), R' is kept (chord steps): any positive
+R' has the same fixed point (m = m° gives m°R = −s∂w) and the same conservation, the
+convergence rate is unchanged (the tangential lag dominates it), and the step matrix no
+longer changes, so each later step is one back-substitution with one factor.
 
-Linear solves: FiPy builds the matrix; ``ReusedLUSolver`` (linear.py) solves it,
-reusing one sparse LU factorisation over several iterations.  ``linear_solver="fipy"``
-uses FiPy's ``LinearLUSolver(tolerance=1e-14)`` instead (never the default tolerance:
-TOOLCHAIN trap 2).
+Linear solves: the matrix is the one FiPy builds for the equation below; by default
+(``assembly="scipy"``) it is assembled directly from cached sparsity (assembly.py, tested
+against FiPy's to rounding, and the solutions to 1e-10); ``assembly="fipy"`` builds it with
+FiPy's terms (the reference).  ``ReusedLU`` / ``ReusedLUSolver`` (linear.py) solves it,
+reusing one factorisation over several iterations.  ``linear_solver="fipy"`` uses FiPy's
+``LinearLUSolver(tolerance=1e-14)`` instead (never the default tolerance: TOOLCHAIN trap 2).
 """
 
 from __future__ import annotations
@@ -61,6 +67,7 @@ import numpy as np
 
 from .medium import (FREEBOARD_DIAMETER_M, FREEBOARD_POROSITY, MIN_INTERIOR_FRACTION, _array, build_medium,
                      check_edges)
+from .assembly import fv_system
 from .mesh import Grid, fipy_mesh
 from .properties import GasProperties
 from .resistance import ResistanceModel
@@ -70,14 +77,19 @@ LINEAR_TOLERANCE = 1e-14
 LINEAR_ITERATIONS = 3
 REUSE_TOLERANCE = 1e-13
 _PICARD_RELAXATION = 0.5
+#: Newton keeps its step matrix fixed (chord method) once the relative pressure change is below this
+CHORD_BELOW = 0.1
 
 
-def _linear_solver(kind="reuse"):
+def _linear_solver(kind="reuse", fipy_terms=True):
     # TRAP 2: FiPy's default tolerance (1e-5 of the RHS) lets the LU solve be skipped:
     # both solvers get an explicit tight tolerance.
     if kind == "fipy":
         from fipy.solvers.scipy import LinearLUSolver
         return LinearLUSolver(tolerance=LINEAR_TOLERANCE, iterations=LINEAR_ITERATIONS)
+    if not fipy_terms:          # the fast path calls the solver itself: no FiPy needed
+        from .linear import ReusedLU
+        return ReusedLU(tolerance=REUSE_TOLERANCE)
     from .linear import ReusedLUSolver
     return ReusedLUSolver(tolerance=REUSE_TOLERANCE)
 
@@ -122,7 +134,7 @@ def solve_gas(r_edges_m, z_edges_m, porosity, diameter_m, shape_factor, burden_f
               method="newton", freeboard_porosity=FREEBOARD_POROSITY,
               freeboard_diameter_m=FREEBOARD_DIAMETER_M, min_interior_fraction=MIN_INTERIOR_FRACTION,
               initial: GasSolution | None = None, anderson_memory=4, linear_solver="reuse",
-              keep_linear_system=False) -> GasSolution:
+              keep_linear_system=False, assembly="scipy") -> GasSolution:
     """Solve the steady Ergun gas flow on the (r, z) cell grid; see the module docstring.
 
     Parameters (SI; cell arrays shaped (nr, nz), r first):
@@ -146,6 +158,8 @@ def solve_gas(r_edges_m, z_edges_m, porosity, diameter_m, shape_factor, burden_f
       initial: a previous GasSolution on the same grid to start from (ignored if the grid differs).
       anderson_memory: Anderson acceleration depth (0: off); linear_solver: "reuse" or "fipy";
       keep_linear_system: store (A, b, w) of the last linear solve in the solution.
+      assembly: "scipy" (default) builds each step's matrix directly from cached sparsity
+        (assembly.py); "fipy" builds it with FiPy's terms (the reference: same system, slower).
       freeboard_porosity, freeboard_diameter_m: the free board's Ergun stand-in;
       min_interior_fraction: cells with less interior carry no flow.
     Raises ValueError naming the argument for bad input.  Never returns NaN; when max_iter is
@@ -169,6 +183,8 @@ def solve_gas(r_edges_m, z_edges_m, porosity, diameter_m, shape_factor, burden_f
         raise ValueError(f"method must be 'newton' or 'picard', got {method!r}")
     if linear_solver not in ("reuse", "fipy"):
         raise ValueError(f"linear_solver must be 'reuse' or 'fipy', got {linear_solver!r}")
+    if assembly not in ("scipy", "fipy"):
+        raise ValueError(f"assembly must be 'scipy' or 'fipy', got {assembly!r}")
     if isinstance(anderson_memory, bool) or not isinstance(anderson_memory, (int, np.integer)) \
             or anderson_memory < 0:
         raise ValueError(f"anderson_memory must be an integer >= 0, got {anderson_memory!r}")
@@ -224,8 +240,9 @@ def solve_gas(r_edges_m, z_edges_m, porosity, diameter_m, shape_factor, burden_f
     # Initial fluxes: the previous solution, or plug flow up each column.
     mz = np.zeros((nr, nz + 1))
     mr = np.zeros((nr + 1, nz))
-    if initial is not None and initial.mass_flux_z_kg_m2_s.shape == mz.shape \
-            and initial.mass_flux_r_kg_m2_s.shape == mr.shape:
+    warm = initial is not None and initial.mass_flux_z_kg_m2_s.shape == mz.shape \
+        and initial.mass_flux_r_kg_m2_s.shape == mr.shape
+    if warm:
         scale = (mass_in / initial.mass_in_kg_s if initial.mass_in_kg_s > 0 else 1.0) / g_ref
         mz[:] = initial.mass_flux_z_kg_m2_s * scale
         mr[:] = initial.mass_flux_r_kg_m2_s * scale
@@ -241,15 +258,42 @@ def solve_gas(r_edges_m, z_edges_m, porosity, diameter_m, shape_factor, burden_f
         return _finish(grid, med, gas, p_top, s, w, pressure(w), np.zeros_like(mz), np.zeros_like(mr), model,
                        g_in, 1.0, 0.0, 0, 0.0, True, method, [], probe_depth_m, surface_z_m, rho_p, None)
 
-    mesh = fipy_mesh(grid)
     pinned = ~active
-    system = _acquire_system(mesh, bool(np.any(pinned)), keep_linear_system)
+    if assembly == "scipy":
+        system = _ScipySystem(fv_system(grid))
+    else:
+        system = _acquire_system(fipy_mesh(grid), bool(np.any(pinned)), keep_linear_system)
     try:
         return _iterate(system, grid, med, gas, p_top, s, ideal, pressure, model, g_ref, g_in, mass_in, mz, mr,
                         pinned, method, tol, max_iter, anderson_memory, linear_solver, keep_linear_system,
-                        probe_depth_m, surface_z_m, rho_p)
+                        probe_depth_m, surface_z_m, rho_p, warm)
     finally:
         system.release()
+
+
+class _ScipySystem:
+    """One Newton step's linear system assembled directly (assembly.py), solved by the given solver."""
+
+    def __init__(self, fv):
+        self.fv = fv
+        self.pin = None
+        self.last = None
+
+    def set_pin(self, values):
+        self.pin = values
+
+    def solve(self, dz_face, dr_face, src, solver, x0):
+        mat, b = self.fv.assemble(dz_face, dr_face, src, self.pin)
+        x = solver._solve_(mat, np.array(x0.ravel(order="F"), dtype=float), b)
+        self.last = (mat, b)
+        return np.asarray(x, dtype=float).reshape(self.fv.shape, order="F").copy()
+
+    def linear_system(self, w_hat):
+        mat, b = self.last
+        return mat.tocsr(), np.array(b, dtype=float), w_hat.ravel(order="F").copy()
+
+    def release(self):
+        pass
 
 
 class _FipySystem:
@@ -271,6 +315,21 @@ class _FipySystem:
             self.eq.cacheRHSvector()
         self.lock = threading.Lock()
         self.cached = True
+
+    def set_pin(self, values):
+        self.pin.setValue(values.ravel(order="F"))
+
+    def solve(self, dz_face, dr_face, src, solver, x0):
+        # x0 is the previous step's potential, which wvar still holds (FiPy starts the solver there)
+        nr, nz = src.shape
+        self.dvar.setValue(np.concatenate([dz_face.ravel(order="F"), dr_face.ravel(order="F")]))
+        self.svar.setValue(src.ravel(order="F"))
+        self.eq.solve(var=self.wvar, solver=solver)
+        return np.asarray(self.wvar.value).reshape((nr, nz), order="F").copy()
+
+    def linear_system(self, w_hat):
+        eq = self.eq
+        return eq.matrix.matrix.tocsr(), np.array(eq.RHSvector, dtype=float), w_hat.ravel(order="F").copy()
 
     def release(self):
         if self.cached:
@@ -302,16 +361,16 @@ def _acquire_system(mesh, with_pin, keep):
 
 def _iterate(system, grid, med, gas, p_top, s, ideal, pressure, model, g_ref, g_in, mass_in, mz, mr, pinned,
              method, tol, max_iter, anderson_memory, linear_solver, keep_linear_system, probe_depth_m,
-             surface_z_m, rho_p):
+             surface_z_m, rho_p, warm=False):
     nr, nz = grid.shape
     active = med.active
-    wvar, dvar, svar, pin, eq = system.wvar, system.dvar, system.svar, system.pin, system.eq
-    solver = _linear_solver(linear_solver)
+    solver = _linear_solver(linear_solver, fipy_terms=isinstance(system, _FipySystem))
 
     inflow_src = np.zeros((nr, nz))
     g_hat = g_in / g_ref
     inflow_src[:, 0] = g_hat * grid.area_z
     w = np.zeros((nr, nz))
+    w_hat_prev = np.zeros((nr, nz))
     p_old = None
     history = []
     converged = False
@@ -321,11 +380,22 @@ def _iterate(system, grid, med, gas, p_top, s, ideal, pressure, model, g_ref, g_
     residual = float("inf")
     anderson = Anderson(anderson_memory) if anderson_memory else None
     last = None
+    frozen = None          # the tangents kept by the chord steps
+    chord_ok = True
     for it in range(1, max_iter + 1):
-        res = model.evaluate(mr, mz, iters=3)
+        res = model.evaluate(mr, mz, iters=3, burden=False)
         with np.errstate(divide="ignore", invalid="ignore"):
             if mode == "newton":
-                rz_t, rr_t = res.rz_t, res.rr_t
+                # Chord steps: once the pressure change is below CHORD_BELOW, the tangent
+                # resistances (the step's matrix) are kept; the solver factorises that matrix
+                # once and every later step is a back-substitution with the same factor.
+                if frozen is None and chord_ok and history and history[-1] < CHORD_BELOW:
+                    frozen = (res.rz_t, res.rr_t)
+                    if hasattr(solver, "reset"):
+                        solver.reset()
+                elif it == 2 and not warm and hasattr(solver, "reset"):
+                    solver.reset()     # the plug-flow step's factor is too far off to precondition this one
+                rz_t, rr_t = frozen if frozen is not None else (res.rz_t, res.rr_t)
                 ez = np.where(np.isfinite(res.rz), mz * (1.0 - res.rz / rz_t), 0.0)
                 er = np.where(np.isfinite(res.rr), mr * (1.0 - res.rr / rr_t), 0.0)
             else:
@@ -341,12 +411,10 @@ def _iterate(system, grid, med, gas, p_top, s, ideal, pressure, model, g_ref, g_
                                     (dr_face[1:-1] * grid.area_r[1:-1] / grid.dist_r[1:-1, None]).ravel()])
             coupl = coupl[coupl > 0]
             c0 = float(np.median(coupl)) if coupl.size else 1.0
-            pin.setValue(np.where(pinned, c0 / grid.volume, 0.0).ravel(order="F"))
+            system.set_pin(np.where(pinned, c0 / grid.volume, 0.0))
         src = (inflow_src - grid.divergence(ez, er)) / grid.volume
-        dvar.setValue(grid.to_fipy_faces(dz_face, dr_face))
-        svar.setValue(src.ravel(order="F"))
-        eq.solve(var=wvar, solver=solver)
-        w_hat = np.asarray(wvar.value).reshape((nr, nz), order="F").copy()
+        w_hat = system.solve(dz_face, dr_face, src, solver, w_hat_prev)
+        w_hat_prev = w_hat if np.all(np.isfinite(w_hat)) else np.zeros_like(w_hat)
         gz, gr = grid.gradients(w_hat)
         mz_new = ez - dz_face * gz
         mz_new[:, 0] = g_hat
@@ -370,6 +438,8 @@ def _iterate(system, grid, med, gas, p_top, s, ideal, pressure, model, g_ref, g_
         history.append(residual)
         if mode == "newton" and len(history) >= 2 and residual > history[-2]:
             growth += 1
+            if frozen is not None:         # a chord step that did not contract: back to full Newton
+                frozen, chord_ok = None, False
             if growth >= 3:
                 mode = "picard"
         else:
@@ -398,7 +468,7 @@ def _iterate(system, grid, med, gas, p_top, s, ideal, pressure, model, g_ref, g_
     w_hat, p, mz_out, mr_out = last
     lin_sys = None
     if keep_linear_system:       # the system FiPy built, in the normalised potential ŵ = w/g_ref
-        lin_sys = (eq.matrix.matrix.tocsr(), np.array(eq.RHSvector, dtype=float), w_hat.ravel(order="F").copy())
+        lin_sys = system.linear_system(w_hat)
     if method == "newton" and mode == "picard":
         mode = "newton->picard"
     return _finish(grid, med, gas, p_top, s, g_ref * w_hat, p, g_ref * mz_out, g_ref * mr_out, model, g_in,
@@ -431,19 +501,25 @@ class Anderson:
         self.reset()
 
     def reset(self):
-        self.xs, self.gs = [], []
+        self.fs, self.gs, self.dfs, self.dgs = [], [], [], []
 
     def step(self, x, g):
-        self.xs.append(x)
+        f_new = g - x
+        if self.fs:                     # the differences are kept, not recomputed every step
+            self.dfs.append(f_new - self.fs[-1])
+            self.dgs.append(g - self.gs[-1])
+        self.fs.append(f_new)
         self.gs.append(g)
-        if len(self.xs) > self.memory + 1:
-            self.xs.pop(0)
+        if len(self.fs) > self.memory + 1:
+            self.fs.pop(0)
             self.gs.pop(0)
-        if len(self.xs) < 2:
+            self.dfs.pop(0)
+            self.dgs.pop(0)
+        if len(self.fs) < 2:
             return g
-        f = [gi - xi for gi, xi in zip(self.gs, self.xs)]
-        df = np.stack([f[j + 1] - f[j] for j in range(len(f) - 1)], axis=1)
-        dg = np.stack([self.gs[j + 1] - self.gs[j] for j in range(len(f) - 1)], axis=1)
+        f = self.fs
+        df = np.stack(self.dfs, axis=1)
+        dg = np.stack(self.dgs, axis=1)
         gamma, *_ = np.linalg.lstsq(df, f[-1], rcond=1e-12)
         if not np.all(np.isfinite(gamma)) or np.max(np.abs(gamma)) > 1e3:
             self.reset()

@@ -1,6 +1,7 @@
 """The `bfsim` command line.
 
     bfsim run CASE.toml [--out DIR] [--resume | --force] [--quiet]
+    bfsim run cases/lab/SCENE.toml [--out DIR] [--force]     (a DEM lab scene: [scene] table)
     bfsim check CASE.toml
     bfsim sweep SWEEP.toml [--out DIR] [--workers N | --scheduler ADDRESS] [--retry-failed]
     bfsim --version
@@ -20,6 +21,7 @@ import sys
 from pathlib import Path
 
 from cases import CaseError, load_case, loads_case
+from cases.lab_schema import is_lab_file, load_lab_case
 
 from . import __version__
 
@@ -44,6 +46,10 @@ def _output_dir(case, args) -> Path:
 
 def cmd_check(args) -> int:
     from .model import build_model
+    if is_lab_file(args.case):
+        lab = load_lab_case(args.case)
+        print(f"{args.case}: ok ({lab.scene.kind} lab scene, seed {lab.scene.seed})")
+        return 0
     case = load_case(args.case)
     build_model(case)
     print(f"{args.case}: ok ({len(case.program.dumps)} dumps per cycle, {case.case.cycles} cycles)")
@@ -100,6 +106,8 @@ def run_case(case, out: Path, *, resume: bool = False, force: bool = False, quie
 
 
 def cmd_run(args) -> int:
+    if is_lab_file(args.case):  # a lab scene of the DEM engine ([scene] table, cases/lab/)
+        return _run_lab(args)
     case = load_case(args.case)
     out = _output_dir(case, args)
     try:
@@ -110,6 +118,28 @@ def cmd_run(args) -> int:
     c = summary["conservation"]
     print(f"{case.case.name}: {len(summary['dumps'])} dumps in {len(summary['cycles'])} cycles -> {out}/ "
           f"(mass balance {c['mass_rel_error']:.1e} relative)")
+    return 0
+
+
+def _run_lab(args) -> int:
+    from charging.dem.engine import OverlapError
+    from charging.dem.lab import run_lab_case
+    case = load_lab_case(args.case)
+    out = Path(args.out or case.output.dir or Path("results") / "lab" / case.scene.name)
+    if args.resume:
+        raise UsageError(f"{args.case}: a lab scene cannot be resumed; run it again (--force to replace {out})")
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"{out}: is a file, not an output folder")
+    if out.exists() and any(out.iterdir()) and not args.force:
+        raise UsageError(f"{out}: the output folder is not empty; use --force to replace it, or --out for another")
+    try:
+        s = run_lab_case(case, out, replace=args.force)
+    except OverlapError as exc:
+        print(f"bfsim: {case.path}: the lab scene stopped, nothing written: {exc}", file=sys.stderr)
+        return 3
+    what = (f"angle of repose {s['angle_of_repose_deg']:.2f} deg" if s["scene"] == "pile"
+            else f"{s['contacts_per_particle']:.2f} contacts per particle")
+    print(f"{case.scene.name}: {s['scene']} scene, seed {s['seed']}, {what} ({s['wall_s']:.0f} s) -> {out}/")
     return 0
 
 

@@ -1,0 +1,341 @@
+"""Lab scenes run from case files (``cases/lab/*.toml``, schema ``cases.lab_schema``).
+
+``pile`` — angle of repose by column collapse, a scene LAMMPS reproduces step for step
+(benchmarks/peers/pile.in, benchmarks/pile_peer.py):
+
+* Base: a hexagonal layer of frozen spheres (spacing = one diameter d, centres at z = d/2)
+  within r ≤ base_radius_m, on a floor plane z = 0.  Frozen spheres are not integrated;
+  their contacts with mobile spheres use m* = m_i·m_j/(m_i + m_j) and R* = R_i·R_j/(R_i + R_j),
+  as LAMMPS computes them for a group left out of ``fix nve/sphere`` (no ``fix freeze``).
+* Column: ``particles`` spheres on a simple-cubic lattice (spacing a) inside r ≤ R_c − d/2
+  − (a − d)/2, from z = 2d up, a random choice of the lowest ⌈N/(1 − v)⌉ sites
+  (v = 0.2 vacancies, as bench.in), each offset by U(−j, j) per axis (j = jitter_m); one
+  seeded generator (numpy SeedSequence(seed)) draws both.
+* Stage 1, ``settle_steps``: the column falls and settles inside the cylinder R_c (a wall
+  from the top of the base, z ≥ d, up; LAMMPS ``fix wall/gran ... zcylinder`` on the mobile
+  group only, which no mobile sphere can tell apart: none is below z = d while it stands).  Stage 2, ``collapse_steps``: the cylinder is
+  removed at once (LAMMPS ``unfix``) and the column collapses into a heap on the base.
+* The angle of repose is measured from the final positions of the mobile spheres by
+  ``repose.repose_angle`` (median of sector maxima per radial bin, line through the middle
+  half of the flank), the heap height counted from the foot level (1 + sqrt(2/3))·d, the
+  top of one sphere resting on the base: spheres that rolled off the heap make a monolayer
+  there, which must not enter the flank of a small heap.
+
+``bed`` — bench.in's prep stage (``scenes.py`` builds the same scene for the throughput
+benchmark): a jittered, 20 %-vacancy simple-cubic lattice collapsing into a cylinder with a
+floor under a global viscous damping, then free steps.  Reports contacts per particle, the
+bed height and the kinetic energy.
+
+Every scene writes ``summary.json`` (the seed, the parameters, the results, the wall time),
+``final_positions.npz`` and a PNG into a hidden folder beside the output folder and renames
+it into place at the end, so an output folder is either complete or absent.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import secrets
+import shutil
+import time
+from pathlib import Path
+
+import numpy as np
+
+from cases.lab_schema import BedCase, PileCase
+from cases.spec import CaseError
+
+from .engine import Engine
+from .particles import Particles
+from .registry import ContactRegistry, Material, PairModel
+from .repose import plot_profile, repose_angle
+from .timestep import UnsafeTimestepError, rayleigh_time_s
+from .walls import Cylinder, Plane
+
+VACANCY = 0.2  # fraction of empty lattice sites in the start (bench.in's 20,000 of ~25,000)
+
+
+# ---- model from the case ------------------------------------------------------------------
+def registry_of(case) -> ContactRegistry:
+    m, c = case.material, case.contact
+    mat = Material(m.name, m.youngs_modulus_pa, m.poisson_ratio, m.density_kg_m3)
+    model = PairModel(normal=c.normal, damping=c.damping, tangential=c.tangential, rolling=c.rolling,
+                      restitution=c.restitution, friction=c.friction, rolling_friction=c.rolling_friction,
+                      kn_n_m=c.kn_n_m, kt_n_m=c.kt_n_m, k_roll_n_m=c.k_roll_n_m,
+                      gamma_roll_n_s_m=c.gamma_roll_n_s_m, tangential_damping=c.tangential_damping)
+    try:
+        return ContactRegistry([mat], default=model)
+    except ValueError as exc:
+        raise CaseError(f"the contact model is refused: {exc}", file=case.path, key="contact", value=None) from None
+
+
+def _engine(case, parts: Particles, walls, **kw) -> Engine:
+    """An Engine of the case; an unsafe run.dt_s is a CaseError naming the key and the safe value."""
+    try:
+        return Engine(parts, registry_of(case), walls, dt_s=dt_of(case), gravity_m_s2=(0.0, 0.0, -9.81),
+                      skin_m=case.run.skin_m or None, overlap_guard=case.run.overlap_guard,
+                      max_impact_speed_m_s=case.run.max_impact_speed_m_s, **kw)
+    except UnsafeTimestepError as exc:
+        raise CaseError(str(exc), file=case.path, key="run.dt_s", value=case.run.dt_s) from None
+
+
+def dt_of(case) -> float:
+    """Δt of the case: run.dt_s, or T_Rayleigh/10 (bench.in's choice) when it is 0."""
+    if case.run.dt_s > 0.0:
+        return case.run.dt_s
+    m = case.material
+    return rayleigh_time_s(0.5 * m.diameter_m, m.density_kg_m3, m.youngs_modulus_pa, m.poisson_ratio) / 10.0
+
+
+def lattice_sites(spacing_m: float, radius_m: float, z_min_m: float, z_max_m: float) -> np.ndarray:
+    """Simple-cubic sites (i·a, j·a, k·a), k ≥ 1, with x² + y² ≤ radius², z_min ≤ z ≤ z_max, ordered as
+    numpy's meshgrid (x, y, z) 'ij' ravels them (the order of scenes.peer_lattice)."""
+    a = spacing_m
+    k = np.arange(-int(radius_m / a) - 1, int(radius_m / a) + 2)
+    kz = np.arange(1, int(z_max_m / a) + 1)
+    x, y, z = np.meshgrid(k * a, k * a, kz * a, indexing="ij")
+    x, y, z = x.ravel(), y.ravel(), z.ravel()
+    inside = (x * x + y * y <= radius_m**2) & (z >= z_min_m) & (z <= z_max_m)
+    return np.column_stack([x[inside], y[inside], z[inside]])
+
+
+def _pick(sites: np.ndarray, n: int, rng: np.random.Generator, jitter_m: float) -> np.ndarray:
+    pick = np.sort(rng.choice(len(sites), size=n, replace=False))
+    return sites[pick] + rng.uniform(-jitter_m, jitter_m, (n, 3))
+
+
+# ---- pile ---------------------------------------------------------------------------------
+def base_layer(diameter_m: float, base_radius_m: float) -> np.ndarray:
+    """Centres of the frozen base: a hexagonal layer of touching spheres, z = d/2, r ≤ base_radius_m."""
+    d = diameter_m
+    nrow = int(base_radius_m / (d * math.sqrt(3.0) / 2.0)) + 1
+    pts = []
+    for j in range(-nrow, nrow + 1):
+        y = j * d * math.sqrt(3.0) / 2.0
+        off = 0.5 * d if j % 2 else 0.0
+        ncol = int(base_radius_m / d) + 2
+        x = np.arange(-ncol, ncol + 1) * d + off
+        keep = x * x + y * y <= base_radius_m**2
+        pts.append(np.column_stack([x[keep], np.full(keep.sum(), y), np.full(keep.sum(), 0.5 * d)]))
+    return np.concatenate(pts)
+
+
+def pile_start(case: PileCase) -> tuple[np.ndarray, np.ndarray]:
+    """(column start positions [N, 3], base centres [B, 3]) of the pile scene (see the module doc)."""
+    p, d = case.pile, case.material.diameter_m
+    a = p.lattice_spacing_m
+    r_sites = p.column_radius_m - 0.5 * d - 0.5 * (a - d)
+    need = int(math.ceil(p.particles / (1.0 - VACANCY)))
+    per_layer = len(lattice_sites(a, r_sites, 0.0, a))
+    if per_layer == 0:
+        raise CaseError("holds no lattice site: widen the column or use a smaller lattice spacing",
+                        file=case.path, key="pile.column_radius_m", value=p.column_radius_m)
+    layers = need // per_layer + 2
+    z0 = 2.0 * d
+    sites = lattice_sites(a, r_sites, z0, z0 + (layers + 1) * a)
+    order = np.lexsort((sites[:, 1], sites[:, 0], sites[:, 2]))   # by z, then x, then y
+    sites = sites[order[:need]]
+    rng = np.random.default_rng(np.random.SeedSequence(case.scene.seed))
+    return _pick(sites, p.particles, rng, p.jitter_m), base_layer(d, p.base_radius_m)
+
+
+def pile_engine(case: PileCase, column_m: np.ndarray, base_m: np.ndarray) -> Engine:
+    """The engine of the pile scene: column (pids 0..N−1) then frozen base, floor and cylinder."""
+    m, p = case.material, case.pile
+    n, nb = len(column_m), len(base_m)
+    parts = Particles.create(np.concatenate([column_m, base_m]), 0.5 * m.diameter_m, m.density_kg_m3,
+                             frozen=np.concatenate([np.zeros(n, np.uint8), np.ones(nb, np.uint8)]))
+    walls = [Plane((0.0, 0.0, 0.0), (0.0, 0.0, 1.0), material=m.name),
+             Cylinder(p.column_radius_m, material=m.name, z_min_m=m.diameter_m)]
+    return _engine(case, parts, walls)
+
+
+def remove_cylinder(eng: Engine, case: PileCase) -> None:
+    """Stage 2: the cylinder (wall 1) is taken away (moved below everything: no contact)."""
+    eng.set_wall(1, Cylinder(case.pile.column_radius_m, material=case.material.name, z_min_m=-2.0, z_max_m=-1.0))
+
+
+def foot_level_m(diameter_m: float) -> float:
+    """Surface height of a single sphere resting in a hollow of the hexagonal base:
+    z = d/2 (base centres) + sqrt(2/3)·d (the hollow: centres at the apex of a regular
+    tetrahedron of edge d) + d/2 = (1 + sqrt(2/3))·d ≈ 1.816·d.  The lowest surface a bin
+    of the deposit can have, hence the level from which the heap height is counted."""
+    return (1.0 + math.sqrt(2.0 / 3.0)) * diameter_m
+
+
+def measure_pile(case: PileCase, column_final_m: np.ndarray) -> dict:
+    """repose.repose_angle of the mobile spheres with the case's measurement keys, the heap
+    height counted from the foot level (``foot_level_m``)."""
+    p, d = case.pile, case.material.diameter_m
+    return repose_angle(column_final_m, 0.5 * d, base_z_m=foot_level_m(d), bin_width_m=p.bin_width_m,
+                        sectors=p.sectors, flank_low=p.flank_low, flank_high=p.flank_high)
+
+
+def run_pile(case: PileCase, progress=None, chunk: int = 1000) -> dict:
+    """Both stages with our engine; the measurement, final positions and timings."""
+    column, base = pile_start(case)
+    n = len(column)
+    t0 = time.perf_counter()
+    eng = pile_engine(case, column, base)
+    p = case.pile
+    for stage, steps in (("settle", p.settle_steps), ("collapse", p.collapse_steps)):
+        if stage == "collapse":
+            remove_cylinder(eng, case)
+        for k in range(0, steps, chunk):
+            eng.run(min(chunk, steps - k))
+            if progress:
+                progress(stage, eng)
+    wall = time.perf_counter() - t0
+    pos = eng.particles.by_pid("position_m")[:n]
+    kt, kr = eng.particles.kinetic_energy_j()
+    meas = measure_pile(case, pos)
+    return {"measure": meas, "position_m": pos, "base_m": base, "wall_s": wall, "dt_s": eng.dt_s,
+            "steps": eng.steps_done, "time_s": eng.time_s, "kinetic_energy_j": kt + kr,
+            "particles": n, "base_particles": len(base), "contacts": eng.contacts()}
+
+
+# ---- bed ----------------------------------------------------------------------------------
+def bed_start(case: BedCase) -> np.ndarray:
+    b = case.bed
+    sites = lattice_sites(b.lattice_spacing_m, b.lattice_radius_m, b.lattice_z_min_m, b.lattice_z_max_m)
+    if b.particles > len(sites):
+        raise CaseError(f"must be at most the {len(sites)} sites of the start lattice", file=case.path,
+                        key="bed.particles", value=b.particles)
+    rng = np.random.default_rng(np.random.SeedSequence(case.scene.seed))
+    return _pick(sites, b.particles, rng, b.jitter_m)
+
+
+def bed_engine(case: BedCase, position_m: np.ndarray) -> Engine:
+    m, b = case.material, case.bed
+    parts = Particles.create(position_m, 0.5 * m.diameter_m, m.density_kg_m3)
+    walls = [Plane((0.0, 0.0, 0.0), (0.0, 0.0, 1.0), material=m.name), Cylinder(b.cylinder_radius_m, material=m.name)]
+    return _engine(case, parts, walls, viscous_kg_s=b.viscous_kg_s)
+
+
+def run_bed(case: BedCase, progress=None, chunk: int = 500) -> dict:
+    b = case.bed
+    pos0 = bed_start(case)
+    t0 = time.perf_counter()
+    eng = bed_engine(case, pos0)
+    for stage, steps in (("damped", b.damped_steps), ("free", b.free_steps)):
+        if stage == "free":
+            eng.viscous_kg_s = 0.0
+        for k in range(0, steps, chunk):
+            eng.run(min(chunk, steps - k))
+            if progress:
+                progress(stage, eng)
+    wall = time.perf_counter() - t0
+    pos = eng.particles.by_pid("position_m")
+    kt, kr = eng.particles.kinetic_energy_j()
+    n = len(pos)
+    return {"position_m": pos, "wall_s": wall, "dt_s": eng.dt_s, "steps": eng.steps_done, "time_s": eng.time_s,
+            "kinetic_energy_j": kt + kr, "particles": n, "contacts_per_particle": 2.0 * eng.contacts() / n,
+            "list_entries_per_particle": len(eng.nlist.partner) / n,
+            "bed_height_m": float(np.quantile(pos[:, 2], 0.99) + 0.5 * case.material.diameter_m)}
+
+
+# ---- outputs ------------------------------------------------------------------------------
+def _case_record(case) -> dict:
+    import dataclasses
+
+    d = dataclasses.asdict(case)
+    d.pop("text", None)
+    return d
+
+
+def pile_summary(case: PileCase, res: dict) -> dict:
+    m = res["measure"]
+    return {"scene": "pile", "name": case.scene.name, "seed": case.scene.seed, "case_file": case.path,
+            "angle_of_repose_deg": m["angle_deg"], "heap_height_m": m["heap_height_m"],
+            "fit": {"slope": m["fit_slope"], "intercept_m": m["fit_intercept_m"], "rms_m": m["rms_m"],
+                    "bins": int(m["flank"].sum())},
+            "method": "repose.repose_angle: median over sectors of the highest sphere top per radial bin; "
+                      "least-squares line through the bins between flank_low and flank_high of the heap height",
+            "particles": res["particles"], "base_particles": res["base_particles"], "dt_s": res["dt_s"],
+            "steps": res["steps"], "simulated_time_s": res["time_s"], "final_kinetic_energy_j": res["kinetic_energy_j"],
+            "wall_s": res["wall_s"], "profile": {"r_m": _finite(m["r_m"]), "h_m": _finite(m["h_m"])},
+            "case": _case_record(case)}
+
+
+def bed_summary(case: BedCase, res: dict) -> dict:
+    return {"scene": "bed", "name": case.scene.name, "seed": case.scene.seed, "case_file": case.path,
+            "particles": res["particles"], "contacts_per_particle": res["contacts_per_particle"],
+            "list_entries_per_particle": res["list_entries_per_particle"], "bed_height_m": res["bed_height_m"],
+            "dt_s": res["dt_s"], "steps": res["steps"], "simulated_time_s": res["time_s"],
+            "final_kinetic_energy_j": res["kinetic_energy_j"], "wall_s": res["wall_s"], "case": _case_record(case)}
+
+
+def _no_nan(x):
+    """NaN (an angle that could not be fitted) as JSON null."""
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    if isinstance(x, dict):
+        return {k: _no_nan(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_no_nan(v) for v in x]
+    return x
+
+
+def _finite(a) -> list:
+    return [None if not math.isfinite(float(x)) else float(x) for x in a]
+
+
+def _plot_bed(path: Path, pos: np.ndarray, case: BedCase) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    d = case.material.diameter_m
+    r_cyl = case.bed.cylinder_radius_m
+    edges = np.arange(0.0, pos[:, 2].max() + d, d)
+    cnt, _ = np.histogram(pos[:, 2], edges)
+    phi = cnt * (math.pi / 6.0) * d**3 / (math.pi * r_cyl**2 * d)   # solid fraction per slab of one diameter
+    fig, ax = plt.subplots(figsize=(4.5, 4.0), dpi=120)
+    ax.plot(phi, 0.5 * (edges[1:] + edges[:-1]), "-o", ms=2)
+    ax.set_xlabel("solid fraction (centres per slab of one diameter)")
+    ax.set_ylabel("z [m]")
+    ax.set_title(f"{case.scene.name}: {len(pos)} spheres, seed {case.scene.seed}", fontsize=9)
+    ax.axvline(0.0, color="0.6", lw=0.6)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def run_lab_case(case, out: Path, replace: bool = False, progress=None) -> dict:
+    """Run a loaded lab case and put its outputs into ``out`` atomically; returns the summary.
+
+    The files are written into a hidden sibling folder which is renamed onto ``out`` at the
+    end (``out`` must be absent or empty unless ``replace``).
+    """
+    out = Path(out)
+    if isinstance(case, PileCase):
+        res = run_pile(case, progress=progress)
+        summary = pile_summary(case, res)
+    else:
+        res = run_bed(case, progress=progress)
+        summary = bed_summary(case, res)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.with_name(f".{out.name}.tmp{secrets.token_hex(4)}")
+    tmp.mkdir()
+    try:
+        (tmp / "summary.json").write_text(json.dumps(_no_nan(summary), indent=1, allow_nan=False) + "\n")
+        np.savez(tmp / "final_positions.npz", position_m=res["position_m"], seed=case.scene.seed)
+        if isinstance(case, PileCase):
+            plot_profile(tmp / "heap_profile.png", {"bfsim": res["measure"]},
+                         title=f"{case.scene.name}: {res['particles']} spheres, seed {case.scene.seed}, "
+                               f"angle of repose {res['measure']['angle_deg']:.2f}°")
+        else:
+            _plot_bed(tmp / "bed_profile.png", res["position_m"], case)
+        (tmp / "case.toml").write_text(case.text)
+        if out.exists():
+            if replace:
+                shutil.rmtree(out)
+            else:
+                out.rmdir()   # empty (the caller refused a non-empty one)
+        os.rename(tmp, out)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return summary

@@ -97,7 +97,8 @@ class DemCharger(ProfileCharger):
         d_min = min(c.diameter_m for cl in self.classes.values() for c in cl)
         if self.sector is not None:   # the axis region a periodic sector must leave out (sector.py)
             self.r_axis_m = self.sector.r_min_m(2.0 * 0.5 * d_big + 0.4 * 0.5 * d_big) + 0.5 * d_big
-            tips = [case.chute.length_m * math.sin(math.radians(a)) for a in case.chute.notch_angles_deg]
+            used = {ring.notch for dump in case.program.dumps for ring in dump.rings}
+            tips = [case.chute.length_m * math.sin(math.radians(case.chute.notch_angles_deg[k - 1])) for k in used] or [math.inf]
             if self.r_axis_m >= 0.5 * throat.radius_m:
                 raise ValueError(f"dem.sector_deg = {d.sector_deg:g}: the axis region the sector must leave out "
                                  f"(r < {self.r_axis_m:.2f} m, set by the largest parcel) is over half the throat "
@@ -132,9 +133,11 @@ class DemCharger(ProfileCharger):
         bed, mats = lattice_bed(burden, self.classes, self.initial_bed_depth_m, d.sector_deg, self.rng,
                                 r_axis_m=self.r_axis_m)
         tmpl = template_particles(self.classes)
+        # skin = the largest parcel radius: a stream at ~10 m/s would rebuild the list (all parcels,
+        # the frozen bed included) every few steps with the engine's default 0.4·R_max
         self.engine = Engine(bed, self.registry, walls=self._walls(), template=tmpl, dt_s=None,
                              overlap_guard=d.overlap_guard, max_impact_speed_m_s=d.max_impact_speed_m_s,
-                             sector=self.sector)
+                             sector=self.sector, skin_m=float(tmpl.radius_m.max()))
         self.engine.dt_s *= d.time_step_fraction   # below the recommended value: safe
         self.case_material = mats.copy()
         self.slow_s = np.zeros(len(mats))

@@ -4,6 +4,7 @@
     bfsim run cases/lab/SCENE.toml [--out DIR] [--force]     (a DEM lab scene: [scene] table)
     bfsim check CASE.toml
     bfsim sweep SWEEP.toml [--out DIR] [--workers N | --scheduler ADDRESS] [--retry-failed]
+    bfsim tradeoff CASE.toml [--out DIR] [--ladder FILE] [--tolerance-m M] [--tolerance-lolc X]
     bfsim --version
 
 Exit status: 0 done; 2 the case (or the output folder) was refused before any
@@ -62,7 +63,7 @@ class RunStopped(Exception):
 
 
 def run_case(case, out: Path, *, resume: bool = False, force: bool = False, quiet: bool = True,
-             max_wall_min: float | None = None) -> dict:
+             max_wall_min: float | None = None, light: bool = False) -> dict:
     """Run a loaded case into `out` with every writer; the summary.  Raises CaseError or
     UsageError before any work for user errors, RunStopped when the model stops the run."""
     from . import h5io
@@ -98,7 +99,9 @@ def run_case(case, out: Path, *, resume: bool = False, force: bool = False, quie
     writers = [ProgressWriter(False if quiet else None), WarningWriter()]
     if case.output.vtk:
         writers.append(VtkWriter(out, case.output.vtk_revolve_segments))
-    writers += [SummaryWriter(out), CheckpointWriter(out)]
+    # light (sweep points): a checkpoint per cycle and the summary at the end only; a killed
+    # point then resumes from its last complete cycle
+    writers += [SummaryWriter(out, "end" if light else "dump"), CheckpointWriter(out, "cycle" if light else "dump")]
     if case.output.plots:
         writers.append(PlotWriter(out))
     sim = Simulation(model, writers, state)
@@ -170,6 +173,21 @@ def cmd_sweep(args) -> int:
     return 0
 
 
+def cmd_tradeoff(args) -> int:
+    from .tradeoff import default_ladder, load_ladder, run_tradeoff
+    case = load_case(args.case)      # refuses a bad base case before any work
+    for name in ("tolerance_m", "tolerance_lolc"):
+        v = getattr(args, name)
+        if not (v > 0 and v < float("inf")):
+            raise UsageError(f"--{name.replace('_', '-')} {v}: must be > 0")
+    ladder, ref = load_ladder(Path(args.ladder)) if args.ladder else default_ladder(args.with_cg1)
+    out = Path(args.out) if args.out else Path("results") / f"{case.case.name}-tradeoff"
+    res = run_tradeoff(Path(args.case), out, ladder, ref, args.tolerance_m, args.tolerance_lolc, quiet=args.quiet)
+    print(f"tradeoff {case.case.name}: {len(res['rows'])} rungs -> {out}/tradeoff.md; "
+          f"recommended: {res['recommended'] or 'the reference only'}")
+    return 0
+
+
 def _case_text(cp: Path) -> str:
     import h5py
     with h5py.File(cp, "r") as f:
@@ -190,6 +208,14 @@ def main(argv=None) -> int:
     r.add_argument("--max-wall-min", type=float, metavar="MIN",
                    help="stop cleanly at the first dump checkpoint after MIN minutes of wall time (exit status 4); "
                         "continue with --resume")
+    t = sub.add_parser("tradeoff", help="run a scene along a fidelity ladder: each rung's wall time and error")
+    t.add_argument("case", help="case file (TOML) of the scene")
+    t.add_argument("--out", help="output folder (default results/<case name>-tradeoff)")
+    t.add_argument("--ladder", help="ladder file (TOML: reference, [[rung]] name, set); default: the issue-6 ladder")
+    t.add_argument("--with-cg1", action="store_true", help="add coarse-graining 1 (the reference then) to the ladder")
+    t.add_argument("--tolerance-m", type=float, default=0.05, help="stock-line max error allowed [m] (default 0.05)")
+    t.add_argument("--tolerance-lolc", type=float, default=0.1, help="Lo/Lc RMS error allowed (default 0.1)")
+    t.add_argument("--quiet", action="store_true", help="no progress bars")
     c = sub.add_parser("check", help="validate a case file without running it")
     c.add_argument("case")
     w = sub.add_parser("sweep", help="run a what-if sweep: one independent run per point")
@@ -201,7 +227,7 @@ def main(argv=None) -> int:
     w.add_argument("--quiet", action="store_true", help="no progress bar")
     args = p.parse_args(argv)
     try:
-        return {"run": cmd_run, "check": cmd_check, "sweep": cmd_sweep}[args.cmd](args)
+        return {"run": cmd_run, "check": cmd_check, "sweep": cmd_sweep, "tradeoff": cmd_tradeoff}[args.cmd](args)
     except (CaseError, UsageError) as exc:
         print(f"bfsim: {exc}", file=sys.stderr)
         return 2

@@ -237,7 +237,7 @@ def run_point(folder: str, case_text: str) -> dict:
     t0 = time.perf_counter()
     try:
         case = loads_case(case_text, str(case_path))
-        summary = run_case(case, folder / "run", resume=True, quiet=True)
+        summary = run_case(case, folder / "run", resume=True, quiet=True, light=True)
         rec = {"status": "ok", "error": "", "figures": headline(summary), "summary": {
             "radii_m": summary["radii_m"], "last_cycle": summary["cycles"][-1] if summary["cycles"] else {}}}
     except (CaseError, RunStopped, RuntimeError, ValueError) as exc:

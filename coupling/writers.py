@@ -49,11 +49,14 @@ class Writer:
 class CheckpointWriter(Writer):
     """checkpoints/dump_NNNNN.h5 after every dump; run.h5 (consolidated, restartable) at the end."""
 
-    def __init__(self, out: Path):
+    def __init__(self, out: Path, every: str = "dump"):
         self.out = out
+        self.every = every     # "dump", or "cycle": only after a cycle's last dump (sweep points)
 
     def after_dump(self, sim, record, cells, cycle_record):
         from . import __version__
+        if self.every == "cycle" and cycle_record is None and not sim.finished:
+            return
         g = sim.model.grid
         save = getattr(sim.model.charger, "save", None)
         if save is not None:   # the DEM engine first: a checkpoint never names a missing engine file
@@ -72,10 +75,13 @@ class CheckpointWriter(Writer):
 
 
 class SummaryWriter(Writer):
-    def __init__(self, out: Path):
+    def __init__(self, out: Path, every: str = "dump"):
         self.out = out
+        self.every = every     # "dump", or "end": only the final summary (sweep points)
 
     def after_dump(self, sim, record, cells, cycle_record):
+        if self.every == "end":
+            return
         write_json(self.out / "summary.json", sim.summary())
 
     def finish(self, sim, summary):

@@ -204,7 +204,7 @@ BAD = [
     Bad("gas-top-pressure", setk("gas", "top_pressure_bar_abs", "50"), "gas.top_pressure_bar_abs",
         ("[0.5, 10] bar",)),
     Bad("gas-composition", addk("gas", "co_mole_fraction = 0.5"), "gas.n2_mole_fraction", ("sum to 1",)),
-    Bad("model-dem", setk("model", "charging", '"dem"'), "model.charging", ("not available yet",)),
+    Bad("model-unknown", setk("model", "charging", '"dme"'), "model.charging", ("must be one of", "'profile', 'dem'")),
     Bad("unknown-liner", setk("chute", "liner", '"rockbx"'), "chute.liner",
         ("must be one of", "'straight', 'rockbox', 'hybrid'")),
     # rules that need the model (coupling.model.build_model)

@@ -1,0 +1,213 @@
+"""`bfsim tradeoff CASE.toml`: the same scene along a fidelity ladder, each rung's cost and error.
+
+A rung is the case with a few keys set (dotted paths, as in sweeps).  The default ladder
+(issue 6): the profile model; the DEM with coarse-graining 4, 3, 2 (and 1 with
+``--with-cg1``); periodic sectors of 30°, 90° and 360°; Young's modulus softened to 1e7,
+1e8 Pa and the materials' own.  The DEM rungs vary one control at a time from the
+reference rung: coarse-graining 2, 360°, the materials' own modulus (the finest
+affordable by default; ``--ladder FILE`` gives another ladder and reference).  Every rung
+runs as a normal `bfsim run` into ``OUT/rungs/<name>`` (resumable: a finished rung is not
+rerun).
+
+Errors of a rung against the reference, from the last cycle of `summary.json`:
+
+* stock line: max and RMS over the radial stations of the final surface height [m];
+* Lo/Lc(r): RMS over the stations where both have a value [-];
+* centre flow index [-] and pressure drop [Pa] (when the case solves the gas);
+
+and its wall time.  Output: ``tradeoff.csv``, ``tradeoff.md`` (the table and the
+recommendation: the cheapest rung whose stock-line max error is within ``--tolerance-m``
+and whose Lo/Lc RMS error is within ``--tolerance-lolc``), ``pareto.png`` (error against
+wall time).  A rung that fails is recorded with its error and the others go on.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import time
+import tomllib
+from pathlib import Path
+
+import numpy as np
+
+from cases import CaseError, loads_case
+
+from .atomic import atomic_write
+from .sweep import apply
+from .tomlwrite import dumps
+
+
+def default_ladder(with_cg1: bool = False) -> tuple[list[dict], str]:
+    ref = {"model.charging": "dem", "dem.coarse_grain": 2.0, "dem.sector_deg": 360.0, "dem.youngs_modulus_pa": None}
+    rungs = [{"name": "profile", "set": {"model.charging": "profile"}}]
+    for cg in ([1.0] if with_cg1 else []) + [2.0, 3.0, 4.0]:
+        rungs.append({"name": f"dem-cg{cg:g}", "set": dict(ref, **{"dem.coarse_grain": cg})})
+    for sec in (90.0, 30.0):
+        rungs.append({"name": f"dem-sector{sec:g}", "set": dict(ref, **{"dem.sector_deg": sec})})
+    for e in (1e8, 1e7):
+        rungs.append({"name": f"dem-E{e:.0e}", "set": dict(ref, **{"dem.youngs_modulus_pa": e})})
+    return rungs, ("dem-cg1" if with_cg1 else "dem-cg2")
+
+
+def load_ladder(path: Path) -> tuple[list[dict], str]:
+    """A ladder file: reference = "name"; [[rung]] name = "...", set = { "dotted.key" = value }."""
+    try:
+        raw = tomllib.loads(path.read_text())
+    except (OSError, tomllib.TOMLDecodeError) as exc:
+        raise CaseError(f"cannot read the ladder: {exc}", file=str(path)) from None
+    rungs = raw.get("rung")
+    if not isinstance(rungs, list) or not rungs:
+        raise CaseError("needs at least one [[rung]] with name and set", file=str(path), key="rung")
+    names = []
+    for k, r in enumerate(rungs):
+        if not isinstance(r.get("name"), str) or not isinstance(r.get("set", {}), dict):
+            raise CaseError("each rung needs name = \"...\" and set = { ... }", file=str(path), key=f"rung[{k + 1}]")
+        names.append(r["name"])
+    if len(set(names)) != len(names):
+        raise CaseError(f"rung names must be unique, got {names}", file=str(path), key="rung")
+    ref = raw.get("reference", names[-1])
+    if ref not in names:
+        raise CaseError(f"is not one of the rungs {names}", file=str(path), key="reference", value=ref)
+    return [{"name": r["name"], "set": dict(r.get("set", {}))} for r in rungs], ref
+
+
+def rung_text(base_text: str, base_path: str, settings: dict) -> str:
+    raw = tomllib.loads(base_text)
+    for key, value in settings.items():
+        if value is None:       # None: remove the key (the schema default applies)
+            node = raw
+            parts = key.split(".")
+            for p in parts[:-1]:
+                node = node.setdefault(p, {})
+            node.pop(parts[-1], None)
+            if key == "dem.coarse_grain":
+                for m in raw.get("materials", {}).values():
+                    m.pop("coarse_grain", None)
+            continue
+        head = key.split(".")[0]
+        raw.setdefault(head, {})
+        apply(raw, key, "set", value)
+        if key == "dem.coarse_grain":           # the ladder's factor for every material
+            for m in raw.get("materials", {}).values():
+                m.pop("coarse_grain", None)
+    text = dumps(raw)
+    loads_case(text, base_path)   # refuse a bad rung before any work
+    return text
+
+
+def _last(summary: dict) -> dict:
+    return summary["cycles"][-1] if summary["cycles"] else {}
+
+
+def _surface(summary: dict) -> np.ndarray:
+    return np.asarray(summary["dumps"][-1]["surface"]["z_m"], float)
+
+
+def errors(summary: dict, ref: dict) -> dict:
+    dz = _surface(summary) - _surface(ref)
+    a, b = _last(summary).get("lo_lc", []), _last(ref).get("lo_lc", [])
+    both = [(x, y) for x, y in zip(a, b) if x is not None and y is not None]
+    out = {"stockline_max_m": float(np.max(np.abs(dz))), "stockline_rms_m": float(np.sqrt(np.mean(dz**2))),
+           "lo_lc_rms": float(np.sqrt(np.mean([(x - y) ** 2 for x, y in both]))) if both else math.nan}
+    for k in ("centre_flow_index", "pressure_drop_pa"):
+        x, y = _last(summary).get(k), _last(ref).get(k)
+        out[f"{k}_abs"] = abs(x - y) if x is not None and y is not None else math.nan
+    return out
+
+
+def run_tradeoff(case_path: Path, out: Path, ladder: list[dict], reference: str, tol_m: float, tol_lolc: float,
+                 quiet: bool = True) -> dict:
+    from .cli import RunStopped, run_case
+    base = case_path.read_text()
+    texts = {r["name"]: rung_text(base, str(case_path), r["set"]) for r in ladder}   # all refused up front
+    results = {}
+    for r in ladder:
+        folder = out / "rungs" / r["name"]
+        folder.mkdir(parents=True, exist_ok=True)
+        done = folder / "rung.json"
+        if done.exists():
+            results[r["name"]] = json.loads(done.read_text())
+            continue
+        atomic_write(folder / "case.toml", lambda tmp, t=texts[r["name"]]: tmp.write_text(t))
+        t0 = time.perf_counter()
+        try:
+            summary = run_case(loads_case(texts[r["name"]], str(folder / "case.toml")), folder / "run", resume=True,
+                               quiet=quiet)
+            rec = {"status": "ok", "error": "", "wall_s": None, "summary": summary}
+        except (CaseError, RunStopped, RuntimeError, ValueError) as exc:
+            rec = {"status": "failed", "error": str(exc), "summary": None}
+        rec["wall_s"] = time.perf_counter() - t0 + (sum(d["wall_s"] for d in rec["summary"]["dumps"]) * 0.0
+                                                     if rec["summary"] else 0.0)
+        if rec["summary"]:
+            rec["wall_s"] = sum(d["wall_s"] for d in rec["summary"]["dumps"])   # the run's own time (resumes too)
+        atomic_write(done, lambda tmp, rec=rec: tmp.write_text(json.dumps(rec)))
+        results[r["name"]] = rec
+    ref = results[reference]
+    rows = []
+    for r in ladder:
+        rec = results[r["name"]]
+        row = {"rung": r["name"], "status": rec["status"], "wall_s": rec["wall_s"], "error": rec["error"]}
+        if rec["status"] == "ok" and ref["status"] == "ok":
+            row.update(errors(rec["summary"], ref["summary"]))
+        rows.append(row)
+    ok = [row for row in rows if row.get("stockline_max_m") is not None and row["status"] == "ok"
+          and row["stockline_max_m"] <= tol_m and not (row.get("lo_lc_rms", 0.0) > tol_lolc)]
+    best = min(ok, key=lambda row: row["wall_s"]) if ok else None
+    _write(out, rows, reference, best, tol_m, tol_lolc, case_path)
+    return {"rows": rows, "reference": reference, "recommended": best["rung"] if best else None}
+
+
+COLUMNS = ("rung", "status", "wall_s", "stockline_max_m", "stockline_rms_m", "lo_lc_rms", "centre_flow_index_abs",
+           "pressure_drop_pa_abs", "error")
+
+
+def _fmt(v):
+    if v is None:
+        return ""
+    if isinstance(v, float):
+        return "nan" if math.isnan(v) else f"{v:.4g}"
+    return str(v)
+
+
+def _write(out, rows, reference, best, tol_m, tol_lolc, case_path) -> None:
+    def csv_file(tmp):
+        with open(tmp, "w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(COLUMNS)
+            for row in rows:
+                w.writerow([_fmt(row.get(c)) for c in COLUMNS])
+    atomic_write(out / "tradeoff.csv", csv_file)
+    lines = [f"# Trade-off: {case_path.name}", "",
+             f"Reference rung: `{reference}`.  Errors are against it, from the last cycle.", "",
+             "| " + " | ".join(COLUMNS[:-1]) + " |", "|" + "---|" * (len(COLUMNS) - 1)]
+    for row in rows:
+        lines.append("| " + " | ".join(_fmt(row.get(c)) for c in COLUMNS[:-1]) + " |")
+    failed = [row for row in rows if row["status"] != "ok"]
+    if failed:
+        lines += ["", "Failed rungs:"] + [f"- `{row['rung']}`: {row['error']}" for row in failed]
+    lines += ["", (f"**Recommendation:** `{best['rung']}` is the cheapest rung ({best['wall_s']:.1f} s) within "
+                   f"{tol_m:g} m of the reference stock line and {tol_lolc:g} in Lo/Lc (RMS)." if best else
+                   f"**Recommendation:** no rung but the reference is within {tol_m:g} m and {tol_lolc:g} in Lo/Lc.")]
+    atomic_write(out / "tradeoff.md", lambda tmp: tmp.write_text("\n".join(lines) + "\n"))
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(6.5, 4.2))
+    for row in rows:
+        if row.get("stockline_max_m") is None or row["status"] != "ok":
+            continue
+        ax.scatter(row["wall_s"], max(row["stockline_max_m"], 1e-4), color="C3" if row is best else "C0")
+        ax.annotate(row["rung"], (row["wall_s"], max(row["stockline_max_m"], 1e-4)), fontsize=8,
+                    xytext=(4, 3), textcoords="offset points")
+    ax.axhline(tol_m, color="0.5", ls="--", lw=0.8, label=f"tolerance {tol_m:g} m")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("wall time of the run [s]")
+    ax.set_ylabel("stock-line max error vs reference [m]")
+    ax.set_title(f"{case_path.name}: error against cost (reference {reference})", fontsize=9)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    atomic_write(out / "pareto.png", lambda tmp: fig.savefig(tmp, dpi=120, format="png"))
+    plt.close(fig)

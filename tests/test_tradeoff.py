@@ -1,0 +1,94 @@
+"""`bfsim tradeoff`: rungs run, errors against the reference, the table, the plot, the recommendation."""
+
+import csv
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+
+from coupling.tradeoff import default_ladder, errors, rung_text
+
+from .conftest import ROOT, edit_case
+
+QUICK = (ROOT / "cases" / "demo-dem-quick.toml").read_text()
+SMALL = edit_case(edit_case(edit_case(QUICK, "cycles = 2", "cycles = 1"), "mass_t = 0.25", "mass_t = 0.15"),
+                  "mass_t = 0.8", "mass_t = 0.3")
+LADDER = '''reference = "dem-cg5"
+[[rung]]
+name = "profile"
+set = { "model.charging" = "profile" }
+[[rung]]
+name = "dem-cg6"
+set = { "dem.coarse_grain" = 6.0 }
+[[rung]]
+name = "dem-cg5"
+set = { "dem.coarse_grain" = 5.0 }
+'''
+
+
+def bfsim(args):
+    env = dict(os.environ, FIPY_SOLVERS="scipy", PYTHONPATH=str(ROOT))
+    return subprocess.run([sys.executable, "-m", "coupling.cli", *args], capture_output=True, text=True, env=env,
+                          cwd=ROOT, timeout=900)
+
+
+def test_default_ladder_is_the_issue_ladder():
+    rungs, ref = default_ladder()
+    names = [r["name"] for r in rungs]
+    assert names == ["profile", "dem-cg2", "dem-cg3", "dem-cg4", "dem-sector90", "dem-sector30", "dem-E1e+08",
+                     "dem-E1e+07"] and ref == "dem-cg2"
+    assert [r["name"] for r in default_ladder(True)[0]][1] == "dem-cg1" and default_ladder(True)[1] == "dem-cg1"
+
+
+def test_rung_text_sets_keys_and_drops_material_coarse_grain():
+    text = rung_text(QUICK, "q.toml", {"dem.coarse_grain": 3.0, "dem.sector_deg": 90.0})
+    assert "coarse_grain = 3" in text and "sector_deg = 90" in text
+    assert text.count("coarse_grain") == 1        # the materials' own factors are gone
+
+
+def test_errors_of_a_rung_against_itself_are_zero():
+    s = {"dumps": [{"surface": {"z_m": [1.0, 2.0]}}],
+         "cycles": [{"lo_lc": [1.0, None], "centre_flow_index": 1.2, "pressure_drop_pa": 900.0}]}
+    e = errors(s, s)
+    assert e["stockline_max_m"] == 0.0 and e["lo_lc_rms"] == 0.0 and e["pressure_drop_pa_abs"] == 0.0
+    t = json.loads(json.dumps(s))
+    t["dumps"][0]["surface"]["z_m"] = [1.3, 2.0]
+    assert errors(t, s)["stockline_max_m"] == pytest.approx(0.3)
+    assert errors(t, s)["stockline_rms_m"] == pytest.approx(0.3 / 2**0.5)
+
+
+def test_tradeoff_runs_the_ladder(tmp_path):
+    case = tmp_path / "small.toml"
+    case.write_text(SMALL)
+    ladder = tmp_path / "ladder.toml"
+    ladder.write_text(LADDER)
+    out = tmp_path / "t"
+    res = bfsim(["tradeoff", str(case), "--ladder", str(ladder), "--out", str(out), "--quiet", "--tolerance-m", "10",
+                 "--tolerance-lolc", "100"])
+    assert res.returncode == 0, res.stderr
+    rows = list(csv.DictReader(open(out / "tradeoff.csv")))
+    assert [r["rung"] for r in rows] == ["profile", "dem-cg6", "dem-cg5"]
+    assert all(r["status"] == "ok" for r in rows)
+    ref = rows[2]
+    assert float(ref["stockline_max_m"]) == 0.0 and float(ref["stockline_rms_m"]) == 0.0
+    assert float(rows[0]["stockline_max_m"]) > 0.0
+    md = (out / "tradeoff.md").read_text()
+    assert "Recommendation" in md and "`profile`" in md      # with wide tolerances the cheapest rung wins
+    assert (out / "pareto.png").stat().st_size > 1000
+    # rerun: finished rungs are not rerun
+    again = bfsim(["tradeoff", str(case), "--ladder", str(ladder), "--out", str(out), "--quiet"])
+    assert again.returncode == 0, again.stderr
+
+
+def test_a_bad_ladder_is_refused(tmp_path):
+    case = tmp_path / "small.toml"
+    case.write_text(SMALL)
+    ladder = tmp_path / "ladder.toml"
+    ladder.write_text('reference = "x"\n[[rung]]\nname = "a"\nset = { "dem.coarse_grain" = 0.5 }\n')
+    res = bfsim(["tradeoff", str(case), "--ladder", str(ladder), "--out", str(tmp_path / "t")])
+    assert res.returncode == 2 and "reference" in res.stderr and "Traceback" not in res.stderr
+    ladder.write_text('[[rung]]\nname = "a"\nset = { "dem.coarse_grain" = 0.5 }\n')
+    res = bfsim(["tradeoff", str(case), "--ladder", str(ladder), "--out", str(tmp_path / "t")])
+    assert res.returncode == 2 and "dem.coarse_grain" in res.stderr and "Traceback" not in res.stderr

@@ -21,7 +21,9 @@ Volume binning on the axisymmetric (r, z) cell grid:
   layer-mapped fields of the fast path;
 * the surface is the upper envelope of the parcels, so a cell just under it may hold no
   parcel centre's volume: such burden cells (and any with ε > EPS_MAX) get ε = EPS_MAX =
-  0.95, a near-void the gas passes freely, with the layer's d, φ and ore fraction.
+  0.95, a near-void the gas passes freely, with the layer's d, φ and ore fraction; a
+  window that holds more solid than the densest packing allows (ε < EPS_MIN = 0.26: a
+  parcel larger than the window, or a cell cut by the surface) is capped at 0.26.
 A sector of Θ degrees holds Θ/360 of every ring's volume.
 """
 
@@ -33,6 +35,8 @@ import numpy as np
 
 K_POINTS = 32
 EPS_MAX = 0.95
+EPS_MIN = 0.26   # the densest packing of equal spheres (FCC): a window that holds more solid
+                 # (parcels larger than the window, cells cut by the surface) is capped here
 
 
 def ball_points(k: int = K_POINTS) -> np.ndarray:
@@ -112,11 +116,12 @@ def bin_particles(r_edges_m, z_edges_m, position_m, radius_m, true_diameter_m, s
         phi = np.where(filled, sw["solid"] / np.where(filled, sw["inv_phid"], 1.0) / np.where(filled, d32, 1.0), 0.0)
         ore = np.where(filled, sw["ore"] / np.where(filled, sw["solid"], 1.0), 0.0)
         rho = np.where(filled, sw["mass"] / np.where(filled, sw["solid"], 1.0), 0.0)
-    porosity = np.clip(porosity, 0.0, 1.0)
+    capped = filled & (porosity < EPS_MIN)
+    porosity = np.where(capped, EPS_MIN, np.minimum(porosity, 1.0))
     material_out = np.where(filled, np.argmax(by_mat, axis=0), -1).astype(np.int32) if n else np.full((nr, nz), -1, np.int32)
     return {"porosity": porosity, "sauter_diameter_m": d32 * one, "shape_factor": phi * one, "ore_fraction": ore,
             "particle_density_kg_m3": rho, "material": material_out, "window_cells": np.array([hr, hz]),
-            "parcel_count_points": counts, "solid_volume_m3": out["solid"]}
+            "parcel_count_points": counts, "solid_volume_m3": out["solid"], "capped_cells": int(capped.sum())}
 
 
 def bed_floor(position_m, radius_m, r_edges_m) -> np.ndarray:

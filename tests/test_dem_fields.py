@@ -67,3 +67,20 @@ def test_ball_points_are_centred_in_the_unit_ball():
     assert p.shape == (32, 3)
     np.testing.assert_allclose(p.mean(axis=0), 0.0, atol=1e-15)
     assert np.all(np.einsum("ij,ij->i", p, p) <= 1.0 + 1e-9)
+
+
+def test_parcels_larger_than_cells_never_give_porosity_below_the_densest_packing():
+    """Big parcels packed densely on a fine grid, cut by the surface: ε stays in [0.26, 1]."""
+    a = 0.3
+    g = np.arange(-0.6, 0.61, a * 0.72)
+    x, y, z = np.meshgrid(g, g, np.arange(a / 2, 0.9, a * 0.72), indexing="ij")
+    pos = np.column_stack([x.ravel(), y.ravel(), z.ravel()])
+    pos = pos[np.hypot(pos[:, 0], pos[:, 1]) < 0.6]
+    n = len(pos)
+    r_edges = np.linspace(0.0, 0.8, 17)
+    z_edges = np.linspace(0.0, 1.2, 25)
+    out = bin_particles(r_edges, z_edges, pos, np.full(n, a / 2), np.full(n, 0.02), np.full(n, 0.7),
+                        np.zeros(n), np.full(n, 1000.0), np.zeros(n, int), 1, np.full(16, 0.7))
+    eps = out["porosity"]
+    assert np.all(eps >= 0.26) and np.all(eps <= 1.0)
+    assert out["capped_cells"] > 0          # overlapping parcels: the cap is what holds

@@ -158,3 +158,24 @@ def test_unsupported_dem_options_are_refused_clearly(tmp_path):
     res = bfsim(["run", str(case), "--out", str(tmp_path / "o"), "--quiet"])
     assert res.returncode == 2 and "dem.chute" in res.stderr and "Traceback" not in res.stderr
     assert not (tmp_path / "o").exists()
+
+
+def test_dem_chute_walls_with_rock_boxes(tmp_path):
+    """dem.chute = "walls": the stream slides down the rock-box U-chute; the boxes keep
+    burden (held parcels are counted in the mass but not in the bed's surface)."""
+    text = edit_case(ONE_CYCLE, "[dem]\n", '[dem]\nchute = "walls"\nchute_side_height_m = 0.2\nrib_height_m = 0.08\n'
+                     'rib_spacing_m = 0.25\nspout_radius_m = 0.2\n')
+    text = edit_case(text, 'liner = "straight"', 'liner = "rockbox"')
+    text = edit_case(text, "mass_t = 0.8", "mass_t = 0.4")
+    case = tmp_path / "walls.toml"
+    case.write_text(text)
+    res = bfsim(["run", str(case), "--out", str(tmp_path / "o"), "--quiet"])
+    assert res.returncode == 0, res.stderr
+    s = json.loads((tmp_path / "o" / "summary.json").read_text())
+    assert s["conservation"]["parcel_mass_rel_error"] <= 1e-9
+    assert all(d["layer_volume_m3"] > 0.0 for d in s["dumps"])
+    import pyvista as pv
+    mesh = pv.read(sorted((tmp_path / "o" / "vtk").glob("particles_*.vtp"))[-1])
+    top = loads_case(text).furnace.throat_top_m
+    held = np.asarray(mesh.points)[:, 2] - np.asarray(mesh.point_data["radius_m"]) >= top
+    assert held.sum() > 0, "the rock boxes hold burden"

@@ -337,10 +337,24 @@ class DemCharger(ProfileCharger):
         self.slow_s[pids] = 0.0
 
     # ---- freezing ------------------------------------------------------------------
-    def _local_surface(self, burden: Burden):
+    def _depth_below_surface(self) -> np.ndarray:
+        """Per slot: the local surface over the parcel minus the parcel's top [m].
+
+        The local surface is the highest parcel top in the parcel's own polar cell (radial
+        bin × azimuthal sector, sectors about two bins wide at the wall), not the ring's:
+        a heap at one azimuth must not make the rest of its ring count as deep."""
         p = self.engine.particles
-        return polar_surface(p.position_m, p.radius_m, self.throat.radius_m, self.case.dem.surface_bins,
-                             n_sectors=1, sector_deg=self.case.dem.sector_deg)[:2]
+        d = self.case.dem
+        nb = d.surface_bins
+        dr = self.throat.radius_m / nb
+        ns = int(np.clip(math.ceil(math.radians(d.sector_deg) * self.throat.radius_m / (2.0 * dr)), 12, 720))
+        _c, _zr, zmap = polar_surface(p.position_m, p.radius_m, self.throat.radius_m, nb, n_sectors=ns,
+                                      sector_deg=d.sector_deg)
+        r = np.hypot(p.position_m[:, 0], p.position_m[:, 1])
+        ib = np.clip((r / self.throat.radius_m * nb).astype(np.int64), 0, nb - 1)
+        th = np.mod(np.arctan2(p.position_m[:, 1], p.position_m[:, 0]), 2.0 * math.pi)
+        js = np.clip((th / math.radians(d.sector_deg) * ns).astype(np.int64), 0, ns - 1)
+        return zmap[ib, js] - (p.position_m[:, 2] + p.radius_m)   # its own cell: never NaN
 
     def _freeze(self, dt_s: float) -> None:
         d = self.case.dem
@@ -356,10 +370,7 @@ class DemCharger(ProfileCharger):
         self.slow_s[p.pid[slow]] += dt_s
         ready = slow & (self.slow_s[p.pid] >= d.freeze_time_s)
         if self.freeze_depth_m > 0.0 and ready.any():
-            centres, zr = self._local_surface(None)
-            r = np.hypot(p.position_m[:, 0], p.position_m[:, 1])
-            zs = np.interp(r, centres, zr)
-            ready &= p.position_m[:, 2] + p.radius_m <= zs - self.freeze_depth_m
+            ready &= self._depth_below_surface() >= self.freeze_depth_m
         if ready.any():
             p.frozen[ready] = 1
             p.velocity_m_s[ready] = 0.0
@@ -373,10 +384,7 @@ class DemCharger(ProfileCharger):
         p = self.engine.particles
         if not d.freeze or self.freeze_depth_m <= 0.0 or len(p) == 0:
             return
-        centres, zr = self._local_surface(burden)
-        r = np.hypot(p.position_m[:, 0], p.position_m[:, 1])
-        zs = np.interp(r, centres, zr)
-        top = (p.frozen == 1) & (p.position_m[:, 2] + p.radius_m > zs - self.freeze_depth_m)
+        top = (p.frozen == 1) & (self._depth_below_surface() < self.freeze_depth_m)
         top &= ~self.support[p.pid]
         if top.any():
             p.frozen[top] = 0

@@ -442,8 +442,7 @@ class DemCharger(ProfileCharger):
     # ---- for the cell grid ---------------------------------------------------------
     def particle_arrays(self) -> dict:
         """Parcels with what the cell binning needs (coupling.particle_fields)."""
-        p = self.engine.particles if self.engine is not None else Particles.empty()
-        p = self.in_bed()
+        p = self.in_bed() if self.engine is not None else Particles.empty()
         p = p.subset(p.dump_id > 0)          # the initial bed's parcels are a support, not the bed
         mats = self.case_material[p.pid] if len(p) else np.zeros(0, np.int64)
         cg = np.ones(len(self.materials))

@@ -82,13 +82,9 @@ def rung_text(base_text: str, base_path: str, settings: dict) -> str:
             for p in parts[:-1]:
                 node = node.setdefault(p, {})
             node.pop(parts[-1], None)
-            if key == "dem.coarse_grain":
-                for m in raw.get("materials", {}).values():
-                    m.pop("coarse_grain", None)
-            continue
-        head = key.split(".")[0]
-        raw.setdefault(head, {})
-        apply(raw, key, "set", value)
+        else:
+            raw.setdefault(key.split(".")[0], {})
+            apply(raw, key, "set", value)
         if key == "dem.coarse_grain":           # the ladder's factor for every material
             for m in raw.get("materials", {}).values():
                 m.pop("coarse_grain", None)
@@ -138,10 +134,9 @@ def run_tradeoff(case_path: Path, out: Path, ladder: list[dict], reference: str,
             rec = {"status": "ok", "error": "", "wall_s": None, "summary": summary}
         except (CaseError, RunStopped, RuntimeError, ValueError) as exc:
             rec = {"status": "failed", "error": str(exc), "summary": None}
-        rec["wall_s"] = time.perf_counter() - t0 + (sum(d["wall_s"] for d in rec["summary"]["dumps"]) * 0.0
-                                                     if rec["summary"] else 0.0)
-        if rec["summary"]:
-            rec["wall_s"] = sum(d["wall_s"] for d in rec["summary"]["dumps"])   # the run's own time (resumes too)
+        # a finished run: its dumps' own times (right across resumes); a failed one: this attempt's
+        rec["wall_s"] = (sum(d["wall_s"] for d in rec["summary"]["dumps"]) if rec["summary"]
+                         else time.perf_counter() - t0)
         atomic_write(done, lambda tmp, rec=rec: tmp.write_text(json.dumps(rec)))
         results[r["name"]] = rec
     ref = results[reference]

@@ -61,3 +61,16 @@ def pappus_volume(throat: Throat, xi, z_low, z_high, sub: int = 40) -> float:
     r1, z1 = np.roll(r, -1), np.roll(z, -1)
     cross = r * z1 - r1 * z
     return abs(2.0 * np.pi * np.sum((r + r1) * cross) / 6.0)
+
+
+def figures(summary: dict) -> dict:
+    """A summary without its wall-clock times (which differ between runs)."""
+    import json
+    s = json.loads(json.dumps(summary))
+    for d in s["dumps"]:
+        d.pop("wall_s")
+        d.get("dem", {}).pop("wall_s", None)
+    for c in s["cycles"]:
+        c.pop("wall_s")
+    s.pop("case_file")
+    return s

@@ -12,6 +12,7 @@ from cases import CaseError, loads_case
 from coupling.model import build_model
 
 from .conftest import ROOT, edit_case
+from .helpers import figures
 
 QUICK = (ROOT / "cases" / "demo-dem-quick.toml").read_text()
 ONE_CYCLE = edit_case(QUICK, "cycles = 2", "cycles = 1")
@@ -23,17 +24,6 @@ def bfsim(args, env_extra=None):
     env.update(env_extra or {})
     return subprocess.run([sys.executable, "-m", "coupling.cli", *args], capture_output=True, text=True, env=env,
                           cwd=ROOT, timeout=600)
-
-
-def figures(summary: dict) -> dict:
-    s = json.loads(json.dumps(summary))
-    for d in s["dumps"]:
-        d.pop("wall_s")
-        d.get("dem", {}).pop("wall_s", None)
-    for c in s["cycles"]:
-        c.pop("wall_s")
-    s.pop("case_file")
-    return s
 
 
 @pytest.fixture(scope="module")
@@ -53,11 +43,11 @@ def test_parcel_mass_is_conserved_and_layers_are_made(one_cycle):
     assert c["parcel_mass_rel_error"] <= 1e-9
     assert c["parcel_mass_in_bed_kg"] + c["parcel_mass_removed_kg"] == pytest.approx(c["parcel_mass_supplied_kg"],
                                                                                        rel=1e-12)
-    # every dump put exactly its mass into parcels (no sector: the whole mass)
-    case = loads_case(ONE_CYCLE)
-    inserted = c["parcel_mass_supplied_kg"] - s["dumps"][0]["dem"]["parcel_mass_supplied_kg"] + \
-        sum(d.mass_t for d in case.program.dumps[:1]) * 1e3
-    assert inserted == pytest.approx(sum(d.mass_t for d in case.program.dumps) * 1e3, rel=1e-12)
+    # every dump after the first put exactly its mass into parcels (no sector: the whole mass);
+    # the first one's supply also holds the support bed
+    supplied = [d["dem"]["parcel_mass_supplied_kg"] for d in s["dumps"]]
+    for k in range(1, len(supplied)):
+        assert supplied[k] - supplied[k - 1] == pytest.approx(s["dumps"][k]["mass_kg"], rel=1e-12)
     for d in s["dumps"]:
         assert d["layer_volume_m3"] > 0.0, "a dump must raise the surface somewhere"
         assert d["dem"]["parcels_inserted"] > 0

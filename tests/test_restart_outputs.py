@@ -11,6 +11,7 @@ import pytest
 import pyvista as pv
 
 from .conftest import DEMO, ROOT, no_gas
+from .helpers import figures
 
 SHORT = DEMO.read_text().replace("cycles = 10", "cycles = 3")  # with its gas solve: the full output
 
@@ -21,17 +22,6 @@ def bfsim(args, env_extra=None, cwd=None):
     env.update(env_extra or {})
     return subprocess.run([sys.executable, "-m", "coupling.cli", *args], capture_output=True, text=True,
                           env=env, cwd=cwd or ROOT, timeout=300)
-
-
-def figures(summary: dict) -> dict:
-    """The summary without the wall-clock times (which differ between runs)."""
-    s = json.loads(json.dumps(summary))
-    for d in s["dumps"]:
-        d.pop("wall_s")
-    for c in s["cycles"]:
-        c.pop("wall_s")
-    s.pop("case_file")
-    return s
 
 
 @pytest.fixture(scope="module")

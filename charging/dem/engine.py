@@ -115,7 +115,7 @@ class Engine:
             self._parallel = bool(value)
             self.rebuild()  # the prange variant needs the partner slots and the reverse index
 
-    def _check_materials(self, p: Particles) -> None:  # noqa: D401
+    def _check_materials(self, p: Particles) -> None:
         nm = len(self.registry.materials)
         if len(p) and (p.material.min() < 0 or p.material.max() >= nm):
             raise ValueError(f"particle material ids must be in [0, {nm - 1}]")
@@ -310,7 +310,7 @@ class Engine:
             raise OverlapError(
                 f"particle pid {int(p.pid[k])} (material {self.registry.materials[p.material[k]].name!r}, radius "
                 f"{p.radius_m[k]:.4g} m) has a non-finite position or velocity at step {self.steps_done} "
-                f"(t = {self.time_s:.6g} s); it was at {np.array2string(p.position_m_at_build(k), precision=4)} m "
+                f"(t = {self.time_s:.6g} s); it was at {np.array2string(p.position_at_build_m[k], precision=4)} m "
                 f"at the last neighbour-list build")
 
     def _check_overlap(self) -> None:

@@ -78,9 +78,6 @@ class Particles:
         """A copy of one array sorted by pid (creation order; pids removed leave no gap here)."""
         return np.ascontiguousarray(getattr(self, name)[np.argsort(self.pid, kind="stable")])
 
-    def position_m_at_build(self, k: int) -> np.ndarray:
-        return self.position_at_build_m[k]
-
     def subset(self, index) -> "Particles":
         """A copy holding the slots ``index`` (boolean mask or integer array)."""
         return Particles(**{f.name: np.ascontiguousarray(getattr(self, f.name)[index]) for f in fields(self)})

@@ -14,8 +14,12 @@ Errors of a rung against the reference, from the last cycle of `summary.json`:
 * stock line: max and RMS over the radial stations of the final surface height [m];
 * Lo/Lc(r): RMS over the stations where both have a value [-];
 * centre flow index [-] and pressure drop [Pa] (when the case solves the gas);
+* the ore mass fraction M_ore/(M_ore + M_coke) in the radial divisions of the last dump
+  (RMS), when the case reports divisions (``output.division_width_m``; seed 002's O/C in a
+  bounded form);
 
-and its wall time.  Output: ``tradeoff.csv``, ``tradeoff.md`` (the table and the
+and its wall time (the sum of its dumps' wall times) and the CPU seconds of the process
+that ran it (``time.process_time``; on a shared machine the fairer cost).  Output: ``tradeoff.csv``, ``tradeoff.md`` (the table and the
 recommendation: the cheapest rung whose stock-line max error is within ``--tolerance-m``
 and whose Lo/Lc RMS error is within ``--tolerance-lolc``), ``pareto.png`` (error against
 wall time).  A rung that fails is recorded with its error and the others go on.
@@ -110,7 +114,19 @@ def errors(summary: dict, ref: dict) -> dict:
     for k in ("centre_flow_index", "pressure_drop_pa"):
         x, y = _last(summary).get(k), _last(ref).get(k)
         out[f"{k}_abs"] = abs(x - y) if x is not None and y is not None else math.nan
+    a, b = _ore_fraction(summary["dumps"][-1]), _ore_fraction(ref["dumps"][-1])
+    both = [(x, y) for x, y in zip(a, b) if x is not None and y is not None]
+    out["ore_fraction_divisions_rms"] = float(np.sqrt(np.mean([(x - y) ** 2 for x, y in both]))) if both else math.nan
     return out
+
+
+def _ore_fraction(dump: dict) -> list:
+    """Ore mass fraction M_ore/(M_ore + M_coke) per radial division (None where a division got nothing).
+
+    The bounded form of seed 002's O/C: O/C itself runs to 10³ in a division that got a few
+    coke parcels, and one such division would be the whole RMS."""
+    ore, coke = dump.get("division_ore_kg") or [], dump.get("division_coke_kg") or []
+    return [o / (o + c) if o + c > 0.0 else None for o, c in zip(ore, coke)]
 
 
 def run_tradeoff(case_path: Path, out: Path, ladder: list[dict], reference: str, tol_m: float, tol_lolc: float,
@@ -127,7 +143,7 @@ def run_tradeoff(case_path: Path, out: Path, ladder: list[dict], reference: str,
             results[r["name"]] = json.loads(done.read_text())
             continue
         atomic_write(folder / "case.toml", lambda tmp, t=texts[r["name"]]: tmp.write_text(t))
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         try:
             summary = run_case(loads_case(texts[r["name"]], str(folder / "case.toml")), folder / "run", resume=True,
                                quiet=quiet)
@@ -137,13 +153,15 @@ def run_tradeoff(case_path: Path, out: Path, ladder: list[dict], reference: str,
         # a finished run: its dumps' own times (right across resumes); a failed one: this attempt's
         rec["wall_s"] = (sum(d["wall_s"] for d in rec["summary"]["dumps"]) if rec["summary"]
                          else time.perf_counter() - t0)
+        rec["cpu_s"] = time.process_time() - c0     # this attempt's (a resumed rung: the last part only)
         atomic_write(done, lambda tmp, rec=rec: tmp.write_text(json.dumps(rec)))
         results[r["name"]] = rec
     ref = results[reference]
     rows = []
     for r in ladder:
         rec = results[r["name"]]
-        row = {"rung": r["name"], "status": rec["status"], "wall_s": rec["wall_s"], "error": rec["error"]}
+        row = {"rung": r["name"], "status": rec["status"], "wall_s": rec["wall_s"], "cpu_s": rec.get("cpu_s"),
+               "error": rec["error"]}
         if rec["status"] == "ok" and ref["status"] == "ok":
             row.update(errors(rec["summary"], ref["summary"]))
         rows.append(row)
@@ -154,8 +172,8 @@ def run_tradeoff(case_path: Path, out: Path, ladder: list[dict], reference: str,
     return {"rows": rows, "reference": reference, "recommended": best["rung"] if best else None}
 
 
-COLUMNS = ("rung", "status", "wall_s", "stockline_max_m", "stockline_rms_m", "lo_lc_rms", "centre_flow_index_abs",
-           "pressure_drop_pa_abs", "error")
+COLUMNS = ("rung", "status", "wall_s", "cpu_s", "stockline_max_m", "stockline_rms_m", "lo_lc_rms",
+           "centre_flow_index_abs", "pressure_drop_pa_abs", "ore_fraction_divisions_rms", "error")
 
 
 def _fmt(v):

@@ -2,6 +2,7 @@
 
 import csv
 import json
+import math
 import os
 import subprocess
 import sys
@@ -59,6 +60,18 @@ def test_errors_of_a_rung_against_itself_are_zero():
     assert errors(t, s)["stockline_rms_m"] == pytest.approx(0.3 / 2**0.5)
 
 
+def test_ore_fraction_error_in_the_divisions():
+    """The bounded O/C figure: M_ore/(M_ore + M_coke) per division, RMS over the divisions both filled."""
+    base = {"surface": {"z_m": [0.0]}, "division_ore_kg": [0.0, 3.0, 9.0, 0.0], "division_coke_kg": [0.0, 1.0, 1.0, 2.0]}
+    other = dict(base, division_ore_kg=[1.0, 1.0, 9.0, 2.0], division_coke_kg=[1.0, 1.0, 1.0, 2.0])
+    s = {"dumps": [base], "cycles": []}
+    t = {"dumps": [other], "cycles": []}
+    assert errors(s, s)["ore_fraction_divisions_rms"] == 0.0
+    # the first division is empty in s: left out; then 0.75 vs 0.5, 0.9 vs 0.9, 0.0 vs 0.5
+    assert errors(t, s)["ore_fraction_divisions_rms"] == pytest.approx(((0.25**2 + 0 + 0.5**2) / 3) ** 0.5)
+    assert math.isnan(errors({"dumps": [{"surface": {"z_m": [0.0]}}], "cycles": []}, s)["ore_fraction_divisions_rms"])
+
+
 def test_tradeoff_runs_the_ladder(tmp_path):
     case = tmp_path / "small.toml"
     case.write_text(SMALL)
@@ -71,6 +84,7 @@ def test_tradeoff_runs_the_ladder(tmp_path):
     rows = list(csv.DictReader(open(out / "tradeoff.csv")))
     assert [r["rung"] for r in rows] == ["profile", "dem-cg6", "dem-cg5"]
     assert all(r["status"] == "ok" for r in rows)
+    assert all(float(r["cpu_s"]) > 0.0 for r in rows)       # each rung's own process time
     ref = rows[2]
     assert float(ref["stockline_max_m"]) == 0.0 and float(ref["stockline_rms_m"]) == 0.0
     assert float(rows[0]["stockline_max_m"]) > 0.0

@@ -83,6 +83,8 @@ class DumpProgress:
     stream_s: float = 0.0      # end of the stream (settle phase) [s]
     driver_t0_s: float = math.nan   # engine time the chute program started at (walls mode)
     driver_az0_deg: float = 0.0
+    holds: int = 0             # release intervals the stream waited for its zone to clear (trajectory)
+    held_s: float = 0.0        # how long the stream has waited since its last release [s]
 
 
 @dataclass
@@ -93,6 +95,7 @@ class DemDumpStats:
     wall_s: float
     frozen: int
     simulated_s: float
+    release_holds: int = 0     # release intervals the stream waited (trajectory mode, DemCharger._release)
 
 
 class DemCharger(ProfileCharger):
@@ -253,8 +256,17 @@ class DemCharger(ProfileCharger):
             due = int(np.searchsorted(release, t + interval, side="right"))
             if due > k:
                 self.check_chute_clear(burden, tilt)
-                self._release(ex, order[k:due], classes, dens, mi, dump_no, spacing)
-                k = due
+                if self._release(ex, order[k:due], classes, dens, mi, dump_no, spacing):
+                    k, pg.held_s = due, 0.0
+                else:   # a parcel still sits where the batch would go: it waits (the hopper keeps feeding)
+                    pg.held_s += interval
+                    pg.holds += 1
+                    if pg.held_s > self.MAX_HOLD_S:
+                        raise RuntimeError(
+                            f"dump {dump_no}: the stream could not be released for {pg.held_s:.1f} s of furnace time: "
+                            f"parcels stay in the release zone at the chute tip (r = {ex.tip_r_m:.2f} m, z = "
+                            f"{ex.tip_z_m:.2f} m, tilt {tilt:g} deg): the burden reaches the tip; lower "
+                            "furnace.stockline_setpoint_m or raise chute.pivot_height_m")
             steps = max(1, int(round(interval / eng.dt_s)))
             psteps += steps * int(np.sum(eng.particles.frozen == 0))
             eng.run(steps)
@@ -291,7 +303,7 @@ class DemCharger(ProfileCharger):
         burden.add_layer(top, LayerInfo(mi, dump_no, cycle_no, 0))
         layer_volume = burden.volume_between(before, burden.surface())
         self.stats.append(DemDumpStats(n, eng.steps_done - pg.steps0, psteps, time.perf_counter() - wall0,
-                                       int(np.sum(eng.particles.frozen)) + len(self.bank), t))
+                                       int(np.sum(eng.particles.frozen)) + len(self.bank), t, pg.holds))
         return DumpResult(mass_kg, mass_kg / mat.bulk_density_kg_m3, layer_volume, sum(s.duration_s for s in subs),
                           [float(ex.tip_r_m) for ex in exits.values()], len(subs), None)
 
@@ -372,8 +384,18 @@ class DemCharger(ProfileCharger):
                        "frozen": int(np.sum(p.frozen)) + len(self.bank),
                        "inserted": inserted, "to_insert": to_insert, "wall_s": now - wall0})
 
-    def _release(self, ex, cls_idx, classes, dens, mi, dump_no, spacing) -> None:
-        """Place one batch at the chute tip: a square grid across the stream, random slots."""
+    MAX_HOLD_S = 2.0    # the stream may wait this long [s of furnace time] for its release zone to clear
+
+    def _release(self, ex, cls_idx, classes, dens, mi, dump_no, spacing) -> bool:
+        """Place one batch at the chute tip: a square grid across the stream, random slots.
+
+        The batch goes in only if none of its parcels would overlap a parcel already there
+        (the previous batch, slowed by a tilt change or by the rotation carrying the tip
+        under it); otherwise nothing is placed and False is returned: the caller holds the
+        stream one release interval and tries again with the parcels due by then.  Without
+        this, a batch released into the previous one starts with an overlap of up to the
+        parcels' whole radius (tilt 20 deg/s in a mio-1to3 trial: 1.34 R, the engine's
+        overlap guard stopped the run)."""
         m = len(cls_idx)
         phi = self.azimuth_rad
         if self.sector is not None:   # the chute seen in the sector: its azimuth modulo Θ
@@ -392,12 +414,28 @@ class DemCharger(ProfileCharger):
         w = (slots // side - 0.5 * (side - 1)) * spacing
         pos = tip + u[:, None] * a + w[:, None] * b
         rad = np.array([0.5 * classes[j].diameter_m for j in cls_idx])
+        if self._occupied(pos, rad):
+            return False
         rho = np.array([dens[j] for j in cls_idx])
         dm = np.array([classes[j].dem_material for j in cls_idx], np.int32)
         new = Particles.create(pos, radius_m=rad, density_kg_m3=rho, material=dm, velocity_m_s=v, dump_id=dump_no,
                                rolling_coef=rolling_alphas(self.case, np.full(m, mi), self.rng))
         pids = self.engine.add_particles(new)
         self._grow(pids, mi)
+        return True
+
+    def _occupied(self, pos_m: np.ndarray, radius_m: np.ndarray) -> bool:
+        """Whether any sphere (pos_m, radius_m) overlaps a parcel in the engine (|x_i - x_j| < r_i + r_j)."""
+        p = self.engine.particles
+        if len(p) == 0:
+            return False
+        centre = pos_m.mean(axis=0)
+        reach = float(np.max(np.linalg.norm(pos_m - centre, axis=1)) + radius_m.max() + p.radius_m.max())
+        near = np.flatnonzero(np.linalg.norm(p.position_m - centre, axis=1) < reach)
+        if len(near) == 0:
+            return False
+        gap = np.linalg.norm(pos_m[:, None, :] - p.position_m[near][None, :, :], axis=2)
+        return bool(np.any(gap < radius_m[:, None] + p.radius_m[near][None, :]))
 
     def _grow(self, pids: np.ndarray, mi: int) -> None:
         top = int(pids.max()) + 1

@@ -213,3 +213,58 @@ def test_dem_chute_walls_with_rock_boxes(tmp_path):
     top = loads_case(text).furnace.throat_top_m
     held = np.asarray(mesh.points)[:, 2] - np.asarray(mesh.point_data["radius_m"]) >= top
     assert held.sum() > 0, "the rock boxes hold burden"
+
+
+def _started_charger():
+    from coupling.simulation import Simulation
+    model = build_model(loads_case(QUICK))
+    sim = Simulation(model)
+    ch = model.charger
+    ch._start(sim.state.burden)
+    return model, sim, ch
+
+
+def test_a_batch_is_not_released_into_the_previous_one():
+    """Trajectory mode: a batch whose slots overlap parcels already at the chute tip is held
+    (nothing placed, False); once the place is clear it goes in."""
+    from types import SimpleNamespace
+    model, sim, ch = _started_charger()
+    case = model.case
+    top = float(ch.engine.particles.position_m[:, 2].max())
+    ex = SimpleNamespace(tip_r_m=0.4, tip_z_m=top + 0.5, v_radial_m_s=2.0, v_tangential_m_s=0.6,
+                         v_vertical_m_s=-1.0)      # a chute tip above the bed (the exit of charging.trajectory)
+    mi = ch.index[case.program.dumps[0].material]
+    classes = ch.classes[mi]
+    dens = np.array([600.0] * len(classes))
+    cls_idx = np.zeros(4, np.int64)
+    spacing = 1.1 * max(c.diameter_m for c in classes)
+    n0 = len(ch.engine.particles)
+    assert ch._release(ex, cls_idx, classes, dens, mi, 1, spacing) is True
+    assert len(ch.engine.particles) == n0 + 4
+    assert ch._release(ex, cls_idx, classes, dens, mi, 1, spacing) is False     # the same place: held
+    assert len(ch.engine.particles) == n0 + 4
+    new = ch.engine.particles.pid >= ch.engine.next_pid - 4
+    ch.engine.particles.position_m[new, 2] += 10.0 * spacing                    # the batch has moved on
+    assert ch._release(ex, cls_idx, classes, dens, mi, 1, spacing) is True
+
+
+def test_occupied_agrees_with_a_naive_overlap_check():
+    _model, _sim, ch = _started_charger()
+    p = ch.engine.particles
+    rng = np.random.default_rng(5)
+    lo, hi = p.position_m.min(axis=0), p.position_m.max(axis=0)
+    for _ in range(40):
+        pos = lo + (hi - lo) * rng.random((3, 3))
+        rad = rng.uniform(0.005, 0.05, 3)
+        naive = any(np.linalg.norm(pos[i] - p.position_m[j]) < rad[i] + p.radius_m[j]
+                    for i in range(3) for j in range(len(p)))
+        assert ch._occupied(pos, rad) == naive
+
+
+def test_a_stream_that_cannot_be_released_stops_with_a_clear_error(monkeypatch):
+    """A release zone that never clears (here forced) stops the dump after MAX_HOLD_S, no hang."""
+    model, sim, ch = _started_charger()
+    monkeypatch.setattr(type(ch), "_occupied", lambda self, pos, rad: True)
+    monkeypatch.setattr(type(ch), "MAX_HOLD_S", 0.05)
+    with pytest.raises(RuntimeError, match="could not be released"):
+        sim.step()

@@ -1,13 +1,14 @@
 """Write docs/extremes.md: every numeric input of the case schema at the ends of its range.
 
-    .venv/bin/python docs/make_extremes_atlas.py          # about two minutes
+    .venv/bin/python docs/make_extremes_atlas.py          # about 20 minutes (the DEM trials)
 
 For each numeric key (a number, or a list of numbers) of `cases/schema.py` the script
 takes cases/demo.toml (one cycle), sets the key to each end of its allowed range and to a
 value just outside it, and records what the product does: `ran` (with the mass balance
 of the run), `refused` (exit status 2 before any work, with the message), or `stopped`
 (the model stopped the run, exit status 3, with the message).  The last column names the
-test files that mention the key.
+test files that mention the key.  Keys of the DEM path are tried on
+cases/demo-dem-quick.toml (one cycle), each run stopped after DEM_CAP_S of wall time.
 """
 
 from __future__ import annotations
@@ -15,8 +16,11 @@ from __future__ import annotations
 import math
 import re
 import sys
+import time
 import tomllib
 from pathlib import Path
+
+import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
@@ -31,11 +35,18 @@ from coupling.tomlwrite import dumps  # noqa: E402
 
 DEMO = ROOT / "cases" / "demo.toml"
 DEMO_DEM = ROOT / "cases" / "demo-dem-quick.toml"
-# keys of the DEM path: tried on demo-dem-quick, loaded and built at their ends (a model build
-# checks the parcel count, the sector, the chute, the time step); their runs at the ends are
-# the DEM tests' (tests/test_dem_extremes.py and the files named in the last column)
+# keys of the DEM path: tried on demo-dem-quick (a model build checks the parcel count, the
+# sector, the chute, the time step), then run for DEM_CAP_S of wall time; the DEM tests
+# (tests/test_dem_extremes.py and the files named in the last column) run them to the end
 DEM_MATERIAL_KEYS = {"youngs_modulus_pa", "poisson_ratio", "restitution", "rolling_friction", "coarse_grain",
                      "rolling_alpha_mean", "rolling_alpha_spread", "size_drift"}
+
+
+# DEM keys whose cost at an end is out of reach (parcel count, time step, settling): built only
+DEM_COST_KEYS = {"dem.max_particles", "dem.coarse_grain", "materials.coke.coarse_grain",
+                 "materials.sinter.coarse_grain", "dem.time_step_fraction", "dem.settle_time_s",
+                 "dem.initial_bed_depth_m"}
+DEM_CAP_S = 20.0
 
 
 def is_dem_key(key: str) -> bool:
@@ -80,7 +91,14 @@ def trial_values(spec):
     return out
 
 
-def outcome(text: str, run: bool = True, why: str = "the cost grows with this value") -> str:
+class _Cap(Exception):
+    pass
+
+
+def outcome(text: str, run: bool = True, why: str = "the cost grows with this value",
+            cap_s: float | None = None) -> str:
+    """The result of one trial.  ``cap_s`` (DEM keys): stop the run after that much wall time
+    inside a dump (the charger's progress callback) and report how far it got, fault-free."""
     try:
         case = loads_case(text, "demo.toml")
         model = build_model(case)
@@ -90,8 +108,24 @@ def outcome(text: str, run: bool = True, why: str = "the cost grows with this va
         return "refused at build: " + str(exc).splitlines()[0].replace("|", "/")
     if not run:
         return f"accepted and built (not run here: {why})"
+    sim = Simulation(model)
+    where = {}
+    if cap_s is not None:
+        t0 = time.perf_counter()
+
+        def cap(info):
+            where.update(info)
+            if time.perf_counter() - t0 > cap_s:
+                raise _Cap
+        model.charger.progress = cap
     try:
-        s = Simulation(model).run()
+        s = sim.run()
+    except _Cap:
+        p = model.charger.engine.particles
+        finite = bool(np.isfinite(p.position_m).all() and np.isfinite(p.velocity_m_s).all())
+        return (f"ran {cap_s:g} s of wall time without a fault, to dump {sim.state.dumps_done + 1} at "
+                f"t = {where.get('simulated_s', 0.0):.2f} s with {len(p)} parcels "
+                f"({'all finite' if finite else 'NaN in the parcels (defect)'}); not run to the end")
     except (RuntimeError, ValueError) as exc:
         return "stopped: " + str(exc).replace("|", "/")
     bad = [v for d in s["dumps"] for v in d["surface"]["z_m"] if not math.isfinite(v)]
@@ -127,9 +161,10 @@ def main() -> str:
              "`refused` = exit status 2 before any work; `stopped` = the model stopped the run (exit status 3);",
              "`ran` = finished, with its mass balance.  Keys whose cost grows with the value (cycles, grid",
              "sizes, radial nodes) are only loaded and built at their ends.  Keys of the DEM path",
-             "(`dem.*` and the materials' DEM keys) are tried on `cases/demo-dem-quick.toml` and only",
-             "loaded and built there (a DEM run at each end would take about half a minute each); the",
-             "DEM tests named in the last column run them.", "",
+             "(`dem.*` and the materials' DEM keys) are tried on `cases/demo-dem-quick.toml` (one cycle)",
+             f"and run for at most {DEM_CAP_S:g} s of wall time each: `ran N s without a fault` says how far",
+             "the run got and that every parcel was finite there; the DEM keys whose cost grows without",
+             "bound at one end (the parcel count, the step) are loaded and built only.", "",
              "| key | value | result | tests that mention the key |", "|---|---|---|---|"]
     for key, spec in numeric_keys(Case):
         for label, value in trial_values(spec):
@@ -139,8 +174,8 @@ def main() -> str:
                 apply(raw, key, "set", value)
             except ValueError:
                 continue
-            res = outcome(dumps(raw), run=key not in COST_KEYS and not dem,
-                          why="a DEM key; tried on demo-dem-quick" if dem else "the cost grows with this value")
+            res = outcome(dumps(raw), run=key not in COST_KEYS and key not in DEM_COST_KEYS,
+                          why="the cost grows with this value", cap_s=DEM_CAP_S if dem else None)
             if len(res) > 160:
                 res = res[:157] + "..."
             lines.append(f"| `{key}` | {label} | {res} | {covering_tests(key)} |")

@@ -4,7 +4,7 @@
     bfsim run cases/lab/SCENE.toml [--out DIR] [--force]     (a DEM lab scene: [scene] table)
     bfsim check CASE.toml
     bfsim sweep SWEEP.toml [--out DIR] [--workers N | --scheduler ADDRESS] [--retry-failed]
-    bfsim tradeoff CASE.toml [--out DIR] [--ladder FILE] [--tolerance-m M] [--tolerance-lolc X]
+    bfsim tradeoff CASE.toml [--out DIR] [--ladder FILE] [--tolerance-m M] [--tolerance-lolc X] [--cost wall|cpu]
     bfsim --version
 
 Exit status: 0 done; 2 the case (or the output folder) was refused before any
@@ -205,7 +205,8 @@ def cmd_tradeoff(args) -> int:
             raise UsageError(f"--{name.replace('_', '-')} {v}: must be > 0")
     ladder, ref = load_ladder(Path(args.ladder)) if args.ladder else default_ladder(args.with_cg1)
     out = Path(args.out) if args.out else Path("results") / f"{case.case.name}-tradeoff"
-    res = run_tradeoff(Path(args.case), out, ladder, ref, args.tolerance_m, args.tolerance_lolc, quiet=args.quiet)
+    res = run_tradeoff(Path(args.case), out, ladder, ref, args.tolerance_m, args.tolerance_lolc, quiet=args.quiet,
+                       cost=args.cost)
     print(f"tradeoff {case.case.name}: {len(res['rows'])} rungs -> {out}/tradeoff.md; "
           f"recommended: {res['recommended'] or 'the reference only'}")
     return 0
@@ -238,6 +239,8 @@ def main(argv=None) -> int:
     t.add_argument("--with-cg1", action="store_true", help="add coarse-graining 1 (the reference then) to the ladder")
     t.add_argument("--tolerance-m", type=float, default=0.05, help="stock-line max error allowed [m] (default 0.05)")
     t.add_argument("--tolerance-lolc", type=float, default=0.1, help="Lo/Lc RMS error allowed (default 0.1)")
+    t.add_argument("--cost", choices=("wall", "cpu"), default="wall",
+                   help="rank the rungs by wall time (default) or by CPU time (fairer on a shared machine)")
     t.add_argument("--quiet", action="store_true", help="no progress bars")
     c = sub.add_parser("check", help="validate a case file without running it")
     c.add_argument("case")

@@ -130,7 +130,11 @@ def _ore_fraction(dump: dict) -> list:
 
 
 def run_tradeoff(case_path: Path, out: Path, ladder: list[dict], reference: str, tol_m: float, tol_lolc: float,
-                 quiet: bool = True) -> dict:
+                 quiet: bool = True, cost: str = "wall") -> dict:
+    """Run the ladder; ``cost`` ("wall" or "cpu") is the figure the recommendation and the
+    Pareto plot rank the rungs by (CPU seconds are the fairer one on a shared machine)."""
+    if cost not in ("wall", "cpu"):
+        raise ValueError(f"cost must be 'wall' or 'cpu', got {cost!r}")
     from .cli import RunStopped, run_case
     base = case_path.read_text()
     texts = {r["name"]: rung_text(base, str(case_path), r["set"]) for r in ladder}   # all refused up front
@@ -167,8 +171,10 @@ def run_tradeoff(case_path: Path, out: Path, ladder: list[dict], reference: str,
         rows.append(row)
     ok = [row for row in rows if row.get("stockline_max_m") is not None and row["status"] == "ok"
           and row["stockline_max_m"] <= tol_m and not (row.get("lo_lc_rms", 0.0) > tol_lolc)]
-    best = min(ok, key=lambda row: row["wall_s"]) if ok else None
-    _write(out, rows, reference, best, tol_m, tol_lolc, case_path)
+    key = f"{cost}_s"
+    ok = [row for row in ok if row.get(key) is not None]
+    best = min(ok, key=lambda row: row[key]) if ok else None
+    _write(out, rows, reference, best, tol_m, tol_lolc, case_path, key)
     return {"rows": rows, "reference": reference, "recommended": best["rung"] if best else None}
 
 
@@ -184,7 +190,8 @@ def _fmt(v):
     return str(v)
 
 
-def _write(out, rows, reference, best, tol_m, tol_lolc, case_path) -> None:
+def _write(out, rows, reference, best, tol_m, tol_lolc, case_path, key="wall_s") -> None:
+    what = "wall time" if key == "wall_s" else "CPU time"
     def csv_file(tmp):
         with open(tmp, "w", newline="") as fh:
             w = csv.writer(fh)
@@ -200,7 +207,7 @@ def _write(out, rows, reference, best, tol_m, tol_lolc, case_path) -> None:
     failed = [row for row in rows if row["status"] != "ok"]
     if failed:
         lines += ["", "Failed rungs:"] + [f"- `{row['rung']}`: {row['error']}" for row in failed]
-    lines += ["", (f"**Recommendation:** `{best['rung']}` is the cheapest rung ({best['wall_s']:.1f} s) within "
+    lines += ["", (f"**Recommendation:** `{best['rung']}` is the cheapest rung ({what} {best[key]:.1f} s) within "
                    f"{tol_m:g} m of the reference stock line and {tol_lolc:g} in Lo/Lc (RMS)." if best else
                    f"**Recommendation:** no rung but the reference is within {tol_m:g} m and {tol_lolc:g} in Lo/Lc.")]
     atomic_write(out / "tradeoff.md", lambda tmp: tmp.write_text("\n".join(lines) + "\n"))
@@ -209,15 +216,15 @@ def _write(out, rows, reference, best, tol_m, tol_lolc, case_path) -> None:
     import matplotlib.pyplot as plt
     fig, ax = plt.subplots(figsize=(6.5, 4.2))
     for row in rows:
-        if row.get("stockline_max_m") is None or row["status"] != "ok":
+        if row.get("stockline_max_m") is None or row["status"] != "ok" or row.get(key) is None:
             continue
-        ax.scatter(row["wall_s"], max(row["stockline_max_m"], 1e-4), color="C3" if row is best else "C0")
-        ax.annotate(row["rung"], (row["wall_s"], max(row["stockline_max_m"], 1e-4)), fontsize=8,
+        ax.scatter(row[key], max(row["stockline_max_m"], 1e-4), color="C3" if row is best else "C0")
+        ax.annotate(row["rung"], (row[key], max(row["stockline_max_m"], 1e-4)), fontsize=8,
                     xytext=(4, 3), textcoords="offset points")
     ax.axhline(tol_m, color="0.5", ls="--", lw=0.8, label=f"tolerance {tol_m:g} m")
     ax.set_xscale("log")
     ax.set_yscale("log")
-    ax.set_xlabel("wall time of the run [s]")
+    ax.set_xlabel(f"{what} of the run [s]")
     ax.set_ylabel("stock-line max error vs reference [m]")
     ax.set_title(f"{case_path.name}: error against cost (reference {reference})", fontsize=9)
     ax.legend(fontsize=8)

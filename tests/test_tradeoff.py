@@ -94,6 +94,12 @@ def test_tradeoff_runs_the_ladder(tmp_path):
     # rerun: finished rungs are not rerun
     again = bfsim(["tradeoff", str(case), "--ladder", str(ladder), "--out", str(out), "--quiet"])
     assert again.returncode == 0, again.stderr
+    # ranked by CPU time instead: the same rows, the recommendation names its figure
+    by_cpu = bfsim(["tradeoff", str(case), "--ladder", str(ladder), "--out", str(out), "--quiet", "--cost", "cpu",
+                    "--tolerance-m", "10", "--tolerance-lolc", "100"])
+    assert by_cpu.returncode == 0, by_cpu.stderr
+    assert "CPU time" in (out / "tradeoff.md").read_text()
+    assert [r["cpu_s"] for r in csv.DictReader(open(out / "tradeoff.csv"))] == [r["cpu_s"] for r in rows]
 
 
 def test_a_bad_ladder_is_refused(tmp_path):

@@ -51,7 +51,8 @@ from .dem.chute import ChuteDriver, TiltProgram, UChute
 from .dem.insertion import place_kernel
 from .dem.particles import Particles
 from .dem.sector import Sector
-from .dem_setup import build_registry, dump_parcels, lattice_bed, parcel_classes, rolling_alphas, template_particles
+from .dem_setup import (build_registry, dump_parcels, lattice_bed, lightest_densities, parcel_classes, rolling_alphas,
+                        template_particles)
 from .dem_surface import polar_surface, surface_at_nodes
 from .profile import DumpResult, OverfillError, ProfileCharger
 from .program import dump_schedule
@@ -179,12 +180,18 @@ class DemCharger(ProfileCharger):
             walls.append(Cone(t.radius_m, t.throat_bottom_m, t.max_radius_m, t.domain_bottom_m, material="steel"))
         return walls
 
+    def _template(self):
+        """The engine's template: every class at the lightest density the program's dumps give it."""
+        share = self.case.dem.sector_deg / 360.0
+        dumps = [(self.index[dp.material], dp.mass_t * 1000.0 * share) for dp in self.case.program.dumps]
+        return template_particles(self.classes, lightest_densities(self.classes, dumps))
+
     def _start(self, burden: Burden) -> None:
         d = self.case.dem
         bed, mats = lattice_bed(burden, self.classes, self.initial_bed_depth_m, d.sector_deg, self.rng,
                                 r_axis_m=self.r_axis_m)
         bed.rolling_coef[:] = rolling_alphas(self.case, mats, self.rng)   # seed 002's α_i (area_torque only)
-        tmpl = template_particles(self.classes)
+        tmpl = self._template()
         # skin = the largest parcel radius: a stream at ~10 m/s would rebuild the list (all parcels,
         # the frozen bed included) every few steps with the engine's default 0.4·R_max
         self.engine = Engine(bed, self.registry, walls=self._walls(), template=tmpl, dt_s=None,
@@ -736,7 +743,7 @@ class DemCharger(ProfileCharger):
         sc = saved["dem_scalars"]
         if not sc.get("started"):
             return
-        self.engine = restore_engine(path, self.registry, self._walls(), template=template_particles(self.classes),
+        self.engine = restore_engine(path, self.registry, self._walls(), template=self._template(),
                                      sector=self.sector)
         self.case_material = np.asarray(saved["dem_case_material"], np.int64).copy()
         self.slow_s = np.asarray(saved["dem_slow_s"], float).copy()

@@ -105,17 +105,38 @@ def dump_parcels(classes: list[ParcelClass], mass_kg: float, rng: np.random.Gene
     size_drift = 0: the release order is a random permutation (a well-mixed hopper).
     size_drift = s > 0: the order follows `drift_fractions` (fines first, coarse last; the
     counts, hence the mass of every class, are the same as for s = 0): see `drift_order`."""
+    counts, dens = dump_counts(classes, mass_kg)
+    order = np.repeat(np.arange(len(classes)), counts)
+    if size_drift > 0.0:
+        masses = np.array([dens[k] * math.pi / 6.0 * c.diameter_m**3 for k, c in enumerate(classes)])
+        return drift_order(order, masses, [c.true_diameter_m for c in classes], size_drift, rng), np.array(dens)
+    return rng.permutation(order), np.array(dens)
+
+
+def dump_counts(classes: list[ParcelClass], mass_kg: float) -> tuple[list[int], list[float]]:
+    """(parcels per class, density per class) of a dump of mass_kg: n_c = round(M·f_c/m_c)
+    (at least 1), and the class density scaled by M·f_c/(n_c·m_c) so the mass is exact."""
     counts, dens = [], []
     for c in classes:
         m_c = mass_kg * c.mass_fraction
         n = max(1, int(round(m_c / c.mass_kg))) if m_c > 0.0 else 0
         counts.append(n)
         dens.append(c.density_kg_m3 * (m_c / (n * c.mass_kg)) if n else c.density_kg_m3)
-    order = np.repeat(np.arange(len(classes)), counts)
-    if size_drift > 0.0:
-        masses = np.array([dens[k] * math.pi / 6.0 * c.diameter_m**3 for k, c in enumerate(classes)])
-        return drift_order(order, masses, [c.true_diameter_m for c in classes], size_drift, rng), np.array(dens)
-    return rng.permutation(order), np.array(dens)
+    return counts, dens
+
+
+def lightest_densities(classes: dict[int, list[ParcelClass]], dumps_kg: list[tuple[int, float]]) -> dict:
+    """Per material, the lowest density each class takes in any of the dumps (material, mass_kg).
+
+    The exact-mass scaling of `dump_counts` makes a dump's parcels up to half a parcel's mass
+    lighter than the class (a part in 2·n_c): the time step must allow for the lightest
+    ones (a Hertz contact time at the impact speed or a linear spring's π·sqrt(m/k_n) is
+    shorter for a lighter parcel), so the engine's template carries these densities."""
+    low = {m: [c.density_kg_m3 for c in cl] for m, cl in classes.items()}
+    for m, mass_kg in dumps_kg:
+        _n, dens = dump_counts(classes[m], mass_kg)
+        low[m] = [min(a, b) for a, b in zip(low[m], dens)]
+    return low
 
 
 def drift_fractions(diameters_m, mass_fractions, size_drift: float) -> tuple[np.ndarray, np.ndarray]:
@@ -197,11 +218,13 @@ def estimate_parcels(case, classes: dict[int, list[ParcelClass]], index: dict[st
     return int(n)
 
 
-def template_particles(classes: dict[int, list[ParcelClass]]) -> Particles:
-    """One particle of every class: what the engine's time step must allow for."""
+def template_particles(classes: dict[int, list[ParcelClass]], densities: dict | None = None) -> Particles:
+    """One particle of every class: what the engine's time step must allow for (with
+    ``densities``, from `lightest_densities`, at the lightest a dump makes it)."""
     cl = [c for v in classes.values() for c in v]
+    rho = ([d for m in classes for d in densities[m]] if densities is not None else [c.density_kg_m3 for c in cl])
     return Particles.create(np.zeros((len(cl), 3)), radius_m=[0.5 * c.diameter_m for c in cl],
-                            density_kg_m3=[c.density_kg_m3 for c in cl], material=[c.dem_material for c in cl])
+                            density_kg_m3=rho, material=[c.dem_material for c in cl])
 
 
 def lattice_bed(burden, classes: dict[int, list[ParcelClass]], depth_m: float, sector_deg: float,

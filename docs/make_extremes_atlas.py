@@ -1,6 +1,7 @@
 """Write docs/extremes.md: every numeric input of the case schema at the ends of its range.
 
     .venv/bin/python docs/make_extremes_atlas.py          # about 20 minutes (the DEM trials)
+    .venv/bin/python docs/make_extremes_atlas.py --only dem.youngs,dem.normal   # those keys again
 
 For each numeric key (a number, or a list of numbers) of `cases/schema.py` the script
 takes cases/demo.toml (one cycle), sets the key to each end of its allowed range and to a
@@ -47,6 +48,8 @@ DEM_COST_KEYS = {"dem.max_particles", "dem.coarse_grain", "materials.coke.coarse
                  "materials.sinter.coarse_grain", "dem.time_step_fraction", "dem.settle_time_s",
                  "dem.initial_bed_depth_m"}
 DEM_CAP_S = 20.0
+# keys that only exist together with another setting: tried with it
+NEEDS = {"dem.normal_stiffness_n_m": {"dem.contact": "linear"}}
 
 
 def is_dem_key(key: str) -> bool:
@@ -150,7 +153,9 @@ def covering_tests(key: str) -> str:
     return ", ".join(hits) if hits else "—"
 
 
-def main() -> str:
+def main(only: tuple[str, ...] = ()) -> str:
+    """The atlas; with ``only`` (key prefixes) just those keys are tried again and their rows
+    replace the ones in the existing docs/extremes.md."""
     base = tomllib.loads(DEMO.read_text())
     base["case"]["cycles"] = 1
     base_dem = tomllib.loads(DEMO_DEM.read_text())
@@ -166,11 +171,21 @@ def main() -> str:
              "the run got and that every parcel was finite there; the DEM keys whose cost grows without",
              "bound at one end (the parcel count, the step) are loaded and built only.", "",
              "| key | value | result | tests that mention the key |", "|---|---|---|---|"]
+    old_rows = {}
+    if only:
+        for line in (ROOT / "docs" / "extremes.md").read_text().splitlines():
+            if line.startswith("| `"):
+                old_rows.setdefault(line.split("`")[1], []).append(line)
     for key, spec in numeric_keys(Case):
+        if only and not key.startswith(only):
+            lines += old_rows.get(key, [])
+            continue
         for label, value in trial_values(spec):
             dem = is_dem_key(key)
             raw = tomllib.loads(dumps(base_dem if dem else base))
             try:
+                for k, v in NEEDS.get(key, {}).items():
+                    apply(raw, k, "set", v)
                 apply(raw, key, "set", value)
             except ValueError:
                 continue
@@ -184,6 +199,8 @@ def main() -> str:
 
 
 if __name__ == "__main__":
-    text = main()
+    # --only KEY[,KEY...]: try again only the keys starting with these (the rest kept from the file)
+    args = sys.argv[1:]
+    text = main(tuple(args[args.index("--only") + 1].split(",")) if "--only" in args else ())
     (ROOT / "docs" / "extremes.md").write_text(text)
     print("wrote docs/extremes.md")

@@ -268,3 +268,43 @@ def test_a_stream_that_cannot_be_released_stops_with_a_clear_error(monkeypatch):
     monkeypatch.setattr(type(ch), "MAX_HOLD_S", 0.05)
     with pytest.raises(RuntimeError, match="could not be released"):
         sim.step()
+
+
+@pytest.mark.parametrize("edits", [{"dem.youngs_modulus_pa": 1e4},                      # the Hertz contact time binds
+                                   {"dem.contact": "linear", "dem.normal_stiffness_n_m": 2e4}])   # the spring binds
+def test_the_time_step_allows_for_the_lightest_parcel_of_every_dump(edits):
+    """Where the step is set by a contact time (soft Hertz, linear spring), it is the limit
+    itself; a dump's exact-mass parcels are lighter than their class, so the step must be
+    taken for them: every dump's parcels pass the engine's own check (check_timestep)."""
+    from charging.dem.timestep import advise, check_timestep
+    from charging.dem_setup import dump_counts
+    from coupling.sweep import apply
+    from coupling.tomlwrite import dumps
+    import tomllib
+    raw = tomllib.loads(QUICK)
+    for k, v in edits.items():
+        apply(raw, k, "set", v)
+    model = build_model(loads_case(dumps(raw)))
+    from coupling.simulation import Simulation
+    sim = Simulation(model)
+    ch = model.charger
+    ch._start(sim.state.burden)
+    eng = ch.engine
+    share = model.case.dem.sector_deg / 360.0
+    lightest = {}
+    for dp in model.case.program.dumps:
+        mi = ch.index[dp.material]
+        classes = ch.classes[mi]
+        _n, dens = dump_counts(classes, dp.mass_t * 1e3 * share)
+        r = np.array([0.5 * c.diameter_m for c in classes])
+        m = np.array([rho * np.pi / 6.0 * c.diameter_m**3 for rho, c in zip(dens, classes)])
+        mats = np.array([c.dem_material for c in classes], np.int32)
+        adv = advise(eng.registry, mats, r, m, eng.wall_material, eng.max_impact_speed_m_s)
+        check_timestep(eng.dt_s, adv)               # raises UnsafeTimestepError if the step is too long
+        lightest[mi] = np.minimum(lightest.get(mi, m), m)
+    # and the step is not needlessly short: it is the limit for the lightest parcels (to 1e-9)
+    r = np.concatenate([[0.5 * c.diameter_m for c in ch.classes[mi]] for mi in lightest])
+    m = np.concatenate([lightest[mi] for mi in lightest])
+    mats = np.concatenate([[c.dem_material for c in ch.classes[mi]] for mi in lightest]).astype(np.int32)
+    adv = advise(eng.registry, mats, r, m, eng.wall_material, eng.max_impact_speed_m_s)
+    assert eng.dt_s == pytest.approx(adv.recommended_s * model.case.dem.time_step_fraction, rel=1e-9)

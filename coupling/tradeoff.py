@@ -56,7 +56,8 @@ def default_ladder(with_cg1: bool = False) -> tuple[list[dict], str]:
 
 
 def load_ladder(path: Path) -> tuple[list[dict], str]:
-    """A ladder file: reference = "name"; [[rung]] name = "...", set = { "dotted.key" = value }."""
+    """A ladder file: reference = "name"; [[rung]] name = "...", set = { "dotted.key" = value }
+    [, noise = true: the reference's fidelity with another seed, its errors the noise floor]."""
     try:
         raw = tomllib.loads(path.read_text())
     except (OSError, tomllib.TOMLDecodeError) as exc:
@@ -74,7 +75,11 @@ def load_ladder(path: Path) -> tuple[list[dict], str]:
     ref = raw.get("reference", names[-1])
     if ref not in names:
         raise CaseError(f"is not one of the rungs {names}", file=str(path), key="reference", value=ref)
-    return [{"name": r["name"], "set": dict(r.get("set", {}))} for r in rungs], ref
+    for k, r in enumerate(rungs):
+        if not isinstance(r.get("noise", False), bool):
+            raise CaseError("noise must be true or false", file=str(path), key=f"rung[{k + 1}].noise",
+                            value=r.get("noise"))
+    return [{"name": r["name"], "set": dict(r.get("set", {})), "noise": r.get("noise", False)} for r in rungs], ref
 
 
 def rung_text(base_text: str, base_path: str, settings: dict) -> str:
@@ -165,17 +170,22 @@ def run_tradeoff(case_path: Path, out: Path, ladder: list[dict], reference: str,
     for r in ladder:
         rec = results[r["name"]]
         row = {"rung": r["name"], "status": rec["status"], "wall_s": rec["wall_s"], "cpu_s": rec.get("cpu_s"),
-               "error": rec["error"]}
+               "error": rec["error"], "noise": bool(r.get("noise", False))}
         if rec["status"] == "ok" and ref["status"] == "ok":
             row.update(errors(rec["summary"], ref["summary"]))
         rows.append(row)
-    ok = [row for row in rows if row.get("stockline_max_m") is not None and row["status"] == "ok"
-          and row["stockline_max_m"] <= tol_m and not (row.get("lo_lc_rms", 0.0) > tol_lolc)]
     key = f"{cost}_s"
-    ok = [row for row in ok if row.get(key) is not None]
-    best = min(ok, key=lambda row: row[key]) if ok else None
+    best = recommend(rows, tol_m, tol_lolc, key)
     _write(out, rows, reference, best, tol_m, tol_lolc, case_path, key)
     return {"rows": rows, "reference": reference, "recommended": best["rung"] if best else None}
+
+
+def recommend(rows: list[dict], tol_m: float, tol_lolc: float, key: str = "wall_s") -> dict | None:
+    """The cheapest (by ``key``) finished rung within both tolerances; noise rungs never."""
+    ok = [row for row in rows if row.get("stockline_max_m") is not None and row["status"] == "ok"
+          and not row.get("noise") and row["stockline_max_m"] <= tol_m
+          and not (row.get("lo_lc_rms", 0.0) > tol_lolc) and row.get(key) is not None]
+    return min(ok, key=lambda row: row[key]) if ok else None
 
 
 COLUMNS = ("rung", "status", "wall_s", "cpu_s", "stockline_max_m", "stockline_rms_m", "lo_lc_rms",
@@ -204,6 +214,12 @@ def _write(out, rows, reference, best, tol_m, tol_lolc, case_path, key="wall_s")
              "| " + " | ".join(COLUMNS[:-1]) + " |", "|" + "---|" * (len(COLUMNS) - 1)]
     for row in rows:
         lines.append("| " + " | ".join(_fmt(row.get(c)) for c in COLUMNS[:-1]) + " |")
+    for row in rows:
+        if row["noise"] and row["status"] == "ok" and row.get("stockline_max_m") is not None:
+            lines += ["", f"Noise floor: `{row['rung']}` is the reference's fidelity with another seed; its errors "
+                      f"(stock line max {row['stockline_max_m']:.3g} m, RMS {row['stockline_rms_m']:.3g} m) are what "
+                      "chance alone gives, so a rung's error below them says nothing about its fidelity.  It is "
+                      "not a candidate for the recommendation."]
     failed = [row for row in rows if row["status"] != "ok"]
     if failed:
         lines += ["", "Failed rungs:"] + [f"- `{row['rung']}`: {row['error']}" for row in failed]
@@ -222,6 +238,10 @@ def _write(out, rows, reference, best, tol_m, tol_lolc, case_path, key="wall_s")
         ax.annotate(row["rung"], (row[key], max(row["stockline_max_m"], 1e-4)), fontsize=8,
                     xytext=(4, 3), textcoords="offset points")
     ax.axhline(tol_m, color="0.5", ls="--", lw=0.8, label=f"tolerance {tol_m:g} m")
+    for row in rows:
+        if row["noise"] and row["status"] == "ok" and row.get("stockline_max_m") is not None:
+            ax.axhline(row["stockline_max_m"], color="C2", ls=":", lw=1.0,
+                       label=f"noise floor ({row['rung']}: another seed)")
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xlabel(f"{what} of the run [s]")

@@ -112,3 +112,31 @@ def test_a_bad_ladder_is_refused(tmp_path):
     ladder.write_text('[[rung]]\nname = "a"\nset = { "dem.coarse_grain" = 0.5 }\n')
     res = bfsim(["tradeoff", str(case), "--ladder", str(ladder), "--out", str(tmp_path / "t")])
     assert res.returncode == 2 and "dem.coarse_grain" in res.stderr and "Traceback" not in res.stderr
+
+
+def test_a_noise_rung_is_the_floor_and_never_the_recommendation(tmp_path):
+    """A rung marked noise = true (the reference's fidelity, another seed) is reported as the
+    noise floor and drawn as a line, and is never recommended even when it is the cheapest."""
+    from coupling.tradeoff import _write, load_ladder
+    lad = tmp_path / "l.toml"
+    lad.write_text('reference = "ref"\n[[rung]]\nname = "seed2"\nnoise = true\nset = { "case.seed" = 2 }\n'
+                   '[[rung]]\nname = "ref"\nset = {}\n')
+    rungs, ref = load_ladder(lad)
+    assert [r["noise"] for r in rungs] == [True, False] and ref == "ref"
+    lad.write_text('[[rung]]\nname = "a"\nnoise = "yes"\nset = {}\n')
+    with pytest.raises(Exception, match="noise"):
+        load_ladder(lad)
+    rows = [{"rung": "seed2", "status": "ok", "wall_s": 1.0, "cpu_s": 1.0, "error": "", "noise": True,
+             "stockline_max_m": 0.01, "stockline_rms_m": 0.005},
+            {"rung": "ref", "status": "ok", "wall_s": 5.0, "cpu_s": 5.0, "error": "", "noise": False,
+             "stockline_max_m": 0.0, "stockline_rms_m": 0.0}]
+    from coupling.tradeoff import recommend
+    best = recommend(rows, 0.05, 0.1, "cpu_s")
+    assert best["rung"] == "ref"                          # seed2 is cheaper and within tolerance, but noise
+    rows[0]["noise"] = False
+    assert recommend(rows, 0.05, 0.1, "cpu_s")["rung"] == "seed2"
+    rows[0]["noise"] = True
+    _write(tmp_path, rows, "ref", best, 0.05, 0.1, tmp_path / "case.toml")
+    md = (tmp_path / "tradeoff.md").read_text()
+    assert "Noise floor: `seed2`" in md and "**Recommendation:** `ref`" in md
+    assert (tmp_path / "pareto.png").stat().st_size > 1000

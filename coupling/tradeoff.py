@@ -69,16 +69,15 @@ def load_ladder(path: Path) -> tuple[list[dict], str]:
     for k, r in enumerate(rungs):
         if not isinstance(r.get("name"), str) or not isinstance(r.get("set", {}), dict):
             raise CaseError("each rung needs name = \"...\" and set = { ... }", file=str(path), key=f"rung[{k + 1}]")
+        if not isinstance(r.get("noise", False), bool):
+            raise CaseError("noise must be true or false", file=str(path), key=f"rung[{k + 1}].noise",
+                            value=r.get("noise"))
         names.append(r["name"])
     if len(set(names)) != len(names):
         raise CaseError(f"rung names must be unique, got {names}", file=str(path), key="rung")
     ref = raw.get("reference", names[-1])
     if ref not in names:
         raise CaseError(f"is not one of the rungs {names}", file=str(path), key="reference", value=ref)
-    for k, r in enumerate(rungs):
-        if not isinstance(r.get("noise", False), bool):
-            raise CaseError("noise must be true or false", file=str(path), key=f"rung[{k + 1}].noise",
-                            value=r.get("noise"))
     return [{"name": r["name"], "set": dict(r.get("set", {})), "noise": r.get("noise", False)} for r in rungs], ref
 
 
@@ -202,6 +201,7 @@ def _fmt(v):
 
 def _write(out, rows, reference, best, tol_m, tol_lolc, case_path, key="wall_s") -> None:
     what = "wall time" if key == "wall_s" else "CPU time"
+    floors = [row for row in rows if row.get("noise") and row["status"] == "ok" and row.get("stockline_max_m") is not None]
     def csv_file(tmp):
         with open(tmp, "w", newline="") as fh:
             w = csv.writer(fh)
@@ -214,12 +214,11 @@ def _write(out, rows, reference, best, tol_m, tol_lolc, case_path, key="wall_s")
              "| " + " | ".join(COLUMNS[:-1]) + " |", "|" + "---|" * (len(COLUMNS) - 1)]
     for row in rows:
         lines.append("| " + " | ".join(_fmt(row.get(c)) for c in COLUMNS[:-1]) + " |")
-    for row in rows:
-        if row["noise"] and row["status"] == "ok" and row.get("stockline_max_m") is not None:
-            lines += ["", f"Noise floor: `{row['rung']}` is the reference's fidelity with another seed; its errors "
-                      f"(stock line max {row['stockline_max_m']:.3g} m, RMS {row['stockline_rms_m']:.3g} m) are what "
-                      "chance alone gives, so a rung's error below them says nothing about its fidelity.  It is "
-                      "not a candidate for the recommendation."]
+    for row in floors:
+        lines += ["", f"Noise floor: `{row['rung']}` is the reference's fidelity with another seed; its errors "
+                  f"(stock line max {row['stockline_max_m']:.3g} m, RMS {row['stockline_rms_m']:.3g} m) are what "
+                  "chance alone gives, so a rung's error below them says nothing about its fidelity.  It is "
+                  "not a candidate for the recommendation."]
     failed = [row for row in rows if row["status"] != "ok"]
     if failed:
         lines += ["", "Failed rungs:"] + [f"- `{row['rung']}`: {row['error']}" for row in failed]
@@ -238,10 +237,8 @@ def _write(out, rows, reference, best, tol_m, tol_lolc, case_path, key="wall_s")
         ax.annotate(row["rung"], (row[key], max(row["stockline_max_m"], 1e-4)), fontsize=8,
                     xytext=(4, 3), textcoords="offset points")
     ax.axhline(tol_m, color="0.5", ls="--", lw=0.8, label=f"tolerance {tol_m:g} m")
-    for row in rows:
-        if row["noise"] and row["status"] == "ok" and row.get("stockline_max_m") is not None:
-            ax.axhline(row["stockline_max_m"], color="C2", ls=":", lw=1.0,
-                       label=f"noise floor ({row['rung']}: another seed)")
+    for row in floors:
+        ax.axhline(row["stockline_max_m"], color="C2", ls=":", lw=1.0, label=f"noise floor ({row['rung']}: another seed)")
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xlabel(f"{what} of the run [s]")

@@ -253,12 +253,16 @@ def test_occupied_agrees_with_a_naive_overlap_check():
     p = ch.engine.particles
     rng = np.random.default_rng(5)
     lo, hi = p.position_m.min(axis=0), p.position_m.max(axis=0)
-    for _ in range(40):
+    hi = hi + np.array([0.0, 0.0, 0.3])          # up to 0.3 m above the bed: free places too
+    seen = set()
+    for _ in range(60):
         pos = lo + (hi - lo) * rng.random((3, 3))
         rad = rng.uniform(0.005, 0.05, 3)
         naive = any(np.linalg.norm(pos[i] - p.position_m[j]) < rad[i] + p.radius_m[j]
                     for i in range(3) for j in range(len(p)))
         assert ch._occupied(pos, rad) == naive
+        seen.add(naive)
+    assert seen == {True, False}                  # both answers were checked
 
 
 def test_a_stream_that_cannot_be_released_stops_with_a_clear_error(monkeypatch):

@@ -7,9 +7,9 @@ Reads `summary.json` of a finished `bfsim run cases/mio-1to3.toml` (the DEM path
 with --profile, also runs the same case on the fast path (model.charging = "profile",
 a few seconds) for comparison.  Plots the stock line after each dump (and the initial
 one), and after the ore dump the O/C and d_norm of the seven divisions of 262 mm; prints
-the Markdown table of docs/cases.md.  Seed 002's measured trends are drawn as words, not
-numbers: we have its findings (O/C low at the centre and high from mid-radius to the
-wall, d_norm rising toward the wall), not its data.
+the Markdown table of docs/cases.md.  Seed 002's measured profiles are not in our sources
+(shared/seeds/README.md holds its inputs only), so nothing of the paper is drawn: the
+figure is the model's prediction for the rig.
 """
 
 from __future__ import annotations
@@ -98,7 +98,7 @@ def main(argv=None) -> int:
     ax[1].set_xlabel("r (m), divisions of 262 mm")
     ax[1].set_yscale("log")
     ax[1].set_ylabel("O/C (ore/coke mass, log scale)")
-    ax[1].set_title("O/C per division after the ore dump\nseed 002: low at the centre, high mid-radius/wall")
+    ax[1].set_title("O/C per division after the ore dump")
     ax[1].legend(fontsize=8)
     dn = np.array([np.nan if v is None else v for v in last["d_norm_divisions"]])
     ax[2].bar(mid, dn, width=0.8 * w, color="tab:gray")
@@ -106,7 +106,7 @@ def main(argv=None) -> int:
     ax[2].set_ylim(min(0.8, np.nanmin(dn) - 0.05), max(1.2, np.nanmax(dn) + 0.05))
     ax[2].set_xlabel("r (m), divisions of 262 mm")
     ax[2].set_ylabel("d_norm (mean sinter d / mean over divisions)")
-    ax[2].set_title("sinter size per division\nseed 002: rises toward the wall")
+    ax[2].set_title("sinter size per division")
     fig.suptitle(f"{dem['case']}: seed {dem['seed']}, {dem['charging_model']} path")
     fig.tight_layout()
     out = Path(a.out)

@@ -183,6 +183,29 @@ def test_driver_moves_the_engine_walls_between_chunks():
     assert drv.state(eng.time_s)[0] == pytest.approx(30.0 + 1.5 * eng.time_s)
 
 
+
+def test_advance_always_makes_progress():
+    """A remainder under half a step once rounded to zero steps: the delivery drain's
+    ``while t < end: advance(end - t)`` then never ended (tata-d1 at Δt = 1.3e-4 hung)."""
+    ch = UChute(1.0, 0.3, 0.1, 2.0)
+    tmpl = Particles.create([[0, 0, 0]], 0.01, 2500.0)
+    eng = Engine(Particles.empty(), _registry(), walls=ch.plates(30.0), template=tmpl)
+    drv = ChuteDriver(eng, ch, TiltProgram((30.0,), (10.0,), 1.5), rpm=10.0)
+    dt = eng.dt_s
+    drv.advance(0.4 * dt)
+    assert eng.steps_done == 1 and eng.time_s == pytest.approx(dt)
+    drv.advance(2.4 * dt)                        # rounded to the nearest whole step
+    assert eng.steps_done == 3
+    drv.advance(0.0)
+    drv.advance(-dt)
+    assert eng.steps_done == 3
+    end = 7.3 * dt                               # the drain's loop, off the step grid: it ends
+    for _ in range(20):
+        if eng.time_s >= end - 0.5 * dt:
+            break
+        drv.advance(end - eng.time_s)
+    assert abs(eng.time_s - end) <= 0.5 * dt + 1e-15
+
 # ---- insertion ----------------------------------------------------------------------------
 def test_spout_exit_speed_is_seed000_eq1():
     assert spout_exit_speed_m_s(0.5, 3.0, 0.8) == pytest.approx(math.sqrt(0.25 + 2 * 9.81 * 3.0) * 0.8)

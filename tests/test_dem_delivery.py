@@ -4,6 +4,7 @@
 * the tilt program of a charging table (holds by the mass discharged, finite tilt rate);
 * a quick scene (tests/data/delivery-quick.toml, 0.3 t at one tilt, ~2 s) conserves mass
   (inserted = delivered + left, 1e-9) and gives the identical summary when rerun with its seed;
+* the drain ends where it should, also when its end lies off the step grid (no hang);
 * its mean delivery radius lies near the profile model's trajectory (chute-exit ODE, then the
   free-flight parabola) crossing the plane, within 10 %;
 * `bfsim run` writes summary.json (key `delivery`), delivery.h5 (with units) and the PNG,
@@ -119,6 +120,32 @@ def test_delivery_radius_matches_the_trajectory(quick_runs):
         assert abs(r_dem / r_traj - 1.0) < 0.10, (mu, r_dem, r_traj)
         assert abs(r_peak / r_traj - 1.0) < 0.10, (mu, r_peak, r_traj)
 
+
+
+def test_drain_ends_off_the_step_grid():
+    """The drain runs to t_stream + drain_s.  With Δt = 1.3e-4 s and drain_s = 0.25 s that end
+    lies 0.08 of a step past the grid, and the loop once hung there (zero-step advances):
+    tata-d1-rockbox at coarse-graining 2 spun for half an hour after its charge.  An alarm
+    turns a hang into a failure."""
+    import signal
+
+    text = QUICK_TEXT.replace("drain_s = 4.0", "drain_s = 0.25")
+    text = re.sub(r"(?m)^dt_s = 2\.0e-4", "dt_s = 1.3e-4", text)
+    assert "drain_s = 0.25" in text and "dt_s = 1.3e-4" in text
+    case = loads_lab_case(text, str(QUICK))
+
+    def hang(*_):
+        raise TimeoutError("the delivery drain did not end")
+
+    old = signal.signal(signal.SIGALRM, hang)
+    signal.alarm(60)
+    try:
+        run = run_delivery(case)
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, old)
+    assert run["simulated_s"] == pytest.approx(run["stream_end_s"] + 0.25, abs=0.5 * run["dt_s"] + 1e-12)
+    assert run["delivered_kg"] + run["left_kg"] == pytest.approx(run["inserted_kg"], rel=1e-9)
 
 # ---- the command line ---------------------------------------------------------------------------
 def test_cli_runs_a_delivery_scene(tmp_path, capsys):

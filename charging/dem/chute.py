@@ -283,9 +283,13 @@ class ChuteDriver:
         return max(1, min(self.max_chunk_steps, int(self.max_wall_step_m / (speed * self.engine.dt_s))))
 
     def advance(self, duration_s: float, callback=None) -> None:
+        """Run the engine for duration_s rounded to whole steps, but at least one step for any
+        positive duration: a caller looping ``while t < end: advance(end - t)`` then always
+        reaches its end (a remainder under half a step once rounded to zero steps, and such a
+        loop never ended)."""
         eng = self.engine
         dt = eng.dt_s
-        left = int(round(duration_s / dt))
+        left = max(1, int(round(duration_s / dt))) if duration_s > 0.0 else 0
         per = self.chunk_steps()
         while left > 0:
             n = min(per, left)

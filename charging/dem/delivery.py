@@ -172,7 +172,7 @@ def run_delivery(case, progress=None) -> dict:
     ins.insert(T)                      # the last parcels due at the end of the charge time
     t_stream = eng.time_s
     # the drain: until nothing crosses for 2 s (parcels resting in the rock boxes stay), or drain_s
-    while eng.time_s < t_stream + dl.drain_s and len(eng.particles):
+    while eng.time_s < t_stream + dl.drain_s - 0.5 * eng.dt_s and len(eng.particles):
         drv.advance(min(0.1, t_stream + dl.drain_s - eng.time_s), callback)
         if eng.time_s - max(state["last_cross"], t_stream) > 2.0:
             break

@@ -165,11 +165,17 @@ def _run_lab(args) -> int:
         raise UsageError(f"{out}: is a file, not an output folder")
     if out.exists() and any(out.iterdir()) and not args.force:
         raise UsageError(f"{out}: the output folder is not empty; use --force to replace it, or --out for another")
+    from .lab_progress import LabProgress
+    bar = LabProgress(case, enabled=False if args.quiet else None)
     try:
-        s = run_lab_case(case, out, replace=args.force)
+        s = run_lab_case(case, out, replace=args.force, progress=bar)
+        bar.close(s)
     except OverlapError as exc:
+        bar.close()
         print(f"bfsim: {case.path}: the lab scene stopped, nothing written: {exc}", file=sys.stderr)
         return 3
+    finally:
+        bar.close()
     if s["scene"] == "delivery":
         d, m = s["delivery"], s["mass"]
         what = (f"mean ring CoV {d['mean_cov']:.3f}, centroid offset {d['centroid_offset_m']:.3f} m, "

@@ -1,0 +1,59 @@
+"""The progress bar of a lab scene (coupling/lab_progress.py): a delivery scene's simulated
+seconds, parcels and tonnes; a pile or bed scene's steps; quiet when disabled."""
+
+from __future__ import annotations
+
+import io
+from pathlib import Path
+from types import SimpleNamespace
+
+from cases.lab_schema import load_lab_case
+from charging.dem.delivery import run_delivery
+from coupling.lab_progress import LabProgress
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_delivery_bar_counts_simulated_seconds_to_the_end():
+    case = load_lab_case(ROOT / "tests" / "data" / "delivery-quick.toml")
+    buf = io.StringIO()
+    bar = LabProgress(case, enabled=True, file=buf)
+    run = run_delivery(case, progress=bar)
+    assert bar.bar is not None
+    total = bar.bar.total
+    assert total == round(run["charge_time_s"] + case.delivery.drain_s, 1)
+    last_n = bar.bar.n
+    bar.close()
+    text = buf.getvalue()
+    assert "parcels alive" in text and "t delivered" in text and case.scene.name in text
+    assert 0.0 <= last_n <= run["simulated_s"]      # reports come at most once a second of wall time
+    assert bar.bar is None
+
+
+def test_pile_bar_counts_steps_and_quiet_writes_nothing():
+    case = SimpleNamespace(scene=SimpleNamespace(name="pile-x", kind="pile"),
+                           pile=SimpleNamespace(settle_steps=300, collapse_steps=700))
+    eng = SimpleNamespace(steps_done=450, particles=[0] * 12)
+    buf = io.StringIO()
+    bar = LabProgress(case, enabled=True, file=buf)
+    bar("collapse", eng)
+    assert bar.bar.total == 1000 and bar.bar.n == 450
+    bar.close()
+    assert "collapse, 12 particles" in buf.getvalue()
+    quiet = io.StringIO()
+    q = LabProgress(case, enabled=False, file=quiet)
+    q("collapse", eng)
+    q.close()
+    assert quiet.getvalue() == "" and q.bar is None
+    assert LabProgress(case, file=io.StringIO()).enabled is False     # not a terminal: quiet
+
+
+def test_close_shows_where_the_scene_ended():
+    case = SimpleNamespace(scene=SimpleNamespace(name="d", kind="delivery"), delivery=SimpleNamespace(drain_s=8.0))
+    buf = io.StringIO()
+    bar = LabProgress(case, enabled=True, file=buf)
+    bar(dict(time_s=10.0, charge_s=80.0, alive=5, inserted_kg=1e3, delivered_kg=5e2))
+    assert bar.bar.total == 88.0
+    b = bar.bar
+    bar.close({"simulated_time_s": 83.04})       # the drain ended early, at 3 s
+    assert b.n == b.total == 83.0 and bar.bar is None

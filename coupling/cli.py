@@ -171,7 +171,7 @@ def _run_lab(args) -> int:
         s = run_lab_case(case, out, replace=args.force, progress=bar)
         bar.close(s)
     except OverlapError as exc:
-        bar.close()
+        bar.close()                    # before the message, not after it
         print(f"bfsim: {case.path}: the lab scene stopped, nothing written: {exc}", file=sys.stderr)
         return 3
     finally:

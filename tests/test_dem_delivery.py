@@ -244,3 +244,18 @@ def test_quick_case_is_a_variant_of_a_shipped_scene():
     assert dataclasses.replace(quick.delivery, drain_s=full.delivery.drain_s) == full.delivery
     with pytest.raises(CaseError, match="charge.mass_t"):
         loads_lab_case(edit(QUICK_TEXT, "charge", r"^mass_t = .*$", "mass_t = 0"), "x.toml")
+
+
+@pytest.mark.parametrize("name", [f"tata-{d}-{c}" for d in ("d1", "d5") for c in ("straight", "hybrid", "rockbox")])
+def test_cg2_scenes_change_only_the_parcel_size_and_step(name):
+    """cases/tata/cg2/ (docs/cases.md, "At coarse-graining 2"): the shipped scene with 2x coke
+    parcels and the step for them, written to results/tata-cg2/; nothing else differs."""
+    full = load_lab_case(CASES_DIR / "tata" / f"{name}.toml")
+    fine = load_lab_case(CASES_DIR / "tata" / "cg2" / f"{name}.toml")
+    assert full.material.coarse_graining_factor == 3.0 and fine.material.coarse_graining_factor == 2.0
+    assert fine.run.dt_s == 1.3e-4 < full.run.dt_s
+    assert fine.output.dir == f"results/tata-cg2/{name}"
+    assert dataclasses.replace(fine.material, coarse_graining_factor=3.0) == full.material
+    assert dataclasses.replace(fine.run, dt_s=full.run.dt_s) == full.run
+    for part in ("scene", "wall", "contact", "chute", "charge", "delivery"):
+        assert getattr(fine, part) == getattr(full, part), part

@@ -38,9 +38,10 @@ class LabProgress:
         else:                              # pile or bed: (stage, engine)
             stage, eng = args
             if self.bar is None:
-                s = getattr(self.case, "pile", None) or self.case.bed
-                steps = ((s.settle_steps + s.collapse_steps) if hasattr(s, "settle_steps")
-                         else (s.damped_steps + s.free_steps))
+                if self.case.scene.kind == "pile":
+                    steps = self.case.pile.settle_steps + self.case.pile.collapse_steps
+                else:
+                    steps = self.case.bed.damped_steps + self.case.bed.free_steps
                 self._open(steps, "step")
             self.bar.n = min(eng.steps_done, self.bar.total)
             self.bar.set_postfix_str(f"{stage}, {len(eng.particles):,} particles", refresh=False)

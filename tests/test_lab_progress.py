@@ -23,7 +23,10 @@ def test_delivery_bar_counts_simulated_seconds_to_the_end():
     total = bar.bar.total
     assert total == round(run["charge_time_s"] + case.delivery.drain_s, 1)
     last_n = bar.bar.n
-    bar.close()
+    b = bar.bar
+    bar.close({"simulated_time_s": run["simulated_s"],
+               "mass": {"inserted_kg": run["inserted_kg"], "delivered_kg": run["delivered_kg"]}})
+    assert b.n == b.total == round(run["simulated_s"], 1)
     text = buf.getvalue()
     assert "parcels alive" in text and "t delivered" in text and case.scene.name in text
     assert 0.0 <= last_n <= run["simulated_s"]      # reports come at most once a second of wall time
@@ -46,6 +49,12 @@ def test_pile_bar_counts_steps_and_quiet_writes_nothing():
     q.close()
     assert quiet.getvalue() == "" and q.bar is None
     assert LabProgress(case, file=io.StringIO()).enabled is False     # not a terminal: quiet
+    bed = SimpleNamespace(scene=SimpleNamespace(name="bed-x", kind="bed"),
+                          bed=SimpleNamespace(damped_steps=200, free_steps=50))
+    bb = LabProgress(bed, enabled=True, file=io.StringIO())
+    bb("free", SimpleNamespace(steps_done=250, particles=[0]))
+    assert bb.bar.total == 250 and bb.bar.n == 250
+    bb.close({"steps": 250})
 
 
 def test_close_shows_where_the_scene_ended():

@@ -246,16 +246,30 @@ def test_quick_case_is_a_variant_of_a_shipped_scene():
         loads_lab_case(edit(QUICK_TEXT, "charge", r"^mass_t = .*$", "mass_t = 0"), "x.toml")
 
 
-@pytest.mark.parametrize("name", [f"tata-{d}-{c}" for d in ("d1", "d5") for c in ("straight", "hybrid", "rockbox")])
-def test_cg2_scenes_change_only_the_parcel_size_and_step(name):
-    """cases/tata/cg2/ (docs/cases.md, "At coarse-graining 2"): the shipped scene with 2x coke
-    parcels and the step for them, written to results/tata-cg2/; nothing else differs."""
+FINER_SCENES = sorted(f"{d.name}/{f.stem}" for d in (CASES_DIR / "tata" / "cg2", CASES_DIR / "tata" / "fine")
+                      for f in d.glob("*.toml"))
+
+
+def test_finer_scene_folders_hold_the_documented_scenes():
+    assert FINER_SCENES == sorted([f"cg2/tata-{d}-{c}" for d in ("d1", "d5") for c in ("straight", "hybrid", "rockbox")]
+                                  + [f"fine/tata-{d}-{c}" for d in ("d2", "d4") for c in ("straight", "hybrid", "rockbox")]
+                                  + [f"fine/tata-ledge-{k}" for k in (1, 2, 3)])
+
+
+@pytest.mark.parametrize("rel", FINER_SCENES)
+def test_finer_scenes_change_only_the_parcel_size_and_step(rel):
+    """cases/tata/cg2/ and cases/tata/fine/ (docs/cases.md, "At coarse-graining 2", "Finer
+    parcels"): the shipped scene with smaller parcels and a step scaled down at least as the
+    parcel size (the Hertz contact time and the Rayleigh time both scale as R at a given
+    material and impact speed), written to results/tata-<folder>/; nothing else differs."""
+    folder, name = rel.split("/")
     full = load_lab_case(CASES_DIR / "tata" / f"{name}.toml")
-    fine = load_lab_case(CASES_DIR / "tata" / "cg2" / f"{name}.toml")
-    assert full.material.coarse_graining_factor == 3.0 and fine.material.coarse_graining_factor == 2.0
-    assert fine.run.dt_s == 1.3e-4 < full.run.dt_s
-    assert fine.output.dir == f"results/tata-cg2/{name}"
-    assert dataclasses.replace(fine.material, coarse_graining_factor=3.0) == full.material
+    fine = load_lab_case(CASES_DIR / "tata" / folder / f"{name}.toml")
+    ratio = fine.material.coarse_graining_factor / full.material.coarse_graining_factor
+    assert ratio < 1.0 and fine.material.coarse_graining_factor >= 1.0
+    assert fine.run.dt_s <= full.run.dt_s * ratio
+    assert fine.output.dir == f"results/tata-{folder}/{name}"
+    assert dataclasses.replace(fine.material, coarse_graining_factor=full.material.coarse_graining_factor) == full.material
     assert dataclasses.replace(fine.run, dt_s=full.run.dt_s) == full.run
     for part in ("scene", "wall", "contact", "chute", "charge", "delivery"):
         assert getattr(fine, part) == getattr(full, part), part

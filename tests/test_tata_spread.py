@@ -1,0 +1,48 @@
+"""docs/tata_spread.py (seed 003's radial-spread claim) on a hand-made delivery record."""
+
+import importlib.util
+from pathlib import Path
+
+import h5py
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+_spec = importlib.util.spec_from_file_location("tata_spread", ROOT / "docs" / "tata_spread.py")
+tata_spread = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(tata_spread)
+
+CASE = """
+[charge]
+mass_t = 10.0
+rate_t_s = 1.0
+angles_deg = [40.0, 35.0, 30.0]
+weight_percent = [50, 0, 50]
+[chute]
+tilt_rate_deg_s = 10.0
+"""
+
+
+def test_hold_windows_follow_the_charging_table():
+    """10 s of charge, 50 % each at 40° and 30° (35° at 0 % is passed through), a 1 s move."""
+    import tomllib
+    w = tata_spread.hold_windows(tomllib.loads(CASE))
+    assert [a for a, _, _ in w] == [40.0, 30.0]
+    assert w[0][1:] == pytest.approx((0.0, 5.0)) and w[1][1:] == pytest.approx((6.0, 10.0))
+
+
+def test_spread_is_the_mass_weighted_radial_sd_inside_each_hold(tmp_path):
+    (tmp_path / "case.toml").write_text(CASE)
+    # (time s, radius m, mass kg): the first and last two lie outside the 1 s margins and must not count
+    rows = [(0.5, 9.0, 5.0), (1.5, 3.0, 1.0), (3.9, 3.4, 1.0), (5.5, 0.1, 5.0),
+            (7.1, 2.0, 1.0), (8.0, 2.0, 1.0), (8.9, 2.6, 2.0), (9.5, 0.2, 5.0)]
+    t, r, m = (np.array(c) for c in zip(*rows))
+    phi = np.linspace(0.0, 5.0, len(t))
+    with h5py.File(tmp_path / "delivery.h5", "w") as f:
+        g = f.create_group("records")
+        g["x_m"], g["y_m"], g["mass_kg"], g["time_s"] = r * np.cos(phi), r * np.sin(phi), m, t
+    s = tata_spread.spread(tmp_path)
+    h1, h2 = s["holds"]
+    assert (h1["r_mean_m"], h1["r_sd_m"], h1["mass_kg"]) == pytest.approx((3.2, 0.2, 2.0))
+    assert (h2["r_mean_m"], h2["r_sd_m"], h2["mass_kg"]) == pytest.approx((2.3, 0.3, 4.0))
+    assert s["mean_sd_m"] == pytest.approx((0.2 * 2.0 + 0.3 * 4.0) / 6.0)

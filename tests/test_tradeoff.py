@@ -140,3 +140,17 @@ def test_a_noise_rung_is_the_floor_and_never_the_recommendation(tmp_path):
     md = (tmp_path / "tradeoff.md").read_text()
     assert "Noise floor: `seed2`" in md and "**Recommendation:** `ref`" in md
     assert (tmp_path / "pareto.png").stat().st_size > 1000
+
+
+@pytest.mark.parametrize("ladder, case", [("quick.toml", "demo-dem-quick.toml"), ("quick-cg.toml", "demo-dem-quick.toml"),
+                                          ("mio.toml", "mio-1to3.toml")])
+def test_shipped_ladders_give_valid_rungs_of_their_case(ladder, case):
+    """Every rung of a shipped ladder (docs/tradeoff.md) is a valid case: rung_text refuses a bad one."""
+    from coupling.tradeoff import load_ladder
+    path = ROOT / "cases" / "ladders" / ladder
+    rungs, ref = load_ladder(path)
+    assert ladder in path.read_text() and case in path.read_text()      # its header names how to run it
+    base = ROOT / "cases" / case
+    for r in rungs:
+        rung_text(base.read_text(), str(base), r["set"])
+    assert ref in [r["name"] for r in rungs]

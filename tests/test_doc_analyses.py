@@ -1,4 +1,5 @@
-"""docs/tata_spread.py (seed 003's radial-spread claim) on a hand-made delivery record."""
+"""The analysis scripts of docs/ on hand-made inputs: tata_spread.py (seed 003's radial-spread
+claim) and yu_rings.py (seed 001's ring coverage)."""
 
 import importlib.util
 from pathlib import Path
@@ -8,9 +9,17 @@ import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-_spec = importlib.util.spec_from_file_location("tata_spread", ROOT / "docs" / "tata_spread.py")
-tata_spread = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(tata_spread)
+
+
+def _load(name):
+    spec = importlib.util.spec_from_file_location(name, ROOT / "docs" / f"{name}.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+tata_spread = _load("tata_spread")
+yu_rings = _load("yu_rings")
 
 CASE = """
 [charge]
@@ -46,3 +55,19 @@ def test_spread_is_the_mass_weighted_radial_sd_inside_each_hold(tmp_path):
     assert (h1["r_mean_m"], h1["r_sd_m"], h1["mass_kg"]) == pytest.approx((3.2, 0.2, 2.0))
     assert (h2["r_mean_m"], h2["r_sd_m"], h2["mass_kg"]) == pytest.approx((2.3, 0.3, 4.0))
     assert s["mean_sd_m"] == pytest.approx((0.2 * 2.0 + 0.3 * 4.0) / 6.0)
+
+
+def test_yu_coverage_is_mass_per_annulus_and_the_outer_shares():
+    """Three divisions of 0.1 m (R = 0.3 m): the outer third (inner edge >= 0.2 m) and the outer
+    half (inner edge >= 0.15 m) are both the last division."""
+    edges = [0.0, 0.1, 0.2, 0.3]
+    z = [0.0, 0.0, 0.0]
+    dumps = [{"division_edges_m": edges, "division_coke_kg": z, "division_ore_kg": z},
+             {"division_edges_m": edges, "division_coke_kg": [np.pi * 0.01, 0.0, 0.0], "division_ore_kg": z},
+             {"division_edges_m": edges, "division_coke_kg": z, "division_ore_kg": [1.0, 1.0, 2.0]},
+             {"division_edges_m": edges, "division_coke_kg": z, "division_ore_kg": [0.0, 3.0, 1.0]}]
+    c = yu_rings.coverage({"dumps": dumps})
+    assert c["coke_after_2"] == pytest.approx([1.0, 0.0, 0.0])
+    assert c["ore_after_3"] == pytest.approx([1.0 / (np.pi * 0.01), 1.0 / (np.pi * 0.03), 2.0 / (np.pi * 0.05)])
+    assert c["outer_third_after_3"] == pytest.approx(0.5) and c["outer_half_after_3"] == pytest.approx(0.5)
+    assert c["outer_third_after_4"] == pytest.approx(0.25) and c["outer_half_after_4"] == pytest.approx(0.25)

@@ -8,6 +8,8 @@ all panels compare.  It reads results/tata/<scene>/delivery.h5 as `bfsim run` wr
 
     for f in cases/tata/*.toml; do nice .venv/bin/bfsim run $f --force; done
     .venv/bin/python docs/make_tata_figure.py        # -> docs/figures/tata_delivery_maps.png
+    .venv/bin/python docs/make_tata_figure.py results/tata-fine results/tata-cg2 --out docs/figures/tata_delivery_maps_fine.png
+        # several folders: each scene from the first that holds it (the finest runs)
 
 It also prints the table of docs/cases.md (scene, mean ring CoV, its counting-noise floor,
 the CoV in excess of it, mass-weighted CoV, centroid offset, masses, parcels, wall and CPU
@@ -49,7 +51,15 @@ def excess_cov(d: dict) -> float:
     return sum(v) / len(v) if v else float("nan")
 
 
-def table(results: Path) -> dict:
+def first_holding(folders, name: str) -> Path:
+    """The scene's folder in the first of the results folders that holds it (else the first)."""
+    for f in folders:
+        if (f / name / "summary.json").exists():
+            return f / name
+    return folders[0] / name
+
+
+def table(*folders: Path) -> dict:
     rows, out = [], {}
     rows.append("| scene | mean ring CoV | counting floor | excess CoV | mass-weighted CoV | centroid offset [m] "
                 "| delivered / inserted [t] | left on chute [kg] | parcels | peak alive | wall [s] | CPU [s] |")
@@ -57,7 +67,7 @@ def table(results: Path) -> dict:
     for col in COLS:
         for i in range(3):
             name = scene(col, i)
-            f = results / name / "summary.json"
+            f = first_holding(folders, name) / "summary.json"
             if not f.exists():
                 rows.append(f"| {name} | not run | | | | | | | | | | |")
                 continue
@@ -88,7 +98,8 @@ def table(results: Path) -> dict:
     return out
 
 
-def main(results: Path = ROOT / "results" / "tata", out: Path = ROOT / "docs" / "figures" / "tata_delivery_maps.png"):
+def main(*folders: Path, out: Path = ROOT / "docs" / "figures" / "tata_delivery_maps.png"):
+    folders = folders or (ROOT / "results" / "tata",)
     fig, axes = plt.subplots(3, 5, figsize=(15.0, 9.6), dpi=110)
     fig.subplots_adjust(left=0.04, right=0.9, bottom=0.04, top=0.9, wspace=0.3, hspace=0.35)
     im = None
@@ -96,12 +107,13 @@ def main(results: Path = ROOT / "results" / "tata", out: Path = ROOT / "docs" / 
         for i in range(3):
             ax = axes[i, j]
             name = scene(col, i)
-            h5 = results / name / "delivery.h5"
+            where = first_holding(folders, name)
+            h5 = where / "delivery.h5"
             if not h5.exists():
                 ax.set_axis_off()
                 ax.set_title(f"{name}: not run", fontsize=8)
                 continue
-            s = json.loads((results / name / "summary.json").read_text())
+            s = json.loads((where / "summary.json").read_text())
             R = s["case"]["delivery"]["throat_radius_m"]
             with h5py.File(h5, "r") as f:
                 rec = {k: f[f"records/{k}"][()] for k in ("x_m", "y_m", "mass_kg")}
@@ -125,8 +137,14 @@ def main(results: Path = ROOT / "results" / "tata", out: Path = ROOT / "docs" / 
     out.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out)
     print(out)
-    table(results)
+    table(*folders)
 
 
 if __name__ == "__main__":
-    main(*(Path(a) for a in sys.argv[1:]))
+    args = sys.argv[1:]
+    kw = {}
+    if "--out" in args:
+        k = args.index("--out")
+        kw["out"] = Path(args[k + 1])
+        del args[k:k + 2]
+    main(*(Path(a) for a in args), **kw)

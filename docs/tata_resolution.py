@@ -1,6 +1,6 @@
 """Seed 003's symmetry figure at three azimuthal resolutions, from the recorded crossings.
 
-    .venv/bin/python docs/tata_resolution.py [RESULTS_DIR]      # default results/tata
+    .venv/bin/python docs/tata_resolution.py [RESULTS_DIR ...]  # default results/tata; a scene from the first dir holding it
 
 Reads every `<scene>/delivery.h5` (the plane crossings: x, y, mass of each parcel) under
 RESULTS_DIR, bins them on the scenes' 10 rings to 4.1 m with 36, 12 and 6 sectors
@@ -43,9 +43,19 @@ def figures(path: Path) -> dict:
     return out
 
 
-def main(folder: Path) -> str:
-    res = {p.parent.name.replace("tata-", ""): figures(p) for p in sorted(folder.glob("*/delivery.h5"))}
-    lines = [f"Crossings from `{folder}` (`docs/tata_resolution.py`). Each cell: mean ring CoV / mass-weighted CoV.", "",
+def main(*folders: Path) -> str:
+    """The tables for the scenes under the folders; a scene found in several is taken from the
+    first that holds it (e.g. `results/tata-fine results/tata-cg2 results/tata`: the finest run
+    of each)."""
+    res, src = {}, {}
+    for folder in folders:
+        for p in sorted(folder.glob("*/delivery.h5")):
+            name = p.parent.name.replace("tata-", "")
+            if name not in res:
+                res[name], src[name] = figures(p), folder
+    used = [f for f in folders if f in src.values()]
+    lines = [f"Crossings from {', '.join(f'`{f}`' for f in used)} (`docs/tata_resolution.py`; a scene from the first "
+             "folder that holds it). Each cell: mean ring CoV / mass-weighted CoV.", "",
              "| series | sectors | straight | hybrid | rock-box | rock box lowest, straight highest |",
              "|---|---|---|---|---|---|"]
     for s in ("d1", "d5", "d2", "d4"):
@@ -75,4 +85,4 @@ def main(folder: Path) -> str:
 
 
 if __name__ == "__main__":
-    print(main(Path(sys.argv[1]) if len(sys.argv) > 1 else ROOT / "results" / "tata"))
+    print(main(*([Path(a) for a in sys.argv[1:]] or [ROOT / "results" / "tata"])))

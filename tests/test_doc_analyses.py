@@ -71,3 +71,28 @@ def test_yu_coverage_is_mass_per_annulus_and_the_outer_shares():
     assert c["ore_after_3"] == pytest.approx([1.0 / (np.pi * 0.01), 1.0 / (np.pi * 0.03), 2.0 / (np.pi * 0.05)])
     assert c["outer_third_after_3"] == pytest.approx(0.5) and c["outer_half_after_3"] == pytest.approx(0.5)
     assert c["outer_third_after_4"] == pytest.approx(0.25) and c["outer_half_after_4"] == pytest.approx(0.25)
+
+
+def test_resolution_tables_take_each_scene_from_the_first_folder_holding_it(tmp_path):
+    tata_resolution = _load("tata_resolution")
+    rng = np.random.default_rng(0)
+
+    def write(folder, name, n):
+        d = tmp_path / folder / name
+        d.mkdir(parents=True)
+        r, phi = rng.uniform(0.5, 4.0, n), rng.uniform(0.0, 2.0 * np.pi, n)
+        with h5py.File(d / "delivery.h5", "w") as f:
+            g = f.create_group("records")
+            g["x_m"], g["y_m"], g["mass_kg"] = r * np.cos(phi), r * np.sin(phi), np.ones(n)
+
+    for c in ("straight", "hybrid", "rockbox"):
+        write("fine", f"tata-d4-{c}", 4000)
+        write("coarse", f"tata-d4-{c}", 40)          # far noisier: must not be the one used
+    write("coarse", "tata-ledge-1", 4000)
+    text = tata_resolution.main(tmp_path / "fine", tmp_path / "coarse")
+    assert f"`{tmp_path / 'fine'}`, `{tmp_path / 'coarse'}`" in text      # both used: D4 from fine, ledge from coarse
+    fine_only = tata_resolution.main(tmp_path / "fine")
+    d4 = [line for line in text.splitlines() if line.startswith("| D4 |")]
+    assert d4 and d4 == [line for line in fine_only.splitlines() if line.startswith("| D4 |")]
+    ledge_rows = [line for line in text.splitlines() if line.startswith("| 36 |")]
+    assert ledge_rows and not [line for line in fine_only.splitlines() if line.startswith("| 36 |")]  # needs the ledge

@@ -186,17 +186,6 @@ def _cross_checks(case: Case, f: str) -> None:
     if dm.contact != "linear" and dm.normal_stiffness_n_m is not None:
         raise _err("is used only with dem.contact = 'linear'; leave it out for Hertz-Mindlin", f,
                    "dem.normal_stiffness_n_m", dm.normal_stiffness_n_m)
-    if case.model.charging == "dem" and dm.chute == "walls":
-        # charging/dem_charger.py inserts the stream in a cylinder of dem.spout_radius_m: the
-        # largest parcel (l x the largest size class) must fit through it
-        for name in sorted({d.material for d in case.program.dumps}):
-            m = case.materials[name]
-            d_max_m = (m.coarse_grain or dm.coarse_grain) * max(m.sizes_mm) / 1000.0
-            if not dm.spout_radius_m > 0.5 * d_max_m:
-                raise _err(f"cannot pass the largest parcel of {name!r} ({d_max_m:.3g} m: coarse-graining "
-                           f"{m.coarse_grain or dm.coarse_grain:g} x {max(m.sizes_mm):g} mm); with dem.chute = 'walls' "
-                           f"it must exceed {0.5 * d_max_m:.3g} m (or lower the coarse-graining)",
-                           f, "dem.spout_radius_m", dm.spout_radius_m)
     if dm.rolling == "area_torque":
         for name, m in case.materials.items():
             if not m.rolling_alpha_mean > 0.0:

@@ -63,6 +63,17 @@ G = 9.81
 BANK_FIELDS = tuple(f.name for f in fields(Particles))
 
 
+def spout_check(spout_radius_m: float, classes, material: str = "") -> None:
+    """dem.chute = 'walls': the stream is inserted in a cylinder of the spout radius, so the
+    largest parcel class (ParcelClass.diameter_m, the coarse-grained size) must fit through it;
+    else ValueError naming both."""
+    d_max = max(c.diameter_m for c in classes)
+    if not spout_radius_m > 0.5 * d_max:
+        of = f" of {material!r}" if material else ""
+        raise ValueError(f"the spout ({spout_radius_m:g} m radius) cannot pass the largest parcel{of} ({d_max:.3g} m "
+                         f"diameter): dem.spout_radius_m must exceed {0.5 * d_max:.3g} m, or lower the coarse-graining")
+
+
 class DumpInterrupted(Exception):
     """A dump stopped at the wall-time deadline after writing its in-dump checkpoint."""
 
@@ -339,9 +350,7 @@ class DemCharger(ProfileCharger):
         d_max = max(c.diameter_m for c in classes)
         height = max(2.5 * d_max, 0.1)
         centre = np.array([0.0, 0.0, ch.pivot_height_m + d.spout_gap_m])
-        if not d.spout_radius_m > 0.5 * d_max:
-            raise ValueError(f"dem.spout_radius_m = {d.spout_radius_m} m cannot pass a parcel of "
-                             f"{d_max:.3g} m diameter")
+        spout_check(d.spout_radius_m, classes, dump.material)
         v = np.array([0.0, 0.0, -self.feed_speed_m_s])
         t, k, n, backlog = pg.t, pg.k, len(order), pg.backlog
         while k < n:

@@ -66,6 +66,13 @@ def build_model(case: Case) -> ThroatModel:
         raise _err(case, "dem", "", str(exc)) from None
     if case.model.charging == "dem":
         _check_dem_size(case, throat, charger, index)
+        if case.dem.chute == "walls":
+            from charging.dem_charger import spout_check
+            for name in sorted({d.material for d in case.program.dumps}):
+                try:
+                    spout_check(case.dem.spout_radius_m, charger.classes[index[name]], name)
+                except ValueError as exc:
+                    raise _err(case, "dem.spout_radius_m", case.dem.spout_radius_m, str(exc)) from None
     law = None
     dumps = case.program.dumps
     if dumps:

@@ -18,6 +18,7 @@ time) and the two checks of seed 003's finding.
 
 from __future__ import annotations
 
+import argparse
 import json
 import math
 import sys
@@ -141,10 +142,8 @@ def main(*folders: Path, out: Path = ROOT / "docs" / "figures" / "tata_delivery_
 
 
 if __name__ == "__main__":
-    args = sys.argv[1:]
-    kw = {}
-    if "--out" in args:
-        k = args.index("--out")
-        kw["out"] = Path(args[k + 1])
-        del args[k:k + 2]
-    main(*(Path(a) for a in args), **kw)
+    ap = argparse.ArgumentParser(description="seed 003 delivery maps and table")
+    ap.add_argument("folders", nargs="*", type=Path, help="results folders (default results/tata)")
+    ap.add_argument("--out", type=Path, default=ROOT / "docs" / "figures" / "tata_delivery_maps.png")
+    a = ap.parse_args()
+    main(*a.folders, out=a.out)

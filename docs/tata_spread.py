@@ -37,16 +37,8 @@ MIN_HOLD_S = 3.0
 def hold_windows(case: dict) -> list[tuple[float, float, float]]:
     """(angle_deg, t_start_s, t_end_s) of every hold of the scene's tilt program."""
     ch = case["charge"]
-    prog = charge_program(ch["angles_deg"], ch["weight_percent"], ch["mass_t"] / ch["rate_t_s"],
-                          case["chute"]["tilt_rate_deg_s"])
-    out, t, prev = [], 0.0, None
-    for a, h in zip(prog.tilts_deg, prog.hold_s):
-        if prev is not None:
-            t += abs(a - prev) / prog.tilt_rate_deg_s
-        out.append((a, t, t + h))
-        t += h
-        prev = a
-    return out
+    return charge_program(ch["angles_deg"], ch["weight_percent"], ch["mass_t"] / ch["rate_t_s"],
+                          case["chute"]["tilt_rate_deg_s"]).holds()
 
 
 def spread(scene_dir: Path) -> dict:

@@ -348,3 +348,17 @@ def test_tilt_beyond_89_degrees_is_refused():
     ch = UChute(1.0, 0.3, 0.1, 2.0)
     with pytest.raises(ValueError, match="outside 0..89"):
         ch.geometry(90.0)
+
+
+def test_tilt_program_holds_agree_with_at():
+    """TiltProgram.holds(): inside each window at() gives the held angle and no tilt rate; the
+    last window ends at duration_s()."""
+    from charging.dem.chute import TiltProgram
+    prog = TiltProgram((44.5, 40.0, 31.0), (3.0, 0.0, 2.5), 1.5)
+    w = prog.holds()
+    assert [a for a, _, _ in w] == [44.5, 40.0, 31.0]
+    assert w[1][1] == pytest.approx(3.0 + 4.5 / 1.5) and w[2][1] == pytest.approx(w[1][2] + 9.0 / 1.5)
+    assert w[-1][2] == pytest.approx(prog.duration_s())
+    for a, t0, t1 in w:
+        if t1 > t0:
+            assert prog.at(0.5 * (t0 + t1)) == (a, 0.0)

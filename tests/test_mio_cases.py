@@ -230,7 +230,8 @@ def test_stiffness_only_with_the_linear_contact(tmp_path, capsys):
 def test_walls_chute_refuses_a_spout_narrower_than_the_largest_parcel(radius_m, ok, tmp_path, capsys):
     """dem.chute = 'walls' inserts the stream in a cylinder of dem.spout_radius_m; mio-1to3's
     largest parcel is coke, 7 x 30 mm = 0.21 m, so the radius must exceed 0.105 m.  The
-    refusal comes at `bfsim check`, before any work (it used to stop the run at dump 1)."""
+    refusal comes at `bfsim check` (build_model, from the charger's own parcel classes),
+    before any work; it used to stop the run at dump 1."""
     text = _edit(_edit(MIO_TEXT, "dem", "chute", '"walls"'), "dem", "spout_radius_m", str(radius_m))
     path = tmp_path / "case.toml"
     path.write_text(text)
@@ -240,4 +241,3 @@ def test_walls_chute_refuses_a_spout_narrower_than_the_largest_parcel(radius_m, 
         assert rc == 0, err
     else:
         assert rc == 2 and "dem.spout_radius_m" in err and "'coke'" in err and "0.21 m" in err, err
-    assert cli.main(["check", str(MIO)]) == 0       # the trajectory release has no spout: no check

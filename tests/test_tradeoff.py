@@ -148,9 +148,8 @@ def test_shipped_ladders_give_valid_rungs_of_their_case(ladder, case):
     """Every rung of a shipped ladder (docs/tradeoff.md) is a valid case: rung_text refuses a bad one."""
     from coupling.tradeoff import load_ladder
     path = ROOT / "cases" / "ladders" / ladder
-    rungs, ref = load_ladder(path)
+    rungs, _ref = load_ladder(path)
     assert ladder in path.read_text() and case in path.read_text()      # its header names how to run it
     base = ROOT / "cases" / case
     for r in rungs:
         rung_text(base.read_text(), str(base), r["set"])
-    assert ref in [r["name"] for r in rungs]

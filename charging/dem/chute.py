@@ -213,6 +213,16 @@ class TiltProgram:
         moves = sum(abs(b - a) for a, b in zip(self.tilts_deg[:-1], self.tilts_deg[1:]))
         return float(sum(self.hold_s) + moves / self.tilt_rate_deg_s)
 
+    def holds(self) -> list[tuple[float, float, float]]:
+        """(α [deg], start [s], end [s]) of every hold, in program time (the moves between)."""
+        out, t = [], 0.0
+        for k, (a, hold) in enumerate(zip(self.tilts_deg, self.hold_s)):
+            if k:
+                t += abs(a - self.tilts_deg[k - 1]) / self.tilt_rate_deg_s
+            out.append((float(a), t, t + float(hold)))
+            t += float(hold)
+        return out
+
     def at(self, t_s: float) -> tuple[float, float]:
         """(α [deg], α̇ [deg/s]) at program time t."""
         t = max(0.0, float(t_s))

@@ -21,13 +21,7 @@ output work as on the fast path:
    model (relative radius kept, stretched depth ζ lowered by u(ξR)·t, descent.kinematic);
    parcels whose centre leaves the domain bottom are removed and their mass counted.
 
-The bank: a frozen parcel deeper than freeze depth + 2 × the largest parcel diameter below
-the local surface can never be touched by a moving one (the frozen parcels above it are a
-solid floor at least two parcels thick), so it leaves the engine for ``self.bank``, where
-it costs nothing per step and nothing at a list rebuild.  The bank descends with the bed,
-is counted in the mass, the cell fields and the particle output, and a banked parcel that
-comes within freeze depth + one diameter of the surface (the surface may sink more than
-the bed at a radius where the descent stretches the layers) returns to the engine, frozen.
+The freezing and the bank: charging.dem_bed.  Checkpoints: charging.dem_restart.
 
 Mass accounting: parcels in the engine + in the bank + removed = initial bed parcels +
 parcels inserted, exactly (the parcels are the mass).
@@ -35,32 +29,27 @@ parcels inserted, exactly (the parcels are the mass).
 
 from __future__ import annotations
 
-import json
 import math
 import time
-from dataclasses import dataclass, fields
-from pathlib import Path
 
-import h5py
 import numpy as np
 
 from .burden import Burden, LayerInfo
 from .dem import Cone, Cylinder, Engine, Plane
-from .dem.atomic import atomic_write, fault_point
 from .dem.chute import ChuteDriver, TiltProgram, UChute
 from .dem.insertion import place_kernel
 from .dem.particles import Particles
 from .dem.sector import Sector
 from .dem_setup import (build_registry, dump_parcels, lattice_bed, lightest_densities, parcel_classes, rolling_alphas,
                         template_particles)
-from .dem_surface import polar_surface, surface_at_nodes
+from .dem_bed import FrozenBed
+from .dem_restart import DemDumpStats, DumpProgress, Restartable
+from .dem_surface import surface_at_nodes
 from .profile import DumpResult, OverfillError, ProfileCharger
 from .program import dump_schedule
 from .trajectory import chute_exit
 
 G = 9.81
-#: the Particles arrays saved for the bank (all of them: a banked parcel returns exactly)
-BANK_FIELDS = tuple(f.name for f in fields(Particles))
 
 
 def spout_check(spout_radius_m: float, classes, material: str = "") -> None:
@@ -74,43 +63,9 @@ def spout_check(spout_radius_m: float, classes, material: str = "") -> None:
                          f"diameter): dem.spout_radius_m must exceed {0.5 * d_max:.3g} m, or lower the coarse-graining")
 
 
-class DumpInterrupted(Exception):
-    """A dump stopped at the wall-time deadline after writing its in-dump checkpoint."""
 
 
-@dataclass
-class DumpProgress:
-    """Where a dump is, at a chunk boundary: all an in-dump checkpoint needs besides the
-    engine and the charger (the chunk loops of charge_dump continue from it bit for bit)."""
-    dump_no: int
-    phase: str                 # "chute" (walls mode stream), "stream" (trajectory), "settle"
-    order: np.ndarray          # class index per parcel, release order
-    dens: np.ndarray           # density per class [kg/m3]
-    t: float = 0.0             # the dump's simulated time [s]
-    k: int = 0                 # parcels released
-    psteps: int = 0            # moving particle-steps so far
-    steps0: int = 0            # engine steps at the dump's start
-    wall_before_s: float = 0.0  # wall time spent on this dump before the checkpoint [s]
-    backlog: int = 0
-    stream_s: float = 0.0      # end of the stream (settle phase) [s]
-    driver_t0_s: float = math.nan   # engine time the chute program started at (walls mode)
-    driver_az0_deg: float = 0.0
-    holds: int = 0             # release intervals the stream waited for its zone to clear (trajectory)
-    held_s: float = 0.0        # how long the stream has waited since its last release [s]
-
-
-@dataclass
-class DemDumpStats:
-    parcels_inserted: int
-    steps: int
-    particle_steps: int
-    wall_s: float
-    frozen: int
-    simulated_s: float
-    release_holds: int = 0     # release intervals the stream waited (trajectory mode, DemCharger._release)
-
-
-class DemCharger(ProfileCharger):
+class DemCharger(FrozenBed, Restartable, ProfileCharger):
     """Charges dumps with the DEM; see the module docstring."""
 
     def __init__(self, case, throat, materials, material_index):
@@ -462,117 +417,6 @@ class DemCharger(ProfileCharger):
         self.case_material[pids] = mi
         self.slow_s[pids] = 0.0
 
-    # ---- freezing ------------------------------------------------------------------
-    def _polar_tops(self):
-        """(radial bins, sectors, highest parcel top per polar cell [m]) of the engine's
-        parcels: dem.surface_bins bins, sectors about two bins wide at the wall."""
-        p, d = self.engine.particles, self.case.dem
-        nb = d.surface_bins
-        dr = self.throat.radius_m / nb
-        ns = int(np.clip(math.ceil(math.radians(d.sector_deg) * self.throat.radius_m / (2.0 * dr)), 12, 720))
-        _c, _zr, zmap = polar_surface(p.position_m, p.radius_m, self.throat.radius_m, nb, n_sectors=ns,
-                                      sector_deg=d.sector_deg)
-        return nb, ns, zmap
-
-    def _depth_below_lowest(self, pos_m, radius_m) -> np.ndarray:
-        """The bank's depth: the lowest surface near a parcel minus the parcel's top [m].
-
-        "Near" is the parcel's radial bin and the bins within 2 × the largest parcel
-        diameter of it, over all azimuths (the polar cells' surface, as in
-        _depth_below_surface): a parcel is banked only if it is that deep under every
-        surface a moving parcel could stand on next to it, so no hole opens under one.
-        Bins without engine parcels are left out (depth +inf if none is near)."""
-        nb, _ns, zmap = self._polar_tops()
-        dr = self.throat.radius_m / nb
-        ring = np.where(np.isfinite(zmap), zmap, np.inf).min(axis=1)
-        w = int(math.ceil(2.0 * max(c.diameter_m for cl in self.classes.values() for c in cl) / dr))
-        low = np.array([ring[max(0, i - w):i + w + 1].min() for i in range(nb)])
-        r = np.hypot(pos_m[:, 0], pos_m[:, 1])
-        ib = np.clip((r / self.throat.radius_m * nb).astype(np.int64), 0, nb - 1)
-        top = low[ib]
-        return np.where(np.isfinite(top), top - (pos_m[:, 2] + radius_m), np.inf)
-
-    def _depth_below_surface(self) -> np.ndarray:
-        """Per slot: the local surface over the parcel minus its top [m].
-
-        The local surface is the highest top of the engine's parcels in the parcel's own
-        polar cell (radial bin × azimuthal sector, sectors about two bins wide at the
-        wall), not the ring's: a heap at one azimuth must not make the rest of its ring
-        count as deep."""
-        nb, ns, zmap = self._polar_tops()
-        p = self.engine.particles
-        r = np.hypot(p.position_m[:, 0], p.position_m[:, 1])
-        ib = np.clip((r / self.throat.radius_m * nb).astype(np.int64), 0, nb - 1)
-        th = np.mod(np.arctan2(p.position_m[:, 1], p.position_m[:, 0]), 2.0 * math.pi)
-        js = np.clip((th / math.radians(self.case.dem.sector_deg) * ns).astype(np.int64), 0, ns - 1)
-        return zmap[ib, js] - (p.position_m[:, 2] + p.radius_m)   # its own cell: never NaN
-
-    def _freeze(self, dt_s: float) -> None:
-        d = self.case.dem
-        if not d.freeze:
-            return
-        p = self.engine.particles
-        moving = p.frozen == 0
-        if not moving.any():
-            return
-        speed = np.linalg.norm(p.velocity_m_s, axis=1) + np.linalg.norm(p.omega_rad_s, axis=1) * p.radius_m
-        slow = moving & (speed < d.freeze_speed_m_s)
-        self.slow_s[p.pid[moving & ~slow]] = 0.0
-        self.slow_s[p.pid[slow]] += dt_s
-        ready = slow & (self.slow_s[p.pid] >= d.freeze_time_s)
-        if self.freeze_depth_m > 0.0 and ready.any():
-            ready &= self._depth_below_surface() >= self.freeze_depth_m
-        if ready.any():
-            p.frozen[ready] = 1
-            p.velocity_m_s[ready] = 0.0
-            p.omega_rad_s[ready] = 0.0
-            if not self._bank_deep():
-                self.engine.rebuild()   # frozen–frozen pairs leave the list
-
-    def _bank_deep(self, min_count: int | None = None) -> bool:
-        """Move the frozen parcels below bank_depth_m out of the engine (module docstring);
-        only when there are enough of them to be worth a list rebuild.  True if any moved."""
-        eng = self.engine
-        p = eng.particles
-        frozen = p.frozen == 1
-        if not self.case.dem.freeze or int(frozen.sum()) < 50:
-            return False
-        deep = frozen & (self._depth_below_lowest(p.position_m, p.radius_m) >= self.bank_depth_m)
-        deep &= p.position_m[:, 2] - p.radius_m < self.throat.top_m
-        need = max(50, len(p) // 20) if min_count is None else min_count
-        if int(deep.sum()) < max(need, 1):
-            return False
-        gone = eng.remove(deep)
-        gone.force_n[:] = 0.0
-        gone.torque_n_m[:] = 0.0
-        self.bank = Particles.concat([self.bank, gone])
-        return True
-
-    def _unbank_shallow(self) -> None:
-        """Banked parcels that came within unbank_depth_m of the surface go back, frozen."""
-        if len(self.bank) == 0 or self.engine is None or len(self.engine.particles) == 0:
-            return
-        b = self.bank
-        shallow = self._depth_below_lowest(b.position_m, b.radius_m) < self.unbank_depth_m
-        if shallow.any():
-            back = b.subset(shallow)
-            self.bank = b.subset(~shallow)
-            self.engine.add_particles(back, keep_pid=True)
-
-    def _unfreeze_top(self, burden: Burden) -> None:
-        """Before a dump: parcels within freeze_depth of the surface may move again (also the
-        initial bed's: a frozen parcel hit by the stream would be an infinitely heavy one)."""
-        d = self.case.dem
-        self._unbank_shallow()
-        p = self.engine.particles
-        if not d.freeze or self.freeze_depth_m <= 0.0 or len(p) == 0:
-            return
-        top = (p.frozen == 1) & (self._depth_below_surface() < self.freeze_depth_m)
-        top &= ~self.support[p.pid]
-        if top.any():
-            p.frozen[top] = 0
-            self.slow_s[p.pid[top]] = 0.0
-            self.engine.rebuild()
 
     # ---- the surface and descent ---------------------------------------------------
     def all_particles(self) -> Particles:
@@ -657,119 +501,6 @@ class DemCharger(ProfileCharger):
                 "particle_density_kg_m3": np.array([props[m].particle_density_kg_m3 for m in mats]),
                 "n_materials": len(props), "sector_deg": self.case.dem.sector_deg}
 
-    # ---- checkpoints inside a dump --------------------------------------------------
-    def _maybe_mid(self, pg: DumpProgress, wall0: float) -> None:
-        """At a chunk boundary: write the in-dump checkpoint every mid_every_s of wall time,
-        and at the deadline write it and stop the dump (DumpInterrupted)."""
-        if self.mid_stem is None:
-            return
-        now = time.perf_counter()
-        late = self.deadline is not None and now >= self.deadline
-        if not late and not (self.mid_every_s > 0.0 and now - self._last_mid >= self.mid_every_s):
-            return
-        pg.wall_before_s = now - wall0
-        self.save_mid(pg)
-        self._last_mid = time.perf_counter()
-        fault_point(f"after_mid_checkpoint_{pg.dump_no}")
-        if late:
-            raise DumpInterrupted(f"dump {pg.dump_no} stopped at the wall-time limit at t = {pg.t:.3f} s "
-                                  f"of the dump, {pg.k} of {len(pg.order)} parcels released")
-
-    def mid_paths(self):
-        return Path(f"{self.mid_stem}_engine.h5"), Path(f"{self.mid_stem}_charger.h5")
-
-    def save_mid(self, pg: DumpProgress) -> None:
-        """The in-dump checkpoint: the engine (charging.dem.state) first, then the charger
-        and the dump's progress, which names the engine's step count (both atomic)."""
-        eng_path, ch_path = self.mid_paths()
-        saved = self.save(eng_path)
-        prog = {k: v for k, v in vars(pg).items() if k not in ("order", "dens")}
-        steps = int(self.engine.steps_done)
-
-        def write(tmp):
-            with h5py.File(tmp, "w") as f:
-                f.attrs["engine_steps_done"] = steps
-                f.attrs["case_text"] = self.case.text
-                f.attrs["progress"] = json.dumps(prog)
-                f.create_dataset("order", data=pg.order)
-                f.create_dataset("dens", data=pg.dens)
-                g = f.create_group("charger")
-                for k, v in saved.items():
-                    if isinstance(v, dict):
-                        g.attrs[k] = json.dumps(v)
-                    else:
-                        g.create_dataset(k, data=np.asarray(v))
-        atomic_write(ch_path, write)
-
-    def load_mid(self, dump_no: int) -> bool:
-        """Before charging dump `dump_no` on a resumed run: continue it from its in-dump
-        checkpoint if there is one for that dump (True), else start it afresh (False)."""
-        if self.mid_stem is None:
-            return False
-        eng_path, ch_path = self.mid_paths()
-        if not (eng_path.exists() and ch_path.exists()):
-            return False
-        from .dem.state import read_header
-        with h5py.File(ch_path, "r") as f:
-            prog = json.loads(f.attrs["progress"])
-            if prog["dump_no"] != dump_no or int(f.attrs["engine_steps_done"]) != read_header(eng_path)["steps_done"]:
-                return False
-            order, dens = f["order"][()], f["dens"][()]
-            g = f["charger"]
-            saved = {k: json.loads(v) for k, v in g.attrs.items()}
-            saved.update({k: g[k][()] for k in g})
-        self.restore(eng_path, saved)
-        self._resume = DumpProgress(order=order, dens=dens, **prog)
-        return True
-
-    def drop_mid(self) -> None:
-        """After a dump's own checkpoint: the in-dump one is stale."""
-        if self.mid_stem is not None:
-            for path in self.mid_paths():
-                path.unlink(missing_ok=True)
-
-    # ---- restart -------------------------------------------------------------------
-    def save(self, path) -> dict:
-        """Write the engine state (charging.dem.state, atomic) to `path`; returns the
-        charger's own state, for the run's checkpoint (arrays and a JSON-able dict)."""
-        from .dem.state import rng_state_json, save_state
-        if self.engine is None:
-            return {"dem_scalars": {"started": False}}
-        save_state(path, self.engine, rng=self.rng)
-        bank = {f"dem_bank_{name}": getattr(self.bank, name) for name in BANK_FIELDS}
-        return {**bank, "dem_case_material": self.case_material, "dem_slow_s": self.slow_s,
-                "dem_support": self.support.astype(np.uint8),
-                "dem_scalars": {"started": True, "mass_initial_kg": self.mass_initial_kg,
-                                "mass_inserted_kg": self.mass_inserted_kg, "mass_removed_kg": self.mass_removed_kg,
-                                "azimuth_rad": self.azimuth_rad, "rng": rng_state_json(self.rng),
-                                "chute_tilt_deg": getattr(self, "chute_tilt_deg", None),
-                                "max_backlog": getattr(self, "max_backlog", 0),
-                                "stats": [vars(st) for st in self.stats]}}
-
-    def restore(self, path, saved: dict) -> None:
-        """Continue from a checkpoint written by `save` (bit for bit, see charging.dem.state)."""
-        from .dem.state import restore_engine, rng_from_json
-        sc = saved["dem_scalars"]
-        if not sc.get("started"):
-            return
-        self.engine = restore_engine(path, self.registry, self._walls(), template=self._template(),
-                                     sector=self.sector)
-        self.case_material = np.asarray(saved["dem_case_material"], np.int64).copy()
-        self.slow_s = np.asarray(saved["dem_slow_s"], float).copy()
-        self.support = np.asarray(saved["dem_support"], np.uint8).astype(bool)
-        if "dem_bank_pid" in saved:
-            self.bank = Particles(**{name: np.ascontiguousarray(np.asarray(saved[f"dem_bank_{name}"]),
-                                                                dtype=getattr(Particles.empty(), name).dtype)
-                                     for name in BANK_FIELDS})
-        self.mass_initial_kg = float(sc["mass_initial_kg"])
-        self.mass_inserted_kg = float(sc["mass_inserted_kg"])
-        self.mass_removed_kg = float(sc["mass_removed_kg"])
-        self.azimuth_rad = float(sc["azimuth_rad"])
-        if sc.get("chute_tilt_deg") is not None:
-            self.chute_tilt_deg = float(sc["chute_tilt_deg"])
-        self.max_backlog = int(sc.get("max_backlog", 0))
-        self.rng = rng_from_json(sc["rng"])
-        self.stats = [DemDumpStats(**st) for st in sc["stats"]]
 
     # ---- figures -------------------------------------------------------------------
     def conservation(self) -> dict:

@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from charging.burden import Burden
-from charging.dem_charger import DumpInterrupted
+from charging.dem_restart import DumpInterrupted
 from descent import descend, time_to_setpoint
 
 from . import divisions, records

@@ -16,7 +16,7 @@ from .helpers import figures
 
 QUICK = (ROOT / "cases" / "demo-dem-quick.toml").read_text()
 # one cycle on a deeper throat with a thin freeze depth: the support's lower part is deep
-# enough to leave the engine for the bank (dem_charger), so the tests below cover the bank
+# enough to leave the engine for the bank (charging.dem_bed), so the tests below cover the bank
 ONE_CYCLE = edit_case(edit_case(edit_case(QUICK, "cycles = 2", "cycles = 1"), "throat_height_m = 1.6",
                                 "throat_height_m = 2.4"),
                       "[dem]\n", "[dem]\nfreeze_depth_m = 0.12\ninitial_bed_depth_m = 1.2\n"

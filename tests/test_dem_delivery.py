@@ -273,3 +273,28 @@ def test_finer_scenes_change_only_the_parcel_size_and_step(rel):
     assert dataclasses.replace(fine.run, dt_s=full.run.dt_s) == full.run
     for part in ("scene", "wall", "contact", "chute", "charge", "delivery"):
         assert getattr(fine, part) == getattr(full, part), part
+
+
+RPM_SCENES = sorted(f.stem for f in (CASES_DIR / "tata" / "rpm").glob("*.toml"))
+
+
+def test_rpm_scene_folder_holds_the_documented_scenes():
+    assert RPM_SCENES == sorted(f"tata-d2-{c}-{n}rpm" for c in ("straight", "hybrid", "rockbox") for n in (6, 10))
+
+
+@pytest.mark.parametrize("stem", RPM_SCENES)
+def test_rpm_scenes_change_only_the_chute_speed(stem):
+    """cases/tata/rpm/ (docs/cases.md, "Does D2 need rings that do not close?"): the 5x D2
+    scene of cases/tata/fine/ with the chute at another speed, so that D2's angles no longer
+    get a whole revolution each; its own scene name, description and output folder, nothing else
+    differs."""
+    name, rpm = stem.rsplit("-", 1)
+    base = load_lab_case(CASES_DIR / "tata" / "fine" / f"{name}.toml")
+    case = load_lab_case(CASES_DIR / "tata" / "rpm" / f"{stem}.toml")
+    assert rpm.endswith("rpm") and case.chute.rpm == float(rpm[:-3]) != base.chute.rpm
+    assert case.scene.name == stem and case.output.dir == f"results/tata-rpm/{stem}"
+    assert dataclasses.replace(case.chute, rpm=base.chute.rpm) == base.chute
+    assert f"{rpm[:-3]} rpm (seed 003: 8)" in case.scene.description
+    assert dataclasses.replace(case.scene, name=base.scene.name, description=base.scene.description) == base.scene
+    for part in ("material", "wall", "contact", "charge", "delivery", "run"):
+        assert getattr(case, part) == getattr(base, part), part

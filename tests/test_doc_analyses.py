@@ -1,7 +1,9 @@
 """The analysis scripts of docs/ on hand-made inputs: tata_spread.py (seed 003's radial-spread
-claim) and yu_rings.py (seed 001's ring coverage)."""
+claim), tata_resolution.py, tata_rpm.py (seed 003 at several chute speeds) and yu_rings.py
+(seed 001's ring coverage)."""
 
 import importlib.util
+import json
 from pathlib import Path
 
 import h5py
@@ -96,3 +98,35 @@ def test_resolution_tables_take_each_scene_from_the_first_folder_holding_it(tmp_
     assert d4 and d4 == [line for line in fine_only.splitlines() if line.startswith("| D4 |")]
     ledge_rows = [line for line in text.splitlines() if line.startswith("| 36 |")]
     assert ledge_rows and not [line for line in fine_only.splitlines() if line.startswith("| 36 |")]  # needs the ledge
+
+
+def test_rpm_table_counts_revolutions_per_angle_and_takes_the_first_folder(tmp_path):
+    """docs/tata_rpm.py: 60 s of charge at 12 % and 13 % (0 % left out) is 7.2 s and 7.8 s, at
+    6 rpm 0.72 and 0.78 revolutions; a (chute, rpm) found in two folders comes from the first."""
+    tata_rpm = _load("tata_rpm")
+    case = {"charge": {"mass_t": 42.0, "rate_t_s": 0.7, "weight_percent": [12, 13, 0]}, "chute": {"rpm": 6.0}}
+    assert tata_rpm.revolutions(case) == pytest.approx([0.72, 0.78])
+    rng = np.random.default_rng(1)
+
+    def write(folder, name, rpm, n):
+        d = tmp_path / folder / name
+        d.mkdir(parents=True)
+        (d / "case.toml").write_text(f"[charge]\nmass_t = 42.0\nrate_t_s = 0.7\nweight_percent = [12, 13, 0]\n"
+                                     f"[chute]\nrpm = {rpm}\n")
+        r, phi = rng.uniform(0.5, 4.0, n), rng.uniform(0.0, 2.0 * np.pi, n)
+        with h5py.File(d / "delivery.h5", "w") as f:
+            g = f.create_group("records")
+            g["x_m"], g["y_m"], g["mass_kg"] = r * np.cos(phi), r * np.sin(phi), np.ones(n)
+        (d / "summary.json").write_text(json.dumps({"delivery": {"mean_cov": n, "mean_cov_counting": 0.0,
+                                                                 "ring_cov": [0.1], "ring_cov_counting": [0.0],
+                                                                 "centroid_offset_m": 0.01}, "cpu_s": 1.0}))
+
+    write("a", "tata-d2-straight-6rpm", 6.0, 100)
+    write("b", "tata-d2-straight", 6.0, 200)        # the same (chute, rpm): not used
+    write("b", "tata-d2-straight-8rpm", 8.0, 300)
+    write("b", "tata-ledge-1", 8.0, 300)            # not D2: not used
+    rows = tata_rpm.collect([tmp_path / "a", tmp_path / "b"])
+    assert [(r["scene"], r["rpm"], r["mean_cov"]) for r in rows] == [("tata-d2-straight-6rpm", 6.0, 100),
+                                                                     ("tata-d2-straight-8rpm", 8.0, 300)]
+    assert rows[0]["gap"] == pytest.approx(0.28) and rows[1]["gap"] == pytest.approx(0.04)
+    assert rows[0]["excess"] == pytest.approx(0.1)

@@ -241,3 +241,29 @@ def test_walls_chute_refuses_a_spout_narrower_than_the_largest_parcel(radius_m, 
         assert rc == 0, err
     else:
         assert rc == 2 and "dem.spout_radius_m" in err and "'coke'" in err and "0.21 m" in err, err
+
+
+YU_VARIANTS = {"yu-1to10-pellets-cg4": ("coarse_grain", 4.0), "yu-1to10-mur02": ("rolling_friction", 0.2)}
+
+
+def test_yu_variant_folder_holds_the_documented_suspects():
+    assert sorted(p.stem for p in (ROOT / "cases" / "yu").glob("*.toml")) == sorted(YU_VARIANTS)
+
+
+@pytest.mark.parametrize("stem", sorted(YU_VARIANTS))
+def test_yu_variants_change_one_pellet_key(stem):
+    """cases/yu/ (docs/cases.md, yu-1to10's suspects): the shipped scene with one key of the
+    pellets changed, its own name and output folder; nothing else differs."""
+    import dataclasses
+    key, value = YU_VARIANTS[stem]
+    base = loads_case(YU.read_text(), str(YU))
+    path = ROOT / "cases" / "yu" / f"{stem}.toml"
+    var = loads_case(path.read_text(), str(path))
+    assert getattr(var.materials["pellets"], key) == value != getattr(base.materials["pellets"], key)
+    assert var.case.name == stem and var.output.dir == f"results/yu/{stem}"
+    assert var.materials["coke"] == base.materials["coke"]
+    assert dataclasses.replace(var.materials["pellets"], **{key: getattr(base.materials["pellets"], key)}) \
+        == base.materials["pellets"]
+    assert dataclasses.replace(var, case=dataclasses.replace(var.case, name=base.case.name),
+                               output=dataclasses.replace(var.output, dir=base.output.dir),
+                               materials=base.materials, path=base.path, text=base.text) == base

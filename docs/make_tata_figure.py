@@ -60,6 +60,25 @@ def first_holding(folders, name: str) -> Path:
     return folders[0] / name
 
 
+def draw_map(ax, where: Path):
+    """One panel: the scene's delivered mass per area on CELL_M cells over its mean over the
+    throat, with the throat's circle; returns (the mesh, the scene's summary)."""
+    s = json.loads((where / "summary.json").read_text())
+    R = s["case"]["delivery"]["throat_radius_m"]
+    with h5py.File(where / "delivery.h5", "r") as f:
+        rec = {k: f[f"records/{k}"][()] for k in ("x_m", "y_m", "mass_kg")}
+    dmap, edges = xy_map(rec, R, CELL_M)
+    mean = s["mass"]["delivered_kg"] / (math.pi * R * R)
+    im = ax.pcolormesh(edges, edges, dmap / mean, cmap="viridis", vmin=0.0, vmax=4.0, shading="flat")
+    t = np.linspace(0.0, 2.0 * math.pi, 361)
+    ax.plot(R * np.cos(t), R * np.sin(t), color="0.6", lw=0.6)
+    ax.set_aspect("equal")
+    ax.set_xlim(-R - 0.1, R + 0.1)
+    ax.set_ylim(-R - 0.1, R + 0.1)
+    ax.tick_params(labelsize=6)
+    return im, s
+
+
 def table(*folders: Path) -> dict:
     rows, out = [], {}
     rows.append("| scene | mean ring CoV | counting floor | excess CoV | mass-weighted CoV | centroid offset [m] "
@@ -114,19 +133,7 @@ def main(*folders: Path, out: Path = ROOT / "docs" / "figures" / "tata_delivery_
                 ax.set_axis_off()
                 ax.set_title(f"{name}: not run", fontsize=8)
                 continue
-            s = json.loads((where / "summary.json").read_text())
-            R = s["case"]["delivery"]["throat_radius_m"]
-            with h5py.File(h5, "r") as f:
-                rec = {k: f[f"records/{k}"][()] for k in ("x_m", "y_m", "mass_kg")}
-            dmap, edges = xy_map(rec, R, CELL_M)
-            mean = s["mass"]["delivered_kg"] / (math.pi * R * R)
-            im = ax.pcolormesh(edges, edges, dmap / mean, cmap="viridis", vmin=0.0, vmax=4.0, shading="flat")
-            t = np.linspace(0.0, 2.0 * math.pi, 361)
-            ax.plot(R * np.cos(t), R * np.sin(t), color="0.6", lw=0.6)
-            ax.set_aspect("equal")
-            ax.set_xlim(-R - 0.1, R + 0.1)
-            ax.set_ylim(-R - 0.1, R + 0.1)
-            ax.tick_params(labelsize=6)
+            im, s = draw_map(ax, where)
             d = s["delivery"]
             ax.set_title(f"{name}\nmean CoV {d['mean_cov']:.2f} (counting {d['mean_cov_counting']:.2f}), "
                          f"offset {d['centroid_offset_m']:.2f} m", fontsize=7)

@@ -21,24 +21,17 @@ from __future__ import annotations
 import argparse
 import importlib.util
 import json
-import math
-import sys
 import tomllib
 from pathlib import Path
 
-import h5py
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-from charging.dem.delivery import xy_map  # noqa: E402
 
 CHUTES = ("straight", "hybrid", "rockbox")
-CELL_M = 0.2
 
 
 def _sibling(name):
@@ -112,20 +105,8 @@ def figure(rows, out: Path) -> None:
                 ax.set_axis_off()
                 ax.set_title(f"D2 {chute}, {rpm:g} rpm: not run", fontsize=8)
                 continue
-            s = json.loads((r["dir"] / "summary.json").read_text())
-            R = s["case"]["delivery"]["throat_radius_m"]
-            with h5py.File(r["dir"] / "delivery.h5", "r") as f:
-                rec = {k: f[f"records/{k}"][()] for k in ("x_m", "y_m", "mass_kg")}
-            dmap, edges = xy_map(rec, R, CELL_M)
-            mean = s["mass"]["delivered_kg"] / (math.pi * R * R)
-            im = ax.pcolormesh(edges, edges, dmap / mean, cmap="viridis", vmin=0.0, vmax=4.0, shading="flat")
-            t = np.linspace(0.0, 2.0 * math.pi, 361)
-            ax.plot(R * np.cos(t), R * np.sin(t), color="0.6", lw=0.6)
+            im, _s = make_tata_figure.draw_map(ax, r["dir"])
             ax.plot([0.0], [0.0], "r+", ms=6)
-            ax.set_aspect("equal")
-            ax.set_xlim(-R - 0.1, R + 0.1)
-            ax.set_ylim(-R - 0.1, R + 0.1)
-            ax.tick_params(labelsize=6)
             ax.set_title(f"D2 {chute}, {rpm:g} rpm ({min(r['revs']):.2f}-{max(r['revs']):.2f} rev per angle)\n"
                          f"mean CoV {r['mean_cov']:.2f}, mass-wtd {r['mw36']:.2f}, offset {r['offset_m']:.3f} m",
                          fontsize=7)

@@ -253,7 +253,8 @@ def test_yu_variant_folder_holds_the_documented_suspects():
 @pytest.mark.parametrize("stem", sorted(YU_VARIANTS))
 def test_yu_variants_change_one_pellet_key(stem):
     """cases/yu/ (docs/cases.md, yu-1to10's suspects): the shipped scene with one key of the
-    pellets changed, its own name and output folder; nothing else differs."""
+    pellets changed (and, with the finer parcels, the overlap guard), its own name and output
+    folder; nothing else differs."""
     import dataclasses
     key, value = YU_VARIANTS[stem]
     base = loads_case(YU.read_text(), str(YU))
@@ -264,6 +265,10 @@ def test_yu_variants_change_one_pellet_key(stem):
     assert var.materials["coke"] == base.materials["coke"]
     assert dataclasses.replace(var.materials["pellets"], **{key: getattr(base.materials["pellets"], key)}) \
         == base.materials["pellets"]
+    dem = base.dem
+    if stem == "yu-1to10-pellets-cg4":   # finer parcels: the guard raised (the file says why)
+        assert var.dem.overlap_guard == 0.9 > base.dem.overlap_guard
+        dem = dataclasses.replace(var.dem, overlap_guard=base.dem.overlap_guard)
     assert dataclasses.replace(var, case=dataclasses.replace(var.case, name=base.case.name),
                                output=dataclasses.replace(var.output, dir=base.output.dir),
-                               materials=base.materials, path=base.path, text=base.text) == base
+                               materials=base.materials, dem=dem, path=base.path, text=base.text) == base

@@ -63,8 +63,6 @@ def spout_check(spout_radius_m: float, classes, material: str = "") -> None:
                          f"diameter): dem.spout_radius_m must exceed {0.5 * d_max:.3g} m, or lower the coarse-graining")
 
 
-
-
 class DemCharger(FrozenBed, Restartable, ProfileCharger):
     """Charges dumps with the DEM; see the module docstring."""
 

@@ -52,13 +52,11 @@ def revolutions(case: dict) -> list[float]:
     return [w / 100.0 * total_s * case["chute"]["rpm"] / 60.0 for w in ch["weight_percent"] if w > 0]
 
 
-def scene_row(d: Path) -> dict:
-    case = tomllib.loads((d / "case.toml").read_text())
+def scene_row(d: Path, chute: str, case: dict) -> dict:
     s = json.loads((d / "summary.json").read_text())
     dl = s["delivery"]
     revs = revolutions(case)
     fig = tata_resolution.figures(d / "delivery.h5")
-    chute = next((c for c in CHUTES if d.name.startswith(f"tata-d2-{c}")), None)
     return {"scene": d.name, "dir": d, "chute": chute, "rpm": float(case["chute"]["rpm"]),
             "revs": revs, "gap": max(abs(r - round(r)) for r in revs),
             "mean_cov": dl["mean_cov"], "counting": dl["mean_cov_counting"],
@@ -71,13 +69,15 @@ def collect(folders) -> list[dict]:
     rows, seen = [], set()
     for folder in folders:
         for d in sorted(Path(folder).glob("tata-d2-*")):
-            if not (d / "delivery.h5").exists():
+            chute = next((c for c in CHUTES if d.name.startswith(f"tata-d2-{c}")), None)
+            if chute is None or not (d / "delivery.h5").exists():
                 continue
-            r = scene_row(d)
-            if r["chute"] is None or (r["chute"], r["rpm"]) in seen:
+            case = tomllib.loads((d / "case.toml").read_text())
+            key = (chute, float(case["chute"]["rpm"]))
+            if key in seen:        # found in an earlier folder: its crossings are not read
                 continue
-            seen.add((r["chute"], r["rpm"]))
-            rows.append(r)
+            seen.add(key)
+            rows.append(scene_row(d, chute, case))
     return sorted(rows, key=lambda r: (CHUTES.index(r["chute"]), r["rpm"]))
 
 

@@ -143,7 +143,7 @@ def test_a_noise_rung_is_the_floor_and_never_the_recommendation(tmp_path):
 
 
 @pytest.mark.parametrize("ladder, case", [("quick.toml", "demo-dem-quick.toml"), ("quick-cg.toml", "demo-dem-quick.toml"),
-                                          ("mio.toml", "mio-1to3.toml")])
+                                          ("mio.toml", "mio-1to3.toml"), ("mio-cg5.toml", "mio-1to3.toml")])
 def test_shipped_ladders_give_valid_rungs_of_their_case(ladder, case):
     """Every rung of a shipped ladder (docs/tradeoff.md) is a valid case: rung_text refuses a bad one."""
     from coupling.tradeoff import load_ladder

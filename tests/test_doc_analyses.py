@@ -1,5 +1,5 @@
 """The analysis scripts of docs/ on hand-made inputs: tata_spread.py (seed 003's radial-spread
-claim), tata_resolution.py, tata_rpm.py (seed 003 at several chute speeds) and yu_rings.py
+claim), tata_resolution.py, tata_rpm.py (seed 003 at several chute speeds), tata_rings.py (narrower rings) and yu_rings.py
 (seed 001's ring coverage)."""
 
 import importlib.util
@@ -130,3 +130,39 @@ def test_rpm_table_counts_revolutions_per_angle_and_takes_the_first_folder(tmp_p
                                                                      ("tata-d2-straight-8rpm", 8.0, 300)]
     assert rows[0]["gap"] == pytest.approx(0.28) and rows[1]["gap"] == pytest.approx(0.04)
     assert rows[0]["excess"] == pytest.approx(0.1)
+
+
+def test_narrow_rings_resolve_two_half_rings_that_a_wide_ring_sums(tmp_path):
+    """docs/tata_rings.py: half a revolution at r = 2.10 m and the other half at 2.30 m.  The
+    wide ring [2.05, 2.46) m of 10 rings sums them into a uniform ring (excess CoV ~ 0); the two
+    rings of 20 split there (2.255 m), each of them half empty: CoV = 1 with 36 sectors."""
+    tata_rings = _load("tata_rings")
+    rng = np.random.default_rng(2)
+    n = 36000
+    phi = rng.uniform(0.0, 2.0 * np.pi, n)
+    r = np.where(phi < np.pi, 2.10, 2.30)
+    x, y, m = r * np.cos(phi), r * np.sin(phi), np.ones(n)
+    wide_cov, wide_excess = tata_rings.measures(x, y, m, 10, 36)
+    assert wide_excess < 0.03 and wide_cov < 0.05           # the counting floor of 36,000 parcels: 0.031
+    narrow_cov, narrow_excess = tata_rings.measures(x, y, m, 20, 36)
+    assert narrow_cov == pytest.approx(1.0, abs=0.02) and narrow_excess == pytest.approx(1.0, abs=0.02)
+
+    def write(folder, name, split):
+        d = tmp_path / folder / name
+        d.mkdir(parents=True)
+        rr = np.where(phi < split * np.pi, 2.10, 2.30)         # split = 1: half rings; 2: all at 2.10 m
+        with h5py.File(d / "delivery.h5", "w") as f:
+            g = f.create_group("records")
+            g["x_m"], g["y_m"], g["mass_kg"] = rr * np.cos(phi), rr * np.sin(phi), m
+    for chute, split in (("straight", 1.0), ("hybrid", 1.5), ("rockbox", 2.0)):
+        write("a", f"tata-d2-{chute}", split)
+    write("s", "tata-d2-hybrid", 1.0)       # a second seed of the hybrid as bad as the straight chute
+    text = tata_rings.main([tmp_path / "a"])
+    row = [line for line in text.splitlines() if line.startswith("| D2 | 20 (0.205 m) | 36 |")]
+    assert row and row[0].endswith("| yes | yes |")
+    text = tata_rings.main([tmp_path / "a"], [tmp_path / "s"])
+    row = [line for line in text.splitlines() if line.startswith("| D2 | 20 (0.205 m) | 36 |")]
+    assert row and "(2)" in row[0] and row[0].endswith("| no | no |")
+    assert tata_rings.verdict([[0.3], [0.2, 0.25], [0.1]]) == "yes"
+    assert tata_rings.verdict([[0.3], [0.2, 0.31], [0.1]]) == "no"
+    assert tata_rings.verdict([[0.3, 0.4], [0.2], [0.25]]) == "straight highest"

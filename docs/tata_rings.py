@@ -1,6 +1,6 @@
 """Seed 003's symmetry figure with rings narrow enough to resolve the charging program's angles.
 
-    .venv/bin/python docs/tata_rings.py FOLDER [FOLDER ...] [--seeds FOLDER ...]
+    .venv/bin/python docs/tata_rings.py FOLDER [FOLDER ...] [--figure PNG] [--seeds FOLDER ...]
 
 The shipped scenes bin the crossings on 10 rings of 0.41 m (`delivery.rings`).  Seed 003's
 charging tables put adjacent chute angles 3.6–3.7 deg apart, whose streams land 0.25–0.35 m
@@ -131,8 +131,64 @@ def main(folders, seed_folders=()) -> str:
     return "\n".join(lines)
 
 
+def ring_normalised(x, y, m, rings: int, sectors: int) -> np.ndarray:
+    """M[k, s] / mean_s M[k, s]: each ring's sector masses over the ring's mean (nan: an empty ring)."""
+    dm = delivery_map(x, y, m, np.linspace(0.0, OUTER_M, rings + 1), sectors)
+    mean = dm.mean(axis=1, keepdims=True)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(mean > 0.0, dm / np.where(mean > 0.0, mean, 1.0), np.nan)
+
+
+def figure(folders, out: Path, series: str = "d2", sectors: int = 12) -> Path:
+    """Each chute of ``series`` (from the first folder holding it) on 10 and 20 rings: every
+    ring's sector masses over the ring's mean, so a uniform ring is 1 all round and a partial
+    ring shows as a dark arc.  Rings with under 5 % of the heaviest ring's mass (a few parcels:
+counting noise) are left blank."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(2, 3, figsize=(12, 8), subplot_kw={"projection": "polar"})
+    theta = np.linspace(-np.pi, np.pi, sectors + 1)
+    for j, chute in enumerate(CHUTES):
+        path = next((Path(f) / f"tata-{series}-{chute}" / "delivery.h5" for f in folders
+                     if (Path(f) / f"tata-{series}-{chute}" / "delivery.h5").exists()), None)
+        for i, rings in enumerate((10, 20)):
+            ax = axes[i, j]
+            ax.set_xticks([])
+            ax.set_yticklabels([])
+            if path is None:
+                ax.set_title(f"{series.upper()} {chute}: not run", fontsize=8)
+                continue
+            with h5py.File(path, "r") as f:
+                r = f["records"]
+                x, y, m = r["x_m"][()], r["y_m"][()], r["mass_kg"][()]
+            norm = ring_normalised(x, y, m, rings, sectors)
+            ring_m = delivery_map(x, y, m, np.linspace(0.0, OUTER_M, rings + 1), sectors).sum(axis=1)
+            norm[ring_m < 0.05 * ring_m.max()] = np.nan
+            im = ax.pcolormesh(theta, np.linspace(0.0, OUTER_M, rings + 1), norm, cmap="RdBu_r", vmin=0.0, vmax=2.0,
+                               shading="flat")
+            cov, excess = measures(x, y, m, rings, sectors)
+            ax.set_title(f"{series.upper()} {chute}, {rings} rings of {OUTER_M / rings:.3g} m\n"
+                         f"mass-weighted CoV {cov:.3f}, excess {excess:.3f}", fontsize=8)
+    fig.colorbar(im, ax=axes, shrink=0.6, label="sector mass / the ring's mean")
+    fig.suptitle(f"seed 003 {series.upper()} at 8 rpm: each ring's delivery around the throat ({sectors} sectors)",
+                 fontsize=10)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return out
+
+
 if __name__ == "__main__":
     args = sys.argv[1:]
+    fig_out = None
+    if "--figure" in args:
+        k = args.index("--figure")
+        fig_out, args = Path(args[k + 1]), args[:k] + args[k + 2:]
     seeds = args[args.index("--seeds") + 1:] if "--seeds" in args else []
-    main_folders = args[:args.index("--seeds")] if "--seeds" in args else args
-    print(main([Path(a) for a in main_folders] or [ROOT / "results" / "tata"], [Path(a) for a in seeds]))
+    main_folders = [Path(a) for a in (args[:args.index("--seeds")] if "--seeds" in args else args)]
+    main_folders = main_folders or [ROOT / "results" / "tata"]
+    print(main(main_folders, [Path(a) for a in seeds]))
+    if fig_out is not None:
+        print(f"figure: {figure(main_folders, fig_out)}")

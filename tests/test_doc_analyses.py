@@ -146,6 +146,9 @@ def test_narrow_rings_resolve_two_half_rings_that_a_wide_ring_sums(tmp_path):
     assert wide_excess < 0.03 and wide_cov < 0.05           # the counting floor of 36,000 parcels: 0.031
     narrow_cov, narrow_excess = tata_rings.measures(x, y, m, 20, 36)
     assert narrow_cov == pytest.approx(1.0, abs=0.02) and narrow_excess == pytest.approx(1.0, abs=0.02)
+    norm = tata_rings.ring_normalised(x, y, m, 20, 36)     # ring 10 is [2.05, 2.255) m: the first half turn
+    assert norm[10, 18:] == pytest.approx(np.zeros(18)) and norm[10, :18] == pytest.approx(2.0, abs=0.2)   # 1,000 parcels a sector: 3 % counting SD
+    assert np.isnan(norm[0]).all()
 
     def write(folder, name, split):
         d = tmp_path / folder / name
@@ -166,3 +169,5 @@ def test_narrow_rings_resolve_two_half_rings_that_a_wide_ring_sums(tmp_path):
     assert tata_rings.verdict([[0.3], [0.2, 0.25], [0.1]]) == "yes"
     assert tata_rings.verdict([[0.3], [0.2, 0.31], [0.1]]) == "no"
     assert tata_rings.verdict([[0.3, 0.4], [0.2], [0.25]]) == "straight highest"
+    png = tata_rings.figure([tmp_path / "a"], tmp_path / "rings.png")
+    assert png.stat().st_size > 10000

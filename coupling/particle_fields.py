@@ -125,13 +125,38 @@ def bin_particles(r_edges_m, z_edges_m, position_m, radius_m, true_diameter_m, s
 
 
 def bed_floor(position_m, radius_m, r_edges_m) -> np.ndarray:
-    """Lowest parcel bottom per radial cell column (+inf where there is none)."""
+    """Bottom of the parcels' bed per radial cell column (+inf where there is none).
+
+    The lowest bottom z − R of the column's parcels (centre in the column) that belong to the
+    bed: the connected stack that reaches down from the column's highest parcel.  The stack
+    is built from every parcel whose sphere reaches into the column (r + R > r₁, r − R < r₂),
+    so a sparse column is joined through its neighbours; going down, a parcel joins it while
+    its top z + R lies within the largest parcel radius of the stack's bottom.  A parcel
+    that fell through the support to the bottom of the domain, with free space between it
+    and the bed, is not part of the stack: counting it would put the floor there and turn
+    every cell between it and the support into parcel fields, i.e. near-void (ε = EPS_MAX),
+    a chimney the gas would take."""
     nr = len(r_edges_m) - 1
     floor = np.full(nr, np.inf)
-    if len(radius_m):
-        r = np.hypot(position_m[:, 0], position_m[:, 1])
-        ir = np.clip(np.searchsorted(r_edges_m, r, side="right") - 1, 0, nr - 1)
-        np.minimum.at(floor, ir, position_m[:, 2] - radius_m)
+    if not len(radius_m):
+        return floor
+    pos, rad = np.asarray(position_m, float), np.asarray(radius_m, float)
+    r = np.hypot(pos[:, 0], pos[:, 1])
+    ir = np.clip(np.searchsorted(r_edges_m, r, side="right") - 1, 0, nr - 1)
+    bottom, top = pos[:, 2] - rad, pos[:, 2] + rad
+    gap = float(rad.max())
+    for i in range(nr):
+        own = ir == i
+        if not own.any():
+            continue
+        near = np.flatnonzero((r + rad > r_edges_m[i]) & (r - rad < r_edges_m[i + 1]))
+        order = near[np.argsort(-top[near], kind="stable")]
+        reach = np.minimum.accumulate(bottom[order])            # the stack's bottom after each parcel
+        joins = top[order][1:] >= reach[:-1] - gap
+        cut = int(np.argmin(joins)) if not joins.all() else len(order) - 1
+        in_stack = own & (bottom >= reach[cut])
+        if in_stack.any():          # else only strays of its own: the column keeps the layer fields
+            floor[i] = float(np.min(bottom[in_stack]))
     return floor
 
 

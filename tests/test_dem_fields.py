@@ -84,3 +84,38 @@ def test_parcels_larger_than_cells_never_give_porosity_below_the_densest_packing
     eps = out["porosity"]
     assert np.all(eps >= 0.26) and np.all(eps <= 1.0)
     assert out["capped_cells"] > 0          # overlapping parcels: the cap is what holds
+
+
+def _lowest_bottom(position_m, radius_m, r_edges_m):
+    """The old rule, the reference where no parcel has strayed: the lowest parcel bottom of each column."""
+    r = np.hypot(position_m[:, 0], position_m[:, 1])
+    ir = np.clip(np.searchsorted(r_edges_m, r, side="right") - 1, 0, len(r_edges_m) - 2)
+    out = np.full(len(r_edges_m) - 1, np.inf)
+    np.minimum.at(out, ir, position_m[:, 2] - radius_m)
+    return out
+
+
+def test_bed_floor_ignores_a_parcel_fallen_below_the_bed():
+    """A cubic lattice bed of 0.05 m spheres from z = -0.5 m to 0 over r < 1 m: its floor is
+    -0.525 m in every column, as the lowest-bottom rule gives.  One sphere 1.4 m below it, at
+    the wall (it fell through the support, as in the coarse-graining 5 run of mio-1to3), must
+    not pull the wall column's floor down to -1.925 m: that made 1.4 m of near-void cells, a
+    chimney for the gas.  A column whose only own parcel is such a stray keeps no floor."""
+    from coupling.particle_fields import bed_floor
+    R = 0.025
+    g = np.arange(-1.0 + R, 1.0, 2 * R)
+    x, y, z = np.meshgrid(g, g, np.arange(-0.5, 0.0 + 1e-9, 2 * R), indexing="ij")
+    pos = np.column_stack([x.ravel(), y.ravel(), z.ravel()])
+    pos = pos[np.hypot(pos[:, 0], pos[:, 1]) < 1.0]
+    rad = np.full(len(pos), R)
+    edges = np.linspace(0.0, 1.2, 7)
+    floor = bed_floor(pos, rad, edges)
+    assert np.array_equal(floor, _lowest_bottom(pos, rad, edges))
+    assert floor[:5] == pytest.approx(-0.525) and np.isinf(floor[5:]).all()
+    stray = np.vstack([pos, [[0.97, 0.0, -1.9]], [[1.1, 0.0, -1.9]]])   # in the wall column and one beyond the bed
+    floor2 = bed_floor(stray, np.full(len(stray), R), edges)
+    assert floor2[:5] == pytest.approx(-0.525)
+    assert _lowest_bottom(stray, np.full(len(stray), R), edges)[4] == pytest.approx(-1.925)   # the old rule's chimney
+    # the stray at r = 1.1 m is the only own parcel of its column, and the bed's edge parcels
+    # that reach into that column are 1.4 m above it: the column gets no floor (layer fields)
+    assert np.isinf(floor2[5])

@@ -18,7 +18,9 @@ Volume binning on the axisymmetric (r, z) cell grid:
   all with the same window;
 * where the parcels' bed has a floor (the initial bed was turned into parcels only
   to `dem.initial_bed_depth_m`), cells lower than one window above that floor keep the
-  layer-mapped fields of the fast path;
+  layer-mapped fields of the fast path; the floor is the bottom of the connected stack of
+  parcels in the column (`bed_floor`), so a parcel that fell through to the bottom of the
+  domain does not open a near-void column between itself and the bed;
 * the surface is the upper envelope of the parcels, so a cell just under it may hold no
   parcel centre's volume: such burden cells (and any with ε > EPS_MAX) get ε = EPS_MAX =
   0.95, a near-void the gas passes freely, with the layer's d, φ and ore fraction; a

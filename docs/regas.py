@@ -2,8 +2,8 @@
 
     .venv/bin/python docs/regas.py RUN_DIR [RUN_DIR ...] [--old-floor]
 
-RUN_DIR is a run's output folder (e.g. results/mio-tradeoff/rungs/dem-shipped/run, whose
-case is ../case.toml, or a folder holding its own case.toml).  The script rebuilds the model,
+RUN_DIR is a run's output folder (e.g. results/mio-tradeoff/rungs/dem-shipped/run).  The
+script rebuilds the model from the case text its last checkpoint holds,
 restores the state of the last checkpoint (the burden and the parcels, frozen and banked), maps
 the cells and solves the gas as the run did after its last dump, and prints the pressure drop
 and the centre and wall flow indices beside those in the run's summary.json.  With
@@ -33,16 +33,16 @@ def lowest_bottom(position_m, radius_m, r_edges_m):
 
 
 def regas(run_dir: Path) -> dict:
-    from cases.loader import load_case
+    from cases.loader import loads_case
     from coupling import h5io
+    from coupling.cli import _case_text
     from coupling.model import build_model
     from coupling.simulation import RunState, Simulation
     from coupling.writers import dem_state_path, latest_checkpoint
 
-    case_path = run_dir / "case.toml" if (run_dir / "case.toml").exists() else run_dir.parent / "case.toml"
-    case = load_case(case_path)
-    model = build_model(case)
-    saved = h5io.read_checkpoint(latest_checkpoint(run_dir))
+    cp = latest_checkpoint(run_dir)
+    model = build_model(loads_case(_case_text(cp), str(cp)))     # the case the run was made from
+    saved = h5io.read_checkpoint(cp)
     state = RunState.from_dict(model, saved["state"])
     model.charger.restore(dem_state_path(run_dir, state.dumps_done), state.charger_state)
     fig, cells, _warnings = Simulation(model, state=state).gas()

@@ -312,3 +312,17 @@ def test_the_time_step_allows_for_the_lightest_parcel_of_every_dump(edits):
     mats = np.concatenate([[c.dem_material for c in ch.classes[mi]] for mi in lightest]).astype(np.int32)
     adv = advise(eng.registry, mats, r, m, eng.wall_material, eng.max_impact_speed_m_s)
     assert eng.dt_s == pytest.approx(adv.recommended_s * model.case.dem.time_step_fraction, rel=1e-9)
+
+
+def test_the_gas_solved_again_on_the_final_state_is_the_runs(one_cycle):
+    """docs/regas.py rebuilds the model from the last checkpoint, restores the parcels and
+    solves the gas again: the figures are the run's own, to the last digit (the procedure
+    docs/tradeoff.md uses to correct the mio rungs' gas figures)."""
+    import importlib.util
+    _, out, s = one_cycle
+    spec = importlib.util.spec_from_file_location("regas", ROOT / "docs" / "regas.py")
+    regas = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(regas)
+    r = regas.regas(out)
+    assert r["summary"]["pressure_drop_pa"] is not None and r["summary"]["pressure_drop_pa"] > 0.0
+    assert r["now"] == r["summary"]

@@ -152,6 +152,9 @@ def bed_floor(position_m, radius_m, r_edges_m) -> np.ndarray:
         if not own.any():
             continue
         near = np.flatnonzero((r + rad > r_edges_m[i]) & (r - rad < r_edges_m[i + 1]))
+        if not len(near):           # own parcels only beyond the grid's outer edge (clipped into it)
+            floor[i] = float(np.min(bottom[own]))
+            continue
         order = near[np.argsort(-top[near], kind="stable")]
         reach = np.minimum.accumulate(bottom[order])            # the stack's bottom after each parcel
         joins = top[order][1:] >= reach[:-1] - gap

@@ -119,3 +119,5 @@ def test_bed_floor_ignores_a_parcel_fallen_below_the_bed():
     # the stray at r = 1.1 m is the only own parcel of its column, and the bed's edge parcels
     # that reach into that column are 1.4 m above it: the column gets no floor (layer fields)
     assert np.isinf(floor2[5])
+    # a parcel beyond the grid's outer edge is clipped into the last column, as before
+    assert bed_floor(np.array([[5.0, 0.0, 0.1]]), np.array([0.05]), np.linspace(0.0, 1.0, 3))[1] == pytest.approx(0.05)

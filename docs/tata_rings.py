@@ -70,13 +70,15 @@ def collect(folders, seed_folders=()) -> tuple[dict, list]:
             name = p.parent.name.replace("tata-", "")
             if name not in res:
                 res[name] = [scene_measures(p)]
-                used.append(folder) if folder not in used else None
+                if folder not in used:
+                    used.append(folder)
     for folder in seed_folders:
         for p in sorted(Path(folder).glob("*/delivery.h5")):
             name = p.parent.name.replace("tata-", "")
             if name in res:
                 res[name].append(scene_measures(p))
-                used.append(folder) if folder not in used else None
+                if folder not in used:
+                    used.append(folder)
     return res, used
 
 
@@ -123,10 +125,9 @@ def main(folders, seed_folders=()) -> str:
                 lv = [[r[(nr, ns)] for r in res[k]] for k in ledges]
                 hv = [[r[(nr, ns)] for r in res[k]] for k in hybrids]
                 below = [max(v[i] for runs in lv for v in runs) < min(v[i] for runs in hv for v in runs) for i in (0, 1)]
-                fmt = ", ".join
-                lines.append(f"| {nr} ({OUTER_M / nr:.3g} m) | {ns} | "
-                             + fmt(f"{_cell([v[0] for v in runs])} / {_cell([v[1] for v in runs])}" for runs in lv) + " | "
-                             + fmt(f"{_cell([v[0] for v in runs])} / {_cell([v[1] for v in runs])}" for runs in hv)
+                pair = lambda runs: f"{_cell([v[0] for v in runs])} / {_cell([v[1] for v in runs])}"  # noqa: E731
+                lines.append(f"| {nr} ({OUTER_M / nr:.3g} m) | {ns} | " + ", ".join(pair(x) for x in lv) + " | "
+                             + ", ".join(pair(x) for x in hv)
                              + f" | {'yes' if below[0] else 'no'}; {'yes' if below[1] else 'no'} |")
     return "\n".join(lines)
 

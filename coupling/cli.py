@@ -66,11 +66,10 @@ def run_case(case, out: Path, *, resume: bool = False, force: bool = False, quie
              max_wall_min: float | None = None, light: bool = False) -> dict:
     """Run a loaded case into `out` with every writer; the summary.  Raises CaseError or
     UsageError before any work for user errors, RunStopped when the model stops the run."""
-    from . import h5io
     from .model import build_model
-    from .simulation import RunState, Simulation
+    from .simulation import Simulation
     from .writers import (CheckpointWriter, PlotWriter, ProgressWriter, SummaryWriter, VtkWriter, WarningWriter,
-                          dem_state_path, latest_checkpoint, mid_checkpoint_stem)
+                          latest_checkpoint, mid_checkpoint_stem)
 
     model = build_model(case)
     out = Path(out)
@@ -81,14 +80,10 @@ def run_case(case, out: Path, *, resume: bool = False, force: bool = False, quie
                 stale.unlink()
             cp = latest_checkpoint(out)
             if cp is not None:
-                saved = h5io.read_checkpoint(cp)
                 if not _same_scene(loads_case(_case_text(cp), case.path), case):
                     raise UsageError(f"{out}: the run there was made from a different case; "
                                      "use --force to start over or --out for another folder")
-                state = RunState.from_dict(model, saved["state"])
-                restore = getattr(model.charger, "restore", None)
-                if restore is not None and state.charger_state:
-                    restore(dem_state_path(out, state.dumps_done), state.charger_state)
+                state = restored_state(model, out, cp)
                 print(f"resuming {case.case.name} after dump {state.dumps_done} ({cp.name})", file=sys.stderr)
             mid = mid_checkpoint_stem(out)
             if hasattr(model.charger, "load_mid"):
@@ -216,6 +211,20 @@ def cmd_tradeoff(args) -> int:
     print(f"tradeoff {case.case.name}: {len(res['rows'])} rungs -> {out}/tradeoff.md; "
           f"recommended: {res['recommended'] or 'the reference only'}")
     return 0
+
+
+def restored_state(model, out: Path, cp: Path):
+    """The RunState of checkpoint ``cp`` of the run in ``out``, with the model's charger (the
+    DEM's parcels, frozen and banked) restored to it."""
+    from . import h5io
+    from .simulation import RunState
+    from .writers import dem_state_path
+
+    state = RunState.from_dict(model, h5io.read_checkpoint(cp)["state"])
+    restore = getattr(model.charger, "restore", None)
+    if restore is not None and state.charger_state:
+        restore(dem_state_path(out, state.dumps_done), state.charger_state)
+    return state
 
 
 def _case_text(cp: Path) -> str:

@@ -25,6 +25,7 @@ sys.path.insert(0, str(ROOT))
 
 
 def lowest_bottom(position_m, radius_m, r_edges_m):
+    """The bed floor rule before 2026-12-15: the lowest parcel bottom of each radial column."""
     r = np.hypot(position_m[:, 0], position_m[:, 1])
     ir = np.clip(np.searchsorted(r_edges_m, r, side="right") - 1, 0, len(r_edges_m) - 2)
     out = np.full(len(r_edges_m) - 1, np.inf)
@@ -34,17 +35,14 @@ def lowest_bottom(position_m, radius_m, r_edges_m):
 
 def regas(run_dir: Path) -> dict:
     from cases.loader import loads_case
-    from coupling import h5io
-    from coupling.cli import _case_text
+    from coupling.cli import _case_text, restored_state
     from coupling.model import build_model
-    from coupling.simulation import RunState, Simulation
-    from coupling.writers import dem_state_path, latest_checkpoint
+    from coupling.simulation import Simulation
+    from coupling.writers import latest_checkpoint
 
     cp = latest_checkpoint(run_dir)
     model = build_model(loads_case(_case_text(cp), str(cp)))     # the case the run was made from
-    saved = h5io.read_checkpoint(cp)
-    state = RunState.from_dict(model, saved["state"])
-    model.charger.restore(dem_state_path(run_dir, state.dumps_done), state.charger_state)
+    state = restored_state(model, run_dir, cp)                   # as `bfsim run --resume` does
     fig, cells, _warnings = Simulation(model, state=state).gas()
     old = json.loads((run_dir / "summary.json").read_text())["dumps"][-1]["gas"]
     keys = ("pressure_drop_pa", "centre_flow_index", "wall_flow_index")

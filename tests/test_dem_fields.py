@@ -87,12 +87,14 @@ def test_parcels_larger_than_cells_never_give_porosity_below_the_densest_packing
 
 
 def _lowest_bottom(position_m, radius_m, r_edges_m):
-    """The old rule, the reference where no parcel has strayed: the lowest parcel bottom of each column."""
-    r = np.hypot(position_m[:, 0], position_m[:, 1])
-    ir = np.clip(np.searchsorted(r_edges_m, r, side="right") - 1, 0, len(r_edges_m) - 2)
-    out = np.full(len(r_edges_m) - 1, np.inf)
-    np.minimum.at(out, ir, position_m[:, 2] - radius_m)
-    return out
+    """The old rule, the reference where no parcel has strayed: the lowest parcel bottom of
+    each column (kept in docs/regas.py, whose --old-floor option reproduces the old runs)."""
+    import importlib.util
+    from pathlib import Path
+    spec = importlib.util.spec_from_file_location("regas", Path(__file__).resolve().parents[1] / "docs" / "regas.py")
+    regas = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(regas)
+    return regas.lowest_bottom(position_m, radius_m, r_edges_m)
 
 
 def test_bed_floor_ignores_a_parcel_fallen_below_the_bed():

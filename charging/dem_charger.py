@@ -40,8 +40,9 @@ from .dem.chute import ChuteDriver, TiltProgram, UChute
 from .dem.insertion import place_kernel
 from .dem.particles import Particles
 from .dem.sector import Sector
-from .dem_setup import (build_registry, dump_parcels, lattice_bed, lightest_densities, parcel_classes, rolling_alphas,
+from .dem_setup import (build_registry, dump_parcels, lightest_densities, parcel_classes, rolling_alphas,
                         template_particles)
+from .dem_support import lattice_bed, support_diameter_m
 from .dem_bed import FrozenBed
 from .dem_restart import DemDumpStats, DumpProgress, Restartable
 from .dem_surface import surface_at_nodes
@@ -102,7 +103,6 @@ class DemCharger(FrozenBed, Restartable, ProfileCharger):
         self.freeze_depth_m = d.freeze_depth_m if d.freeze_depth_m is not None else 2.0 * d_big
         self.bank_depth_m = self.freeze_depth_m + 2.0 * d_big    # deeper than this: banked
         self.unbank_depth_m = self.freeze_depth_m + d_big        # shallower than this: back
-        d_min = min(c.diameter_m for cl in self.classes.values() for c in cl)
         if self.sector is not None:   # the axis region a periodic sector must leave out (sector.py)
             self.r_axis_m = self.sector.r_min_m(2.0 * 0.5 * d_big + 0.4 * 0.5 * d_big) + 0.5 * d_big
             used = {ring.notch for dump in case.program.dumps for ring in dump.rings}
@@ -114,7 +114,7 @@ class DemCharger(FrozenBed, Restartable, ProfileCharger):
             if min(tips) <= self.r_axis_m:
                 raise ValueError(f"dem.sector_deg = {d.sector_deg:g}: a notch puts the chute tip at r = {min(tips):.2f} m, "
                                  f"inside the axis region the sector leaves out (r < {self.r_axis_m:.2f} m)")
-        d_bed = min(2.2 * d_min, min(max(c.diameter_m for c in cl) for cl in self.classes.values()))
+        d_bed = support_diameter_m(self.classes)
         self.initial_bed_depth_m = (d.initial_bed_depth_m if d.initial_bed_depth_m is not None
                                     else self.freeze_depth_m + 3.0 * d_bed)
         #: called about once a second of wall time during a dump with a dict: simulated_s,
@@ -152,8 +152,8 @@ class DemCharger(FrozenBed, Restartable, ProfileCharger):
 
     def _start(self, burden: Burden) -> None:
         d = self.case.dem
-        bed, mats = lattice_bed(burden, self.classes, self.initial_bed_depth_m, d.sector_deg, self.rng,
-                                r_axis_m=self.r_axis_m)
+        bed, mats, seal = lattice_bed(burden, self.classes, self.initial_bed_depth_m, d.sector_deg, self.rng,
+                                      r_axis_m=self.r_axis_m)
         bed.rolling_coef[:] = rolling_alphas(self.case, mats, self.rng)   # seed 002's α_i (area_torque only)
         tmpl = self._template()
         # skin = the largest parcel radius: a stream at ~10 m/s would rebuild the list (all parcels,
@@ -164,15 +164,9 @@ class DemCharger(FrozenBed, Restartable, ProfileCharger):
         self.engine.dt_s *= d.time_step_fraction   # below the recommended value: safe
         self.case_material = mats.copy()
         self.slow_s = np.zeros(len(mats))
-        # the lowest two layers of the support never move: nothing is under them but the shaft
+        # the support's seal never thaws: nothing is under it but the shaft (charging.dem_support)
         self.support = np.zeros(len(mats), bool)
-        if len(bed):
-            r = np.hypot(bed.position_m[:, 0], bed.position_m[:, 1])
-            edges = np.linspace(0.0, self.throat.radius_m, 25)
-            ib = np.clip(np.searchsorted(edges, r) - 1, 0, 23)
-            low = np.full(24, np.inf)
-            np.minimum.at(low, ib, bed.position_m[:, 2])
-            self.support[bed.pid] = bed.position_m[:, 2] <= low[ib] + 2.0 * bed.radius_m.max() * 0.866 + 1e-9
+        self.support[bed.pid] = seal
         self.mass_initial_kg = float(bed.mass_kg.sum()) if len(bed) else 0.0
         self._bank_deep(min_count=1)
 
@@ -429,8 +423,10 @@ class DemCharger(FrozenBed, Restartable, ProfileCharger):
         return p.subset(p.position_m[:, 2] - p.radius_m < self.throat.top_m)
 
     def surface(self, burden: Burden) -> np.ndarray:
-        """The parcels' surface at the burden's nodes, never below the current surface."""
+        """The parcels' surface at the burden's nodes, never below the current surface (the
+        support's seal left out, as in FrozenBed._polar_tops)."""
         p = self.in_bed()
+        p = p.subset(~self.support[p.pid])
         z_old = burden.surface()
         r_nodes = burden.radii(z_old)
         z = surface_at_nodes(p.position_m, p.radius_m, r_nodes, self.throat.radius_m, self.case.dem.surface_bins,

@@ -1,6 +1,16 @@
-"""The initial bed's support parcels (charging.dem_setup.lattice_bed): no two overlap, also
-across the seam of a periodic sector (a site at θ = Θ, the image of θ = 0, once slipped in
-by rounding: two coincident parcels at the first step of a 30° or 90° sector)."""
+"""The initial bed's support parcels (charging.dem_support.lattice_bed).
+
+* No parcel that may thaw overlaps another, also across the seam of a periodic sector (a
+  site at θ = Θ, the image of θ = 0, once slipped in by rounding: two coincident parcels at
+  the first step of a 30° or 90° sector).  The seal's parcels overlap one another: they
+  never thaw.
+* Nothing passes the support: a voxel flood fill of the space a sphere's centre can reach
+  (free = farther than R_support + ρ from every support centre, inside the wall, outside
+  the pole) finds no path from above the support to below it for a sphere of half the
+  smallest parcel's radius (a parcel squeezed by 50 %), at the axis or pole, mid-radius, the
+  sector's seam and the wall.  The flood fill is checked first against a square lattice,
+  whose opening is known in closed form.  The support before 2026-12-16 fails it (at the
+  axis and the pole even for the unsqueezed parcel)."""
 
 import math
 
@@ -8,7 +18,11 @@ import numpy as np
 import pytest
 
 from cases import loads_case
-from charging.dem_setup import lattice_bed
+from scipy import ndimage
+from scipy.spatial import cKDTree
+
+from charging.dem.sector import Sector
+from charging.dem_support import lattice_bed
 from coupling.model import build_model
 from coupling.simulation import Simulation
 
@@ -37,13 +51,64 @@ def _images(pos, sector_deg):
 def test_support_sites_never_overlap_across_the_seam(quick, sector_deg):
     model, burden = quick
     classes = model.charger.classes
-    bed, mats = lattice_bed(burden, classes, 0.6, sector_deg, np.random.default_rng(0), r_axis_m=0.0 if
-                            sector_deg >= 360.0 else 0.3)
-    assert len(bed) > 20 and len(mats) == len(bed)
+    bed, mats, seal = lattice_bed(burden, classes, 0.6, sector_deg, np.random.default_rng(0), r_axis_m=0.0 if
+                                  sector_deg >= 360.0 else 0.3)
+    assert len(bed) > 20 and len(mats) == len(bed) == len(seal) and 0 < seal.sum() < len(seal)
     pos = bed.position_m
     th = np.mod(np.arctan2(pos[:, 1], pos[:, 0]), 2 * math.pi)
     assert np.all(th < math.radians(sector_deg) + 1e-9)
     allp = _images(pos, sector_deg)
-    d = np.linalg.norm(pos[:, None, :] - allp[None, :, :], axis=2)
+    d = np.linalg.norm(pos[~seal, None, :] - allp[None, :, :], axis=2)   # each parcel that may thaw
     d[d == 0.0] = np.inf                      # a site against itself
     assert d.min() >= 2.0 * bed.radius_m.max() * (1.0 - 1e-9), "two support parcels overlap"
+
+
+def _passes(centres, a, rho, x0, y0, half, wall_r, pole_r=0.0, sector_deg=360.0):
+    """True if a sphere of radius rho can go from above the spheres (radius a) to below
+    them within the box |x − x0|, |y − y0| < half (voxels of rho/2; the box's sides closed)."""
+    h = 0.5 * rho
+    c = _images(centres, sector_deg)
+    c = c[(np.abs(c[:, 0] - x0) < half + 2 * a) & (np.abs(c[:, 1] - y0) < half + 2 * a)]
+    zs = np.arange(c[:, 2].min() - 2 * a - rho, c[:, 2].max() + 2 * a + rho, h)
+    X, Y, Z = np.meshgrid(np.arange(x0 - half, x0 + half, h), np.arange(y0 - half, y0 + half, h), zs, indexing="ij")
+    pts = np.column_stack([X.ravel(), Y.ravel(), Z.ravel()])
+    dist, _ = cKDTree(c).query(pts, distance_upper_bound=a + rho)
+    r = np.hypot(pts[:, 0], pts[:, 1])
+    free = (~np.isfinite(dist) & (r <= wall_r - rho) & (r >= pole_r + rho)).reshape(X.shape)
+    lab, _n = ndimage.label(free)
+    return bool((set(np.unique(lab[:, :, -1])) & set(np.unique(lab[:, :, 0]))) - {0})
+
+
+@pytest.mark.parametrize("spacing", [1.0, 1.2])
+def test_the_flood_fill_finds_a_square_lattices_opening(spacing):
+    """Spheres of diameter 1 on a square lattice of side s: the opening lets through a
+    sphere of radius s/√2 − 1/2 (0.207 for s = 1, 0.349 for s = 1.2), not a larger one."""
+    g = np.arange(-3, 4) * spacing
+    X, Y = np.meshgrid(g, g)
+    centres = np.column_stack([X.ravel(), Y.ravel(), np.zeros(X.size)])
+    opening = spacing / math.sqrt(2.0) - 0.5
+    x0 = 0.5 * spacing
+    assert _passes(centres, 0.5, 0.93 * opening, x0, x0, spacing, 1e9)
+    assert not _passes(centres, 0.5, 1.07 * opening, x0, x0, spacing, 1e9)
+
+
+@pytest.mark.parametrize("case, sector_deg", [("demo-dem-quick.toml", 360.0), ("mio-1to3.toml", 360.0),
+                                              ("mio-1to3.toml", 90.0)])
+def test_no_squeezed_parcel_passes_the_support(case, sector_deg):
+    model = build_model(loads_case((ROOT / "cases" / case).read_text()))
+    ch = model.charger
+    burden = Simulation(model).state.burden
+    R = model.throat.radius_m
+    d_big = max(c.diameter_m for cl in ch.classes.values() for c in cl)
+    pole = Sector(sector_deg).r_min_m(1.2 * d_big) + 0.5 * d_big if sector_deg < 360.0 else 0.0
+    bed, _mats, _seal = lattice_bed(burden, ch.classes, ch.initial_bed_depth_m, sector_deg, None, r_axis_m=pole)
+    a = float(bed.radius_m.max())
+    rho = 0.5 * 0.5 * min(c.diameter_m for cl in ch.classes.values() for c in cl)
+    half = 3.0 * a
+    th = math.radians(min(sector_deg, 180.0))
+    windows = {"axis or pole": (pole + half, 0.0), "mid-radius": (0.5 * R * math.cos(0.5 * th), 0.5 * R * math.sin(0.5 * th)),
+               "wall": ((R - half) * math.cos(0.5 * th), (R - half) * math.sin(0.5 * th))}
+    if sector_deg < 360.0:
+        windows["seam"] = (0.6 * R, 0.0)
+    for name, (x0, y0) in windows.items():
+        assert not _passes(bed.position_m, a, rho, x0, y0, half, R, pole, sector_deg), f"{name}: a parcel falls through"

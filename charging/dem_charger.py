@@ -155,6 +155,10 @@ class DemCharger(FrozenBed, Restartable, ProfileCharger):
         bed, mats, seal = lattice_bed(burden, self.classes, self.initial_bed_depth_m, d.sector_deg, self.rng,
                                       r_axis_m=self.r_axis_m)
         bed.rolling_coef[:] = rolling_alphas(self.case, mats, self.rng)   # seed 002's α_i (area_torque only)
+        # the support's seal never thaws: nothing is under it but the shaft (charging.dem_support);
+        # by pid, taken before the engine sorts the parcels
+        self.support = np.zeros(len(mats), bool)
+        self.support[bed.pid] = seal
         tmpl = self._template()
         # skin = the largest parcel radius: a stream at ~10 m/s would rebuild the list (all parcels,
         # the frozen bed included) every few steps with the engine's default 0.4·R_max
@@ -164,9 +168,6 @@ class DemCharger(FrozenBed, Restartable, ProfileCharger):
         self.engine.dt_s *= d.time_step_fraction   # below the recommended value: safe
         self.case_material = mats.copy()
         self.slow_s = np.zeros(len(mats))
-        # the support's seal never thaws: nothing is under it but the shaft (charging.dem_support)
-        self.support = np.zeros(len(mats), bool)
-        self.support[bed.pid] = seal
         self.mass_initial_kg = float(bed.mass_kg.sum()) if len(bed) else 0.0
         self._bank_deep(min_count=1)
 

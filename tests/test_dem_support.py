@@ -112,3 +112,24 @@ def test_no_squeezed_parcel_passes_the_support(case, sector_deg):
         windows["seam"] = (0.6 * R, 0.0)
     for name, (x0, y0) in windows.items():
         assert not _passes(bed.position_m, a, rho, x0, y0, half, R, pole, sector_deg), f"{name}: a parcel falls through"
+
+
+def test_no_parcel_that_may_move_overlaps_another_when_the_first_dump_starts():
+    """The never-thawed mask is the seal's, by pid, whatever order the engine keeps the
+    parcels in: with the seal within the freeze depth (the quick scene at 6×), the parcels
+    thawed before the first dump overlap nothing (a mask taken in the engine's order
+    thawed seal parcels, which overlap each other, and the overlap guard stopped the run)."""
+    from coupling.tradeoff import rung_text
+    text = rung_text((ROOT / "cases" / "demo-dem-quick.toml").read_text(), "q.toml", {"dem.coarse_grain": 6.0})
+    model = build_model(loads_case(text))
+    ch = model.charger
+    burden = Simulation(model).state.burden
+    ch._start(burden)
+    ch._unfreeze_top(burden)
+    p = ch.engine.particles
+    moving = p.frozen == 0
+    assert moving.any() and not ch.support[p.pid[moving]].any()
+    pairs = cKDTree(p.position_m).query_pairs(2.0 * float(p.radius_m.max()) * (1.0 - 1e-9), output_type="ndarray")
+    i, j = pairs[:, 0], pairs[:, 1]
+    close = np.linalg.norm(p.position_m[i] - p.position_m[j], axis=1) < (p.radius_m[i] + p.radius_m[j]) * (1.0 - 1e-9)
+    assert not np.any(close & (moving[i] | moving[j])), "a parcel that may move overlaps another"

@@ -21,7 +21,7 @@ empty shaft down to the domain bottom.  So it must hold every parcel, and it has
   the gap to the pole) do let small parcels in; the seal stops them.  A site closer than
   1.001·d to a seal site (where the seal steps up with a sloping surface) is left out.
 
-Until 2026-12-16 the whole support was the second kind, with its lowest layer (the code
+Until 2026-12-15 the whole support was the second kind, with its lowest layer (the code
 said two) never thawing: parcels fell through it at the axis, at the pole of a sector and,
 squeezed by a heavy parcel landing on them, elsewhere (docs/physics.md, "The initial bed").
 """

@@ -326,3 +326,16 @@ def test_the_gas_solved_again_on_the_final_state_is_the_runs(one_cycle):
     r = regas.regas(out)
     assert r["summary"]["pressure_drop_pa"] is not None and r["summary"]["pressure_drop_pa"] > 0.0
     assert r["now"] == r["summary"]
+
+
+def test_strays_counts_the_parcels_of_the_last_checkpoint(one_cycle):
+    """docs/strays.py restores the last checkpoint and counts what lies at the domain bottom:
+    all the run's parcels are seen (the summary's count), and none fell through the support."""
+    import importlib.util
+    _, out, s = one_cycle
+    spec = importlib.util.spec_from_file_location("strays", ROOT / "docs" / "strays.py")
+    strays = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(strays)
+    r = strays.strays(out)
+    assert r["parcels"] == s["dumps"][-1]["dem"]["parcels"] > 0
+    assert r["at_bottom"] == 0 and r["strays"] == []

@@ -9,7 +9,7 @@
   the pole) finds no path from above the support to below it for a sphere of half the
   smallest parcel's radius (a parcel squeezed by 50 %), at the axis or pole, mid-radius, the
   sector's seam and the wall.  The flood fill is checked first against a square lattice,
-  whose opening is known in closed form.  The support before 2026-12-16 fails it (at the
+  whose opening is known in closed form.  The support before 2026-12-15 fails it (at the
   axis and the pole even for the unsqueezed parcel)."""
 
 import math

@@ -144,6 +144,10 @@ def lattice_bed(burden, classes: dict, depth_m: float, sector_deg: float,
         layer[z > np.interp(r, burden.radii(burden.bottom_of(k)), burden.bottom_of(k))] = k
     mat = np.array([burden.info[k].material for k in layer], np.int64)
     ok = np.array([mm in classes for mm in mat], bool)          # a mixed layer: not represented by parcels
+    # a seal site in such a layer stays (a hole in the seal would let parcels through), as
+    # the first material with parcels: it never moves, and only its contacts see the material
+    mat[is_seal & ~ok] = next(iter(classes))
+    ok |= is_seal
     pts, mat, is_seal = pts[ok], mat[ok], is_seal[ok]
     if len(pts) == 0:
         return Particles.empty(), np.zeros(0, np.int64), np.zeros(0, bool)

@@ -133,3 +133,18 @@ def test_no_parcel_that_may_move_overlaps_another_when_the_first_dump_starts():
     i, j = pairs[:, 0], pairs[:, 1]
     close = np.linalg.norm(p.position_m[i] - p.position_m[j], axis=1) < (p.radius_m[i] + p.radius_m[j]) * (1.0 - 1e-9)
     assert not np.any(close & (moving[i] | moving[j])), "a parcel that may move overlaps another"
+
+
+def test_the_seal_stays_whole_in_a_layer_without_parcels():
+    """A layer whose material has no parcel classes (a mixed layer) gets no support parcels
+    above the seal, but the seal keeps every site there (as the first material with
+    parcels): a hole in it would let parcels through."""
+    model = build_model(loads_case((ROOT / "cases" / "mio-1to3.toml").read_text()))
+    ch = model.charger
+    burden = Simulation(model).state.burden
+    full, mats, seal = lattice_bed(burden, ch.classes, ch.initial_bed_depth_m, 360.0, None)
+    assert set(mats.tolist()) == {1}              # the support lies in the top layer (sinter)
+    only = {0: ch.classes[0]}                     # and the sinter is left without parcels
+    part, mats_p, seal_p = lattice_bed(burden, only, ch.initial_bed_depth_m, 360.0, None)
+    assert set(mats_p.tolist()) == {0} and seal_p.all()
+    np.testing.assert_array_equal(part.position_m, full.position_m[seal])

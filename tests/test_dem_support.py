@@ -12,6 +12,8 @@
   whose opening is known in closed form.  The support before 2026-12-15 fails it (at the
   axis and the pole even for the unsqueezed parcel)."""
 
+import copy
+import dataclasses
 import math
 
 import numpy as np
@@ -144,7 +146,8 @@ def test_the_seal_stays_whole_in_a_layer_without_parcels():
     burden = Simulation(model).state.burden
     full, mats, seal = lattice_bed(burden, ch.classes, ch.initial_bed_depth_m, 360.0, None)
     assert set(mats.tolist()) == {1}              # the support lies in the top layer (sinter)
-    only = {0: ch.classes[0]}                     # and the sinter is left without parcels
-    part, mats_p, seal_p = lattice_bed(burden, only, ch.initial_bed_depth_m, 360.0, None)
-    assert set(mats_p.tolist()) == {0} and seal_p.all()
+    mixed = copy.deepcopy(burden)                 # the top layer relabelled as a material without parcels
+    mixed.info[-1] = dataclasses.replace(mixed.info[-1], material=99)
+    part, mats_p, seal_p = lattice_bed(mixed, ch.classes, ch.initial_bed_depth_m, 360.0, None)
+    assert seal_p.all() and set(mats_p.tolist()) == {next(iter(ch.classes))}
     np.testing.assert_array_equal(part.position_m, full.position_m[seal])

@@ -194,6 +194,7 @@ class DemCharger(FrozenBed, Restartable, ProfileCharger):
             pg = DumpProgress(dump_no, "chute" if self.uchute is not None else "stream", order, dens,
                               steps0=eng.steps_done)
             self._unfreeze_top(burden)
+        eng.peak_overlap[0] = pg.peak_overlap     # 0 at a dump's start, or as at the in-dump checkpoint
         order, dens = pg.order, pg.dens
         masses = np.array([dens[k] * math.pi / 6.0 * classes[k].diameter_m**3 for k in range(len(classes))])
         self._current = (pg, masses)   # a dump in progress: its released parcels count as supplied
@@ -269,7 +270,8 @@ class DemCharger(FrozenBed, Restartable, ProfileCharger):
         burden.add_layer(top, LayerInfo(mi, dump_no, cycle_no, 0))
         layer_volume = burden.volume_between(before, burden.surface())
         self.stats.append(DemDumpStats(n, eng.steps_done - pg.steps0, psteps, time.perf_counter() - wall0,
-                                       int(np.sum(eng.particles.frozen)) + len(self.bank), t, pg.holds))
+                                       int(np.sum(eng.particles.frozen)) + len(self.bank), t, pg.holds,
+                                       float(eng.peak_overlap[0])))
         return DumpResult(mass_kg, mass_kg / mat.bulk_density_kg_m3, layer_volume, sum(s.duration_s for s in subs),
                           [float(ex.tip_r_m) for ex in exits.values()], len(subs), None)
 

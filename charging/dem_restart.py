@@ -45,6 +45,7 @@ class DumpProgress:
     driver_az0_deg: float = 0.0
     holds: int = 0             # release intervals the stream waited for its zone to clear (trajectory)
     held_s: float = 0.0        # how long the stream has waited since its last release [s]
+    peak_overlap: float = 0.0  # the largest contact overlap / smaller radius of the dump so far
 
 
 @dataclass
@@ -56,6 +57,7 @@ class DemDumpStats:
     frozen: int
     simulated_s: float
     release_holds: int = 0     # release intervals the stream waited (trajectory mode, DemCharger._release)
+    max_overlap_ratio: float = 0.0   # the dump's largest contact overlap / smaller radius (dem.overlap_guard stops above)
 
 
 class Restartable:
@@ -72,6 +74,7 @@ class Restartable:
         if not late and not (self.mid_every_s > 0.0 and now - self._last_mid >= self.mid_every_s):
             return
         pg.wall_before_s = now - wall0
+        pg.peak_overlap = float(self.engine.peak_overlap[0])
         self.save_mid(pg)
         self._last_mid = time.perf_counter()
         fault_point(f"after_mid_checkpoint_{pg.dump_no}")

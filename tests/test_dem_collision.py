@@ -118,3 +118,25 @@ def test_wall_restitution(e):
         if touched and z > R + 1e-6:
             break
     assert p.velocity_m_s[0, 2] == pytest.approx(e * v, rel=0.02)
+
+
+def test_peak_overlap_is_the_largest_overlap_of_the_run():
+    """Engine.peak_overlap, the overlap guard's figure that the cycle reports per dump
+    (`max_overlap_ratio`), is the largest overlap / smaller radius of any step: the
+    positions' own maximum, and for an elastic Hooke impact the closed form
+    δ_max = v·sqrt(m*/k_n)."""
+    dt0 = 1e-4
+    k_n = kn_for_timestep(MASS, dt0)
+    v_rel = 1.0
+    eng = _pair(PairModel(normal="hooke", damping="none", tangential="none", restitution=1.0, kn_n_m=k_n), v_rel,
+                dt=dt0 / 64)
+    p = eng.particles
+    seen = 0.0
+    for _ in range(4000):
+        eng.run(1)
+        x = p.by_pid("position_m")
+        seen = max(seen, (2 * R - (x[1, 0] - x[0, 0])) / R)
+        if seen > 0 and x[1, 0] - x[0, 0] > 2 * R + 1e-5:
+            break
+    assert eng.peak_overlap[0] == pytest.approx(seen, rel=1e-12)
+    assert eng.peak_overlap[0] * R == pytest.approx(v_rel * math.sqrt(0.5 * MASS / k_n), rel=1e-3)

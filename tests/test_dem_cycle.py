@@ -339,3 +339,14 @@ def test_strays_counts_the_parcels_of_the_last_checkpoint(one_cycle):
     r = strays.strays(out)
     assert r["parcels"] == s["dumps"][-1]["dem"]["parcels"] > 0
     assert r["at_bottom"] == 0 and r["strays"] == []
+
+
+def test_each_dump_reports_its_largest_overlap(one_cycle):
+    """dumps[k].dem.max_overlap_ratio: the dump's largest contact overlap / smaller radius,
+    above 0 (parcels touched) and at most the overlap guard (the run did not stop); the
+    resume tests above check that an in-dump checkpoint carries it bit for bit."""
+    case, _, s = one_cycle
+    from cases import loads_case
+    guard = loads_case(case.read_text()).dem.overlap_guard
+    for d in s["dumps"]:
+        assert 0.0 < d["dem"]["max_overlap_ratio"] <= guard

@@ -94,6 +94,9 @@ class Engine:
         self.wall_hist = np.zeros((n * nw, 6))
         self.wall_touch = np.zeros(n * nw, np.uint8)
         self.worst = np.zeros(n)
+        #: the largest contact overlap / smaller radius seen by any step so far (the overlap
+        #: guard's figure; a caller may reset it to 0)
+        self.peak_overlap = np.zeros(1)
         self.nlist: NeighbourList | None = None
         self._list_pid = np.zeros(0, np.int64)   # pid of each slot of the current list
         self._old_slot = None                   # set by add/remove: slot -> slot of the current list
@@ -347,7 +350,8 @@ class Engine:
         while left > 0:
             done, status, _slot = runner(left, resume, self._pt(), self.nlist.as_tuple(), self._wl(),
                                          self._md(), self.dt_s, gx, gy, gz, self.viscous_kg_s,
-                                         half_skin2, self.overlap_guard, self.worst, self.seam.as_tuple(), cs, sn)
+                                         half_skin2, self.overlap_guard, self.worst, self.seam.as_tuple(), cs, sn,
+                                         self.peak_overlap)
             left -= done
             self.steps_done += done
             self.time_s = self.steps_done * self.dt_s

@@ -35,7 +35,8 @@ def _worst(worst):
 
 
 @jit
-def run_serial(nsteps, resume, pt, nb, wl, md, dt, gx, gy, gz, viscous_kg_s, half_skin2, guard, worst, sm, cs, sn):
+def run_serial(nsteps, resume, pt, nb, wl, md, dt, gx, gy, gz, viscous_kg_s, half_skin2, guard, worst, sm, cs, sn,
+               peak):
     for s in range(nsteps):
         if not (resume and s == 0):
             if kick_drift_serial(pt, dt, gx, gy, gz, viscous_kg_s, half_skin2) > 0:
@@ -44,13 +45,16 @@ def run_serial(nsteps, resume, pt, nb, wl, md, dt, gx, gy, gz, viscous_kg_s, hal
         if sm[0].shape[0] > 0:
             seam_forces(pt, sm, md, dt, cs, sn, worst)
         m, k = _worst(worst)
+        if m > peak[0]:
+            peak[0] = m
         if m > guard:
             return s + 1, OVERLAP, k
     return nsteps, OK, 0
 
 
 @jit
-def run_parallel(nsteps, resume, pt, nb, wl, md, dt, gx, gy, gz, viscous_kg_s, half_skin2, guard, worst, sm, cs, sn):
+def run_parallel(nsteps, resume, pt, nb, wl, md, dt, gx, gy, gz, viscous_kg_s, half_skin2, guard, worst, sm, cs, sn,
+                 peak):
     for s in range(nsteps):
         if not (resume and s == 0):
             if kick_drift_parallel(pt, dt, gx, gy, gz, viscous_kg_s, half_skin2) > 0:
@@ -59,6 +63,8 @@ def run_parallel(nsteps, resume, pt, nb, wl, md, dt, gx, gy, gz, viscous_kg_s, h
         if sm[0].shape[0] > 0:
             seam_forces(pt, sm, md, dt, cs, sn, worst)
         m, k = _worst(worst)
+        if m > peak[0]:
+            peak[0] = m
         if m > guard:
             return s + 1, OVERLAP, k
     return nsteps, OK, 0

@@ -159,6 +159,7 @@ def test_cli_runs_a_delivery_scene(tmp_path, capsys):
     for k in ("inserted_kg", "delivered_kg", "left_kg"):
         assert k in s["mass"]
     assert s["particles"]["inserted"] > 50
+    assert 0.0 < s["max_overlap_ratio"] <= 0.3          # the largest overlap / smaller radius, under the file's guard
     with h5py.File(out / "delivery.h5", "r") as f:
         assert int(f.attrs["seed"]) == 3001
         m = f["map/ring_sector_mass_kg"]

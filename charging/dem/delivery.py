@@ -187,7 +187,7 @@ def run_delivery(case, progress=None) -> dict:
                 inserted_particles=int(eng.next_pid), delivered_particles=len(rec["mass_kg"]),
                 peak_alive=state["peak"], max_backlog=state["backlog"], charge_time_s=T, stream_end_s=t_stream,
                 simulated_s=eng.time_s, steps=eng.steps_done, dt_s=eng.dt_s, rebuilds=eng.rebuilds,
-                program=prog, wall_s=time.perf_counter() - t_wall, cpu_s=time.process_time() - t_cpu)
+                max_overlap_ratio=float(eng.peak_overlap[0]), program=prog, wall_s=time.perf_counter() - t_wall, cpu_s=time.process_time() - t_cpu)
 
 
 # ---- the reference: the profile model's trajectory to the plane -------------------------------
@@ -282,6 +282,7 @@ def delivery_summary(case, res: dict) -> dict:
         "program": {"tilts_deg": list(prog.tilts_deg), "hold_s": [float(h) for h in prog.hold_s],
                     "duration_s": prog.duration_s(), "charge_time_s": res["charge_time_s"]},
         "dt_s": res["dt_s"], "steps": res["steps"], "rebuilds": res["rebuilds"], "simulated_time_s": res["simulated_s"],
+        "max_overlap_ratio": res["max_overlap_ratio"],
         "stream_end_s": res["stream_end_s"], "wall_s": res["wall_s"], "cpu_s": res["cpu_s"], "case": _case_record(case),
     }
 

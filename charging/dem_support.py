@@ -11,8 +11,9 @@ empty shaft down to the domain bottom.  So it must hold every parcel, and it has
   seal's spheres overlap one another; they never move, and frozen–frozen pairs exert no
   force (charging.dem.neighbours).  The largest opening of one layer, a square of side L,
   lets through a sphere of radius L/√2 − d/2 = 0.03·d, an eighth of the smallest parcel's
-  radius (d = 2.2 × the smallest parcel diameter), so a parcel must be squeezed by 87 % of
-  its radius to pass, beyond the engine's overlap guard.
+  radius (d is at most 2.2 × the smallest parcel diameter): a parcel would have to be
+  squeezed by 87 % of its radius to pass one layer, and the second layer's openings lie
+  under the first layer's spheres.
 * **Above the seal**: the lattice of earlier versions, spheres 1.001·d apart (no two touch:
   they may thaw and move), on m shells Δr = (R − d/2)/m ≥ 1.001·d apart from the wall
   inward, in horizontal layers 0.866·1.001·d apart with every other layer turned by half

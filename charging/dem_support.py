@@ -13,7 +13,7 @@ empty shaft down to the domain bottom.  So it must hold every parcel, and it has
   lets through a sphere of radius L/√2 − d/2 = 0.03·d, an eighth of the smallest parcel's
   radius (d is at most 2.2 × the smallest parcel diameter): a parcel would have to be
   squeezed by 87 % of its radius to pass one layer, and the second layer's openings lie
-  under the first layer's spheres.
+  offset from the first layer's (turned by half a spacing).
 * **Above the seal**: the lattice of earlier versions, spheres 1.001·d apart (no two touch:
   they may thaw and move), on m shells Δr = (R − d/2)/m ≥ 1.001·d apart from the wall
   inward, in horizontal layers 0.866·1.001·d apart with every other layer turned by half

@@ -77,8 +77,9 @@ def lattice_bed(burden, classes: dict, depth_m: float, sector_deg: float,
                 rng: np.random.Generator, r_axis_m: float = 0.0) -> tuple[Particles, np.ndarray, np.ndarray]:
     """Frozen parcels filling the top `depth_m` of the bed (below its surface): the seal and
     the lattice above it (module docstring).  Each site takes the density and DEM material
-    of the layer it lies in.  Returns (particles, material per parcel (case index), seal
-    mask: the parcels that must never thaw).  `rng` is unused (the packing is regular)."""
+    of the layer it lies in.  Returns (particles, material per parcel (case index), held
+    mask: the seal and the spheres on the axis, which never thaw, are never banked and are
+    left out of the surface estimates).  `rng` is unused (the packing is regular)."""
     t = burden.throat
     surf = burden.surface()
     r_nodes = burden.radii(surf)
@@ -137,7 +138,11 @@ def lattice_bed(burden, classes: dict, depth_m: float, sector_deg: float,
     if len(pts) and len(seal):
         near, _ = cKDTree(_images(seal, sector_deg)).query(pts, distance_upper_bound=gap)
         pts = pts[~np.isfinite(near)]
-    is_seal = np.concatenate([np.ones(len(seal), bool), np.zeros(len(pts), bool)])
+    # the spheres on the axis are held like the seal: a polar cell of the innermost ring is
+    # narrower than a parcel, so a support sphere there, deep under the charged parcels around
+    # it, would stand for the surface at the axis (charging.dem_bed, DemCharger.surface)
+    on_axis = np.hypot(pts[:, 0], pts[:, 1]) < 1e-12
+    is_seal = np.concatenate([np.ones(len(seal), bool), on_axis])
     pts = np.vstack([seal, pts])
     r, z = np.hypot(pts[:, 0], pts[:, 1]), pts[:, 2]
     layer = np.zeros(len(pts), np.int64)

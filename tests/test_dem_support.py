@@ -151,3 +151,34 @@ def test_the_seal_stays_whole_in_a_layer_without_parcels():
     part, mats_p, seal_p = lattice_bed(mixed, ch.classes, ch.initial_bed_depth_m, 360.0, None)
     assert seal_p.all() and set(mats_p.tolist()) == {next(iter(ch.classes))}
     np.testing.assert_array_equal(part.position_m, full.position_m[seal])
+
+
+def test_the_surface_at_the_axis_is_the_charged_layers_not_a_support_sphere():
+    """A flat layer of charged parcels over the support (a triangular grid without the nodes
+    in the first polar cell, 0°-30° of the innermost ring, where the support's spheres on the
+    axis are: the layer's neighbouring parcels cover it): the parcels' surface is the layer's
+    top at every node, the axis included.  With the axis spheres
+    counted, that cell's top was the support's, 0.2-0.4 m lower, and pulled the axis down
+    (mio-1to3, 2026-12-15: -0.445 m instead of -0.354 m)."""
+    from charging.dem.particles import Particles
+    model = build_model(loads_case((ROOT / "cases" / "mio-1to3.toml").read_text()))
+    ch = model.charger
+    burden = Simulation(model).state.burden
+    ch._start(burden)
+    support = ch.all_particles()
+    z_layer = float(np.max(support.position_m[:, 2] + support.radius_m)) + 0.3
+    rad = 0.5 * min(c.diameter_m for c in ch.classes[1])
+    step = 2.02 * rad
+    i, j = np.meshgrid(np.arange(-120, 121), np.arange(-70, 71))
+    x = step * (i + 0.5 * j)
+    y = step * (math.sqrt(3) / 2) * j
+    r = np.hypot(x, y)
+    first_cell = (r < model.throat.radius_m / ch.case.dem.surface_bins) & (np.mod(np.arctan2(y, x), 2 * math.pi) <
+                                                                           math.radians(30.0))
+    keep = (r < model.throat.radius_m - rad) & ~first_cell
+    grid = np.column_stack([x[keep], y[keep], np.full(keep.sum(), z_layer)])
+    layer = Particles.create(grid, radius_m=rad, density_kg_m3=ch.classes[1][0].density_kg_m3,
+                             material=ch.classes[1][0].dem_material, frozen=True, dump_id=1)
+    ch._grow(ch.engine.add_particles(layer), 1)
+    z = ch.surface(burden)
+    np.testing.assert_allclose(z, z_layer + rad, atol=1e-9)

@@ -247,12 +247,14 @@ def test_quick_case_is_a_variant_of_a_shipped_scene():
         loads_lab_case(edit(QUICK_TEXT, "charge", r"^mass_t = .*$", "mass_t = 0"), "x.toml")
 
 
-FINER_SCENES = sorted(f"{d.name}/{f.stem}" for d in (CASES_DIR / "tata" / "cg2", CASES_DIR / "tata" / "fine")
+FINER_SCENES = sorted(f"{d.name}/{f.stem}" for d in (CASES_DIR / "tata" / "cg2", CASES_DIR / "tata" / "cg15",
+                                                       CASES_DIR / "tata" / "fine")
                       for f in d.glob("*.toml"))
 
 
 def test_finer_scene_folders_hold_the_documented_scenes():
     assert FINER_SCENES == sorted([f"cg2/tata-{d}-{c}" for d in ("d1", "d5") for c in ("straight", "hybrid", "rockbox")]
+                                  + [f"cg15/tata-d1-{c}" for c in ("hybrid", "rockbox")]
                                   + [f"fine/tata-{d}-{c}" for d in ("d2", "d4") for c in ("straight", "hybrid", "rockbox")]
                                   + [f"fine/tata-ledge-{k}" for k in (1, 2, 3)])
 

@@ -10,8 +10,9 @@ the local surface can never be touched by a moving one (the frozen parcels above
 solid floor at least two parcels thick), so it leaves the engine for ``self.bank``, where
 it costs nothing per step and nothing at a list rebuild.  That floor is not watertight for
 the smallest parcels (a random packing of parcels up to 4× their size has openings they
-pass, squeezed by a heavy parcel landing on them), so the support's seal (charging.dem_support)
-is never banked: what slips through stops on it instead of falling to the domain bottom.  The bank descends with the bed,
+pass, squeezed by a heavy parcel landing on them), so the support's held parcels (its seal
+and the spheres on the axis, charging.dem_support) are never banked: what slips through
+stops on the seal instead of falling to the domain bottom.  The bank descends with the bed,
 is counted in the mass, the cell fields and the particle output, and a banked parcel that
 comes within freeze depth + one diameter of the surface (the surface may sink more than
 the bed at a radius where the descent stretches the layers) returns to the engine, frozen.
@@ -35,9 +36,9 @@ class FrozenBed:
     def _polar_tops(self):
         """(radial bins, sectors, highest parcel top per polar cell [m]) of the engine's
         parcels: dem.surface_bins bins, sectors about two bins wide at the wall.  The support's
-        seal is left out: it lies under the rest of the support, and a polar cell that holds
-        only seal parcels (near the axis, where the lattice above is sparse) would put the
-        surface there."""
+        held parcels (`support`: the seal and the spheres on the axis) are left out: they lie
+        under the rest, and a polar cell that holds only them (near the axis, where a cell
+        is narrower than a parcel) would put the surface there."""
         p, d = self.engine.particles, self.case.dem
         nb = d.surface_bins
         dr = self.throat.radius_m / nb
@@ -78,7 +79,7 @@ class FrozenBed:
         ib = np.clip((r / self.throat.radius_m * nb).astype(np.int64), 0, nb - 1)
         th = np.mod(np.arctan2(p.position_m[:, 1], p.position_m[:, 0]), 2.0 * math.pi)
         js = np.clip((th / math.radians(self.case.dem.sector_deg) * ns).astype(np.int64), 0, ns - 1)
-        return zmap[ib, js] - (p.position_m[:, 2] + p.radius_m)   # its own cell: NaN for a seal parcel only
+        return zmap[ib, js] - (p.position_m[:, 2] + p.radius_m)   # its own cell: NaN for a held support parcel only
 
     def _freeze(self, dt_s: float) -> None:
         d = self.case.dem
@@ -112,7 +113,7 @@ class FrozenBed:
             return False
         deep = frozen & (self._depth_below_lowest(p.position_m, p.radius_m) >= self.bank_depth_m)
         deep &= p.position_m[:, 2] - p.radius_m < self.throat.top_m
-        deep &= ~self.support[p.pid]     # the support's seal stays: the floor above it may let a small parcel in
+        deep &= ~self.support[p.pid]     # the held support stays: the floor above it may let a small parcel in
         need = max(50, len(p) // 20) if min_count is None else min_count
         if int(deep.sum()) < max(need, 1):
             return False

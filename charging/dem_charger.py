@@ -93,7 +93,7 @@ class DemCharger(FrozenBed, Restartable, ProfileCharger):
         self.rng = np.random.default_rng(np.random.SeedSequence([case.case.seed, 0xDE5]))
         self.case_material = np.zeros(0, np.int64)      # case material index by pid
         self.slow_s = np.zeros(0)                       # time each pid has been at rest [s]
-        self.support = np.zeros(0, bool)                # pids of the support's bottom layers (never thawed)
+        self.support = np.zeros(0, bool)                # by pid: the support's held parcels (never thawed or banked)
         self.mass_initial_kg = 0.0
         self.mass_inserted_kg = 0.0
         self.mass_removed_kg = 0.0
@@ -152,13 +152,13 @@ class DemCharger(FrozenBed, Restartable, ProfileCharger):
 
     def _start(self, burden: Burden) -> None:
         d = self.case.dem
-        bed, mats, seal = lattice_bed(burden, self.classes, self.initial_bed_depth_m, d.sector_deg, self.rng,
+        bed, mats, held = lattice_bed(burden, self.classes, self.initial_bed_depth_m, d.sector_deg, self.rng,
                                       r_axis_m=self.r_axis_m)
         bed.rolling_coef[:] = rolling_alphas(self.case, mats, self.rng)   # seed 002's α_i (area_torque only)
-        # the support's seal never thaws: nothing is under it but the shaft (charging.dem_support);
-        # by pid, taken before the engine sorts the parcels
+        # the support's held parcels (seal, axis spheres) never thaw: nothing is under the seal but
+        # the shaft (charging.dem_support); by pid, taken before the engine sorts the parcels
         self.support = np.zeros(len(mats), bool)
-        self.support[bed.pid] = seal
+        self.support[bed.pid] = held
         tmpl = self._template()
         # skin = the largest parcel radius: a stream at ~10 m/s would rebuild the list (all parcels,
         # the frozen bed included) every few steps with the engine's default 0.4·R_max
@@ -427,7 +427,7 @@ class DemCharger(FrozenBed, Restartable, ProfileCharger):
 
     def surface(self, burden: Burden) -> np.ndarray:
         """The parcels' surface at the burden's nodes, never below the current surface (the
-        support's seal left out, as in FrozenBed._polar_tops)."""
+        support's held parcels left out, as in FrozenBed._polar_tops)."""
         p = self.in_bed()
         p = p.subset(~self.support[p.pid])
         z_old = burden.surface()

@@ -17,7 +17,8 @@ empty shaft down to the domain bottom.  So it must hold every parcel, and it has
 * **Above the seal**: the lattice of earlier versions, spheres 1.001·d apart (no two touch:
   they may thaw and move), on m shells Δr = (R − d/2)/m ≥ 1.001·d apart from the wall
   inward, in horizontal layers 0.866·1.001·d apart with every other layer turned by half
-  a spacing and a sphere on the axis in every other layer.  Its openings (0.21·d in a
+  a spacing and a sphere on the axis in every other layer (held like the seal: never
+  thawed or banked, and left out of the surface estimates, module charging.dem_bed).  Its openings (0.21·d in a
   square of side 1.001·d, 0.5·d around the axis in a layer without the axis sphere,
   the gap to the pole) do let small parcels in; the seal stops them.  A site closer than
   1.001·d to a seal site (where the seal steps up with a sloping surface) is left out.

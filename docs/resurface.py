@@ -8,7 +8,9 @@ than a parcel, a deep axis sphere stood for the surface there).  The script rest
 dump's checkpoint (`checkpoints/dump_*.h5`, as `bfsim run --resume` does), holds the axis
 spheres as the code now does, takes the surface as the run did (the parcels' estimate, never
 below the previous dump's surface, `DemCharger.surface`) and prints it beside the run's
-summary.json.  No DEM step is taken; the parcels are the run's.
+summary.json.  No DEM step is taken; the parcels are the run's.  Only for a batch scene
+(no descent between dumps, as mio-1to3): the surface before a dump is taken as the
+previous dump's; a run with descent is refused.
 """
 
 from __future__ import annotations
@@ -30,6 +32,9 @@ def resurface(run_dir: Path) -> list[dict]:
     from coupling.model import build_model
 
     summary = json.loads((run_dir / "summary.json").read_text())
+    if any(d.get("wait_s", 0.0) > 0.0 for d in summary["dumps"][1:]):
+        raise ValueError(f"{run_dir}: the burden descended between dumps; this script takes the surface before a "
+                         "dump as the previous dump's, which holds only for a batch scene (mio-1to3)")
     out, previous = [], None
     for k, cp in enumerate(sorted((run_dir / "checkpoints").glob("dump_*.h5"))):
         model = build_model(loads_case(_case_text(cp), str(cp)))

@@ -352,15 +352,14 @@ def test_each_dump_reports_its_largest_overlap(one_cycle):
         assert 0.0 < d["dem"]["max_overlap_ratio"] <= guard
 
 
-def test_resurface_reproduces_a_run_made_with_the_axis_spheres_held(one_cycle):
-    """docs/resurface.py takes every dump's surface again from its checkpoint: on a run made
-    with the current code (the axis spheres already held) it gives the summary's surface."""
+def test_resurface_refuses_a_run_whose_burden_descended(one_cycle):
+    """docs/resurface.py takes the surface before a dump as the previous dump's: a run with
+    descent between dumps is refused, not answered wrongly (tests/test_mio_cases.py checks
+    that it reproduces a batch run)."""
     import importlib.util
     _, out, _s = one_cycle
     spec = importlib.util.spec_from_file_location("resurface", ROOT / "docs" / "resurface.py")
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
-    rows = mod.resurface(out)
-    assert len(rows) == len(_s["dumps"]) >= 2
-    for row in rows:
-        np.testing.assert_allclose(row["z_m_axis_held"], row["z_m_as_run"], atol=1.5e-3)   # rounded to mm
+    with pytest.raises(ValueError, match="descended"):
+        mod.resurface(out)

@@ -34,10 +34,29 @@ DEMO = ROOT / "cases" / "demo.toml"
 
 
 @pytest.fixture(scope="module")
-def quick_run(tmp_path_factory):
+def quick_dir(tmp_path_factory):
     out = tmp_path_factory.mktemp("mio") / "out"
     assert cli.main(["run", str(QUICK), "--out", str(out), "--quiet"]) == 0
-    return json.loads((out / "summary.json").read_text())
+    return out
+
+
+@pytest.fixture(scope="module")
+def quick_run(quick_dir):
+    return json.loads((quick_dir / "summary.json").read_text())
+
+
+def test_resurface_reproduces_a_batch_run_made_with_the_axis_spheres_held(quick_dir, quick_run):
+    """docs/resurface.py takes every dump's surface again from its checkpoint: on a run made
+    with the current code (the support's axis spheres already held) it gives the summary's
+    surfaces (docs/cases.md uses it to correct the mio-1to3 run made before)."""
+    import importlib.util
+    spec = importlib.util.spec_from_file_location("resurface", ROOT / "docs" / "resurface.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    rows = mod.resurface(quick_dir)
+    assert len(rows) == len(quick_run["dumps"]) == 2
+    for row in rows:
+        np.testing.assert_allclose(row["z_m_axis_held"], row["z_m_as_run"], atol=1.5e-3)   # rounded to mm
 
 
 def test_quick_mio_writes_seven_finite_divisions(quick_run):

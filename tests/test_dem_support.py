@@ -108,7 +108,8 @@ def test_no_squeezed_parcel_passes_the_support(case, sector_deg):
     rho = 0.5 * 0.5 * min(c.diameter_m for cl in ch.classes.values() for c in cl)
     half = 3.0 * a
     th = math.radians(min(sector_deg, 180.0))
-    windows = {"axis or pole": (pole + half, 0.0), "mid-radius": (0.5 * R * math.cos(0.5 * th), 0.5 * R * math.sin(0.5 * th)),
+    windows = {"axis or pole": (pole + half, 0.0),
+               "mid-radius": (0.5 * R * math.cos(0.5 * th), 0.5 * R * math.sin(0.5 * th)),
                "wall": ((R - half) * math.cos(0.5 * th), (R - half) * math.sin(0.5 * th))}
     if sector_deg < 360.0:
         windows["seam"] = (0.6 * R, 0.0)

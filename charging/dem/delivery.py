@@ -187,7 +187,8 @@ def run_delivery(case, progress=None) -> dict:
                 inserted_particles=int(eng.next_pid), delivered_particles=len(rec["mass_kg"]),
                 peak_alive=state["peak"], max_backlog=state["backlog"], charge_time_s=T, stream_end_s=t_stream,
                 simulated_s=eng.time_s, steps=eng.steps_done, dt_s=eng.dt_s, rebuilds=eng.rebuilds,
-                max_overlap_ratio=float(eng.peak_overlap[0]), program=prog, wall_s=time.perf_counter() - t_wall, cpu_s=time.process_time() - t_cpu)
+                max_overlap_ratio=float(eng.peak_overlap[0]), program=prog, wall_s=time.perf_counter() - t_wall,
+                cpu_s=time.process_time() - t_cpu)
 
 
 # ---- the reference: the profile model's trajectory to the plane -------------------------------

@@ -152,7 +152,7 @@ class DemCharger(FrozenBed, Restartable, ProfileCharger):
 
     def _start(self, burden: Burden) -> None:
         d = self.case.dem
-        bed, mats, held = lattice_bed(burden, self.classes, self.initial_bed_depth_m, d.sector_deg, self.rng,
+        bed, mats, held = lattice_bed(burden, self.classes, self.initial_bed_depth_m, d.sector_deg,
                                       r_axis_m=self.r_axis_m)
         bed.rolling_coef[:] = rolling_alphas(self.case, mats, self.rng)   # seed 002's α_i (area_torque only)
         # the support's held parcels (seal, axis spheres) never thaw: nothing is under the seal but

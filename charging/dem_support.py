@@ -36,6 +36,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from .dem.particles import Particles
+from .dem.sector import _rotate_xy
 
 #: the seal's site spacing and layer spacing, in support diameters
 SEAL_SPACING = 0.75
@@ -68,19 +69,19 @@ def _images(pos: np.ndarray, sector_deg: float) -> np.ndarray:
         return pos
     out = [pos]
     for sgn in (1.0, -1.0):
-        a = math.radians(sgn * sector_deg)
-        c, s = math.cos(a), math.sin(a)
-        out.append(np.column_stack([c * pos[:, 0] - s * pos[:, 1], s * pos[:, 0] + c * pos[:, 1], pos[:, 2]]))
+        img = pos.copy()
+        _rotate_xy(img, np.full(len(pos), math.radians(sgn * sector_deg)))
+        out.append(img)
     return np.vstack(out)
 
 
 def lattice_bed(burden, classes: dict, depth_m: float, sector_deg: float,
-                rng: np.random.Generator, r_axis_m: float = 0.0) -> tuple[Particles, np.ndarray, np.ndarray]:
+                r_axis_m: float = 0.0) -> tuple[Particles, np.ndarray, np.ndarray]:
     """Frozen parcels filling the top `depth_m` of the bed (below its surface): the seal and
     the lattice above it (module docstring).  Each site takes the density and DEM material
     of the layer it lies in.  Returns (particles, material per parcel (case index), held
     mask: the seal and the spheres on the axis, which never thaw, are never banked and are
-    left out of the surface estimates).  `rng` is unused (the packing is regular)."""
+    left out of the surface estimates).  The packing is regular: no random draw."""
     t = burden.throat
     surf = burden.surface()
     r_nodes = burden.radii(surf)
@@ -143,7 +144,7 @@ def lattice_bed(burden, classes: dict, depth_m: float, sector_deg: float,
     # narrower than a parcel, so a support sphere there, deep under the charged parcels around
     # it, would stand for the surface at the axis (charging.dem_bed, DemCharger.surface)
     on_axis = np.hypot(pts[:, 0], pts[:, 1]) < 1e-12
-    is_seal = np.concatenate([np.ones(len(seal), bool), on_axis])
+    held = np.concatenate([np.ones(len(seal), bool), on_axis])
     pts = np.vstack([seal, pts])
     r, z = np.hypot(pts[:, 0], pts[:, 1]), pts[:, 2]
     layer = np.zeros(len(pts), np.int64)
@@ -153,12 +154,12 @@ def lattice_bed(burden, classes: dict, depth_m: float, sector_deg: float,
     ok = np.array([mm in classes for mm in mat], bool)          # a mixed layer: not represented by parcels
     # a seal site in such a layer stays (a hole in the seal would let parcels through), as
     # the first material with parcels: it never moves, and only its contacts see the material
-    mat[is_seal & ~ok] = next(iter(classes))
-    ok |= is_seal
-    pts, mat, is_seal = pts[ok], mat[ok], is_seal[ok]
+    mat[held & ~ok] = next(iter(classes))
+    ok |= held
+    pts, mat, held = pts[ok], mat[ok], held[ok]
     if len(pts) == 0:
         return Particles.empty(), np.zeros(0, np.int64), np.zeros(0, bool)
     rho = np.array([classes[mm][0].density_kg_m3 for mm in mat])
     dm = np.array([classes[mm][0].dem_material for mm in mat], np.int32)
     p = Particles.create(pts, radius_m=a, density_kg_m3=rho, material=dm, frozen=True, dump_id=0)
-    return p, mat, is_seal
+    return p, mat, held

@@ -227,6 +227,18 @@ def restored_state(model, out: Path, cp: Path):
     return state
 
 
+def restored_run(out: Path, cp: Path | None = None):
+    """(model, state) of checkpoint ``cp`` (default: the latest) of the run in ``out``: the
+    model built from the case text the checkpoint holds, the state as `--resume` restores it."""
+    from cases.loader import loads_case
+    from .model import build_model
+    from .writers import latest_checkpoint
+
+    cp = latest_checkpoint(out) if cp is None else cp
+    model = build_model(loads_case(_case_text(cp), str(cp)))
+    return model, restored_state(model, out, cp)
+
+
 def _case_text(cp: Path) -> str:
     import h5py
     with h5py.File(cp, "r") as f:

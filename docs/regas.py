@@ -34,15 +34,10 @@ def lowest_bottom(position_m, radius_m, r_edges_m):
 
 
 def regas(run_dir: Path) -> dict:
-    from cases.loader import loads_case
-    from coupling.cli import _case_text, restored_state
-    from coupling.model import build_model
+    from coupling.cli import restored_run
     from coupling.simulation import Simulation
-    from coupling.writers import latest_checkpoint
 
-    cp = latest_checkpoint(run_dir)
-    model = build_model(loads_case(_case_text(cp), str(cp)))     # the case the run was made from
-    state = restored_state(model, run_dir, cp)                   # as `bfsim run --resume` does
+    model, state = restored_run(run_dir)       # the case the run was made from, as `bfsim run --resume` restores it
     fig, cells, _warnings = Simulation(model, state=state).gas()
     old = json.loads((run_dir / "summary.json").read_text())["dumps"][-1]["gas"]
     keys = ("pressure_drop_pa", "centre_flow_index", "wall_flow_index")

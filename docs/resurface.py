@@ -27,9 +27,7 @@ sys.path.insert(0, str(ROOT))
 
 
 def resurface(run_dir: Path) -> list[dict]:
-    from cases.loader import loads_case
-    from coupling.cli import _case_text, restored_state
-    from coupling.model import build_model
+    from coupling.cli import restored_run
 
     summary = json.loads((run_dir / "summary.json").read_text())
     if any(d.get("wait_s", 0.0) > 0.0 for d in summary["dumps"][1:]):
@@ -37,8 +35,7 @@ def resurface(run_dir: Path) -> list[dict]:
                          "dump as the previous dump's, which holds only for a batch scene (mio-1to3)")
     out, previous = [], None
     for k, cp in enumerate(sorted((run_dir / "checkpoints").glob("dump_*.h5"))):
-        model = build_model(loads_case(_case_text(cp), str(cp)))
-        state = restored_state(model, run_dir, cp)
+        model, state = restored_run(run_dir, cp)
         ch = model.charger
         p = ch.all_particles()
         on_axis = (p.dump_id == 0) & (np.hypot(p.position_m[:, 0], p.position_m[:, 1]) < 1e-9)

@@ -3,7 +3,7 @@
     .venv/bin/python docs/strays.py RUN_DIR [RUN_DIR ...]
 
 RUN_DIR is a run's output folder (e.g. results/mio-1to3).  The script restores the state of
-the run's last checkpoint (as `bfsim run --resume` does, `coupling.cli.restored_state`) and
+the run's last checkpoint (as `bfsim run --resume` does, `coupling.cli.restored_run`) and
 prints, per run, the parcels whose bottom lies within 0.05 m of the domain bottom: how many,
 how many of them belong to the initial bed's support, and each one's dump, radius r from
 the axis, height and diameter.  In a batch scene without descent (mio-1to3) nothing
@@ -27,14 +27,9 @@ BAND_M = 0.05
 
 
 def strays(run_dir: Path) -> dict:
-    from cases.loader import loads_case
-    from coupling.cli import _case_text, restored_state
-    from coupling.model import build_model
-    from coupling.writers import latest_checkpoint
+    from coupling.cli import restored_run
 
-    cp = latest_checkpoint(run_dir)
-    model = build_model(loads_case(_case_text(cp), str(cp)))
-    restored_state(model, run_dir, cp)
+    model, _state = restored_run(run_dir)
     p = model.charger.all_particles()
     low = p.position_m[:, 2] - p.radius_m < model.throat.domain_bottom_m + BAND_M
     r = np.hypot(p.position_m[:, 0], p.position_m[:, 1])

@@ -53,7 +53,7 @@ def _images(pos, sector_deg):
 def test_support_sites_never_overlap_across_the_seam(quick, sector_deg):
     model, burden = quick
     classes = model.charger.classes
-    bed, mats, seal = lattice_bed(burden, classes, 0.6, sector_deg, np.random.default_rng(0), r_axis_m=0.0 if
+    bed, mats, seal = lattice_bed(burden, classes, 0.6, sector_deg, r_axis_m=0.0 if
                                   sector_deg >= 360.0 else 0.3)
     assert len(bed) > 20 and len(mats) == len(bed) == len(seal) and 0 < seal.sum() < len(seal)
     pos = bed.position_m
@@ -103,7 +103,7 @@ def test_no_squeezed_parcel_passes_the_support(case, sector_deg):
     R = model.throat.radius_m
     d_big = max(c.diameter_m for cl in ch.classes.values() for c in cl)
     pole = Sector(sector_deg).r_min_m(1.2 * d_big) + 0.5 * d_big if sector_deg < 360.0 else 0.0
-    bed, _mats, _seal = lattice_bed(burden, ch.classes, ch.initial_bed_depth_m, sector_deg, None, r_axis_m=pole)
+    bed, _mats, _seal = lattice_bed(burden, ch.classes, ch.initial_bed_depth_m, sector_deg, r_axis_m=pole)
     a = float(bed.radius_m.max())
     rho = 0.5 * 0.5 * min(c.diameter_m for cl in ch.classes.values() for c in cl)
     half = 3.0 * a
@@ -145,11 +145,11 @@ def test_the_seal_stays_whole_in_a_layer_without_parcels():
     model = build_model(loads_case((ROOT / "cases" / "mio-1to3.toml").read_text()))
     ch = model.charger
     burden = Simulation(model).state.burden
-    full, mats, seal = lattice_bed(burden, ch.classes, ch.initial_bed_depth_m, 360.0, None)
+    full, mats, seal = lattice_bed(burden, ch.classes, ch.initial_bed_depth_m, 360.0)
     assert set(mats.tolist()) == {1}              # the support lies in the top layer (sinter)
     mixed = copy.deepcopy(burden)                 # the top layer relabelled as a material without parcels
     mixed.info[-1] = dataclasses.replace(mixed.info[-1], material=99)
-    part, mats_p, seal_p = lattice_bed(mixed, ch.classes, ch.initial_bed_depth_m, 360.0, None)
+    part, mats_p, seal_p = lattice_bed(mixed, ch.classes, ch.initial_bed_depth_m, 360.0)
     assert seal_p.all() and set(mats_p.tolist()) == {next(iter(ch.classes))}
     np.testing.assert_array_equal(part.position_m, full.position_m[seal])
 

@@ -301,3 +301,36 @@ def test_rpm_scenes_change_only_the_chute_speed(stem):
     assert dataclasses.replace(case.scene, name=base.scene.name, description=base.scene.description) == base.scene
     for part in ("material", "wall", "contact", "charge", "delivery", "run"):
         assert getattr(case, part) == getattr(base, part), part
+
+
+GEOMETRY_SCENES = {  # cases/tata/geom/: stem -> the chute keys it changes from cases/tata/cg2/
+    **{f"tata-d1-{c}-rib10cm": {"rib_height_m": 0.1} for c in ("hybrid", "rockbox")},
+    **{f"tata-d1-{c}-rib30cm": {"rib_height_m": 0.3} for c in ("hybrid", "rockbox")},
+    **{f"tata-d1-{c}-pitch80cm": {"rib_spacing_m": 0.8} for c in ("hybrid", "rockbox")},
+    "tata-d1-hybrid-frac50": {"rib_fraction": 0.5},
+    "tata-d1-hybrid-frac80": {"rib_fraction": 0.8},
+}
+
+
+def test_geometry_scene_folder_holds_the_documented_scenes():
+    assert sorted(f.stem for f in (CASES_DIR / "tata" / "geom").glob("*.toml")) == sorted(GEOMETRY_SCENES)
+
+
+@pytest.mark.parametrize("stem", sorted(GEOMETRY_SCENES))
+def test_geometry_scenes_change_only_the_documented_chute_key(stem):
+    """cases/tata/geom/ (docs/cases.md, "Is D1's tie the assumed chute's?"): D1's 2x scene of
+    cases/tata/cg2/ on a ribbed chute with one rib dimension changed; its own scene name,
+    description and output folder, nothing else differs."""
+    name = stem.rsplit("-", 1)[0]
+    base = load_lab_case(CASES_DIR / "tata" / "cg2" / f"{name}.toml")
+    case = load_lab_case(CASES_DIR / "tata" / "geom" / f"{stem}.toml")
+    changes = GEOMETRY_SCENES[stem]
+    assert base.chute.liner in ("hybrid", "rockbox") and case.chute.liner == base.chute.liner
+    for key, value in changes.items():
+        assert getattr(case.chute, key) == value != getattr(base.chute, key)
+    assert dataclasses.replace(case.chute, **{k: getattr(base.chute, k) for k in changes}) == base.chute
+    assert case.scene.name == stem and case.output.dir == f"results/tata-geom/{stem}"
+    assert case.scene.description != base.scene.description
+    assert dataclasses.replace(case.scene, name=base.scene.name, description=base.scene.description) == base.scene
+    for part in ("material", "wall", "contact", "charge", "delivery", "run"):
+        assert getattr(case, part) == getattr(base, part), part

@@ -1,5 +1,5 @@
 """The analysis scripts of docs/ on hand-made inputs: tata_spread.py (seed 003's radial-spread
-claim), tata_resolution.py, tata_rpm.py (seed 003 at several chute speeds), tata_rings.py (narrower rings) and yu_rings.py
+claim), tata_resolution.py, tata_rpm.py (seed 003 at several chute speeds), tata_rings.py (narrower rings), tata_geometry.py (rib dimensions) and yu_rings.py
 (seed 001's ring coverage)."""
 
 import importlib.util
@@ -171,3 +171,36 @@ def test_narrow_rings_resolve_two_half_rings_that_a_wide_ring_sums(tmp_path):
     assert tata_rings.verdict([[0.3, 0.4], [0.2], [0.25]]) == "straight highest"
     png = tata_rings.figure([tmp_path / "a"], tmp_path / "rings.png")
     assert png.stat().st_size > 10000
+
+
+def test_geometry_table_pairs_each_variant_with_its_rock_box(tmp_path):
+    """docs/tata_geometry.py: a hybrid-only variant is set against the shipped rock box, a
+    variant whose scenes are not all there is left out, and the verdict needs a difference
+    larger than the seed scatter."""
+    tata_geometry = _load("tata_geometry")
+    rng = np.random.default_rng(3)
+
+    def write(d, n, left):
+        d.mkdir(parents=True)
+        (d / "case.toml").write_text(CASE)
+        r, phi = rng.uniform(0.5, 4.0, n), rng.uniform(0.0, 2.0 * np.pi, n)
+        with h5py.File(d / "delivery.h5", "w") as f:
+            g = f.create_group("records")
+            g["x_m"], g["y_m"], g["mass_kg"] = r * np.cos(phi), r * np.sin(phi), np.ones(n)
+            g["time_s"] = rng.uniform(0.0, 10.0, n)
+        (d / "summary.json").write_text(json.dumps({"mass": {"left_kg": left}, "cpu_s": 1.0}))
+
+    write(tmp_path / "base" / "tata-d1-hybrid", 3000, 1.0)
+    write(tmp_path / "base" / "tata-d1-rockbox", 3000, 2.0)
+    write(tmp_path / "geom" / "tata-d1-hybrid-frac50", 3000, 3.0)
+    write(tmp_path / "geom" / "tata-d1-hybrid-rib30cm", 3000, 4.0)   # its rock box is missing: left out
+    rows = tata_geometry.collect(tmp_path / "geom", tmp_path / "base")
+    assert [v["suffix"] for v in rows] == ["", "frac50"]
+    assert [(v["hybrid"]["left_kg"], v["rockbox"]["left_kg"]) for v in rows] == [(1.0, 2.0), (3.0, 2.0)]
+    assert rows[1]["rockbox_shipped"] and not rows[0]["rockbox_shipped"]
+    text = tata_geometry.main(tmp_path / "geom", tmp_path / "base")
+    assert "(rock box as shipped)" in text and "0.3 m high" not in text
+    s = tata_geometry.SEED_SCATTER
+    assert tata_geometry.verdict(0.15 + 1.01 * s, 0.15) == "rock box more uniform"
+    assert tata_geometry.verdict(0.15 + 0.99 * s, 0.15) == "tied"
+    assert tata_geometry.verdict(0.15 - 1.01 * s, 0.15) == "hybrid more uniform"

@@ -8,7 +8,12 @@ scenes they were made from (BASE_DIR/tata-d1-<chute>/), and prints one row per c
 the mass-weighted ring CoV (36 and 12 sectors on the 10 rings; 36 sectors on 20 rings) and the
 mass-weighted excess CoV (36 sectors, 10 rings) of `docs/tata_rings.py`, the radial spread of
 `docs/tata_spread.py`, what the chute still held at the end (`left_kg`), the CPU time, and the
-hybrid's minus the rock box's mass-weighted CoV at 36 sectors.  A geometry that changes only
+hybrid's minus the rock box's mass-weighted CoV at 36 sectors.  A second table splits the
+crossings into the steady part (inside a hold, 1 s from its ends, as `docs/tata_spread.py`) and
+the transient rest (the moves, the first and last second of each hold, the drain): the mass
+share of the transient part and the excess CoV of each part, where seed 003 places the rock
+box's advantage ("material ... may unload in an unsteady manner as the chute angle decreases.
+The rock box design suffers least from this effect").  A geometry that changes only
 the hybrid (its ribbed share) is set against the shipped rock box.  Seed 003's order (rock box
 more uniform than hybrid) counts as shown only where that difference is larger than
 SEED_SCATTER, the largest spread between seeds of one chute at 2x (docs/cases.md).
@@ -19,7 +24,11 @@ from __future__ import annotations
 import importlib.util
 import json
 import sys
+import tomllib
 from pathlib import Path
+
+import h5py
+import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 SEED_SCATTER = 0.012       # 2x, three seeds: hybrid 0.137-0.149, rock box 0.140-0.152 (docs/cases.md)
@@ -46,9 +55,18 @@ def scene_row(d: Path) -> dict:
     rings, spread = _load("tata_rings"), _load("tata_spread")
     m = rings.scene_measures(d / "delivery.h5")
     s = json.loads((d / "summary.json").read_text())
+    with h5py.File(d / "delivery.h5", "r") as f:
+        r = f["records"]
+        x, y, mass, t = r["x_m"][()], r["y_m"][()], r["mass_kg"][()], r["time_s"][()]
+    steady = np.zeros(t.shape, bool)
+    for _a, t0, t1 in spread.hold_windows(tomllib.loads((d / "case.toml").read_text())):
+        steady |= (t >= t0 + spread.MARGIN_S) & (t <= t1 - spread.MARGIN_S)
+    parts = {k: rings.measures(x[sel], y[sel], mass[sel], 10, 36) for k, sel in (("steady", steady), ("transient", ~steady))}
     return {"cov36": m[(10, 36)][0], "cov12": m[(10, 12)][0], "excess36": m[(10, 36)][1],
             "cov36_20": m[(20, 36)][0], "spread_m": spread.spread(d)["mean_sd_m"],
-            "left_kg": s["mass"]["left_kg"], "cpu_s": s.get("cpu_s", float("nan"))}
+            "left_kg": s["mass"]["left_kg"], "cpu_s": s.get("cpu_s", float("nan")),
+            "transient_share": float(mass[~steady].sum() / mass.sum()),
+            "steady_excess36": parts["steady"][1], "transient_excess36": parts["transient"][1]}
 
 
 def collect(geom_dir: Path, base_dir: Path) -> list[dict]:
@@ -89,6 +107,12 @@ def main(geom_dir: Path, base_dir: Path) -> str:
         words = v["words"] + (" (rock box as shipped)" if v["rockbox_shipped"] else "")
         diff = h["cov36"] - r["cov36"]
         lines.append(f"| {words} | " + " | ".join(cells) + f" | {diff:+.3f}: {verdict(h['cov36'], r['cov36'])} |")
+    lines += ["", "| D1, 2x, chute | transient mass share | excess CoV, steady part (10 × 36) | excess CoV, transient part |",
+              "|---|---|---|---|"]
+    for v in collect(geom_dir, base_dir):
+        h, r = v["hybrid"], v["rockbox"]
+        lines.append(f"| {v['words']} | " + " | ".join(f"{h[k]:.3f} / {r[k]:.3f}" for k in
+                                                          ("transient_share", "steady_excess36", "transient_excess36")) + " |")
     return "\n".join(lines)
 
 

@@ -198,6 +198,8 @@ def test_geometry_table_pairs_each_variant_with_its_rock_box(tmp_path):
     assert [v["suffix"] for v in rows] == ["", "frac50"]
     assert [(v["hybrid"]["left_kg"], v["rockbox"]["left_kg"]) for v in rows] == [(1.0, 2.0), (3.0, 2.0)]
     assert rows[1]["rockbox_shipped"] and not rows[0]["rockbox_shipped"]
+    # crossings uniform over 0-10 s; steady inside [1, 4] and [7, 9] s (CASE's holds, 1 s margins): half transient
+    assert rows[0]["hybrid"]["transient_share"] == pytest.approx(0.5, abs=0.04)
     text = tata_geometry.main(tmp_path / "geom", tmp_path / "base")
     assert "(rock box as shipped)" in text and "0.3 m high" not in text
     s = tata_geometry.SEED_SCATTER

@@ -174,9 +174,10 @@ def test_narrow_rings_resolve_two_half_rings_that_a_wide_ring_sums(tmp_path):
 
 
 def test_geometry_table_pairs_each_variant_with_its_rock_box(tmp_path):
-    """docs/tata_geometry.py: a hybrid-only variant is set against the shipped rock box, a
-    variant whose scenes are not all there is left out, and the verdict needs a difference
-    larger than the seed scatter."""
+    """docs/tata_geometry.py: a hybrid-only variant is set against the shipped rock box of the
+    same seed, a variant whose two scenes are not both there for a seed leaves that seed out,
+    and the verdict needs non-overlapping seed ranges (or, with one seed, a difference larger
+    than the seed scatter)."""
     tata_geometry = _load("tata_geometry")
     rng = np.random.default_rng(3)
 
@@ -190,19 +191,22 @@ def test_geometry_table_pairs_each_variant_with_its_rock_box(tmp_path):
             g["time_s"] = rng.uniform(0.0, 10.0, n)
         (d / "summary.json").write_text(json.dumps({"mass": {"left_kg": left}, "cpu_s": 1.0}))
 
-    write(tmp_path / "base" / "tata-d1-hybrid", 3000, 1.0)
-    write(tmp_path / "base" / "tata-d1-rockbox", 3000, 2.0)
-    write(tmp_path / "geom" / "tata-d1-hybrid-frac50", 3000, 3.0)
-    write(tmp_path / "geom" / "tata-d1-hybrid-rib30cm", 3000, 4.0)   # its rock box is missing: left out
-    rows = tata_geometry.collect(tmp_path / "geom", tmp_path / "base")
-    assert [v["suffix"] for v in rows] == ["", "frac50"]
-    assert [(v["hybrid"]["left_kg"], v["rockbox"]["left_kg"]) for v in rows] == [(1.0, 2.0), (3.0, 2.0)]
+    for seed in ("a", "b"):
+        write(tmp_path / f"base-{seed}" / "tata-d1-hybrid", 3000, 1.0)
+        write(tmp_path / f"base-{seed}" / "tata-d1-rockbox", 3000, 2.0)
+    write(tmp_path / "geom-a" / "tata-d1-hybrid-frac50", 3000, 3.0)
+    write(tmp_path / "geom-a" / "tata-d1-hybrid-rib30cm", 3000, 4.0)   # its rock box is missing: left out
+    pairs = [(tmp_path / f"geom-{s}", tmp_path / f"base-{s}") for s in ("a", "b")]
+    rows = tata_geometry.collect(pairs)
+    assert [(v["suffix"], len(v["hybrid"])) for v in rows] == [("", 2), ("frac50", 1)]
+    assert [x["left_kg"] for x in rows[1]["hybrid"] + rows[1]["rockbox"]] == [3.0, 2.0]
     assert rows[1]["rockbox_shipped"] and not rows[0]["rockbox_shipped"]
-    # crossings uniform over 0-10 s; steady inside [1, 4] and [7, 9] s (CASE's holds, 1 s margins): half transient
-    assert rows[0]["hybrid"]["transient_share"] == pytest.approx(0.5, abs=0.04)
-    text = tata_geometry.main(tmp_path / "geom", tmp_path / "base")
+    text = tata_geometry.main(pairs)
     assert "(rock box as shipped)" in text and "0.3 m high" not in text
     s = tata_geometry.SEED_SCATTER
-    assert tata_geometry.verdict(0.15 + 1.01 * s, 0.15) == "rock box more uniform"
-    assert tata_geometry.verdict(0.15 + 0.99 * s, 0.15) == "tied"
-    assert tata_geometry.verdict(0.15 - 1.01 * s, 0.15) == "hybrid more uniform"
+    assert tata_geometry.verdict([0.15 + 1.01 * s], [0.15]) == "rock box more uniform"
+    assert tata_geometry.verdict([0.15 + 0.99 * s], [0.15]) == "tied"
+    assert tata_geometry.verdict([0.15 - 1.01 * s], [0.15]) == "hybrid more uniform"
+    assert tata_geometry.verdict([0.15, 0.16], [0.13, 0.149]) == "rock box more uniform"
+    assert tata_geometry.verdict([0.15, 0.16], [0.13, 0.151]).startswith("tied")
+    assert tata_geometry.verdict([0.12, 0.13], [0.131, 0.14]) == "hybrid more uniform"

@@ -1,11 +1,11 @@
-"""D1's hybrid against rock-box chute with other rib dimensions (docs/cases.md, "Is D1's tie the
+"""D1's (and D5's) hybrid against rock-box chute with other rib dimensions (docs/cases.md, "Is D1's tie the
 assumed chute's?").
 
     .venv/bin/python docs/tata_geometry.py [GEOM_DIR BASE_DIR ...]
         # default: results/tata-geom results/tata-cg2, then the -s100 and -s200 folders of each (other seeds)
 
-Reads the crossings of `cases/tata/geom/` (GEOM_DIR/tata-d1-<chute>-<variant>/) and of the 2x
-scenes they were made from (BASE_DIR/tata-d1-<chute>/), one (GEOM_DIR, BASE_DIR) pair per seed,
+Reads the crossings of `cases/tata/geom/` (GEOM_DIR/tata-<series>-<chute>-<variant>/) and of the
+2x scenes they were made from (BASE_DIR/tata-<series>-<chute>/), one (GEOM_DIR, BASE_DIR) pair per seed,
 and prints one row per chute geometry: the mass-weighted ring CoV (36 and 12 sectors on the 10
 rings; 36 sectors on 20 rings) and the mass-weighted excess CoV (36 sectors, 10 rings) of
 `docs/tata_rings.py`, the radial spread of `docs/tata_spread.py`, what the chute still held at
@@ -26,13 +26,15 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 SEED_SCATTER = 0.012       # 2x, three seeds: hybrid 0.137-0.149, rock box 0.140-0.152 (docs/cases.md)
 
-VARIANTS = (  # (suffix, words, chutes run)
-    ("", "as shipped: ribs 0.2 m high every 0.4 m, hybrid ribbed on the upper 2/3", ("hybrid", "rockbox")),
-    ("rib10cm", "ribs 0.1 m high", ("hybrid", "rockbox")),
-    ("rib30cm", "ribs 0.3 m high", ("hybrid", "rockbox")),
-    ("pitch80cm", "ribs every 0.8 m", ("hybrid", "rockbox")),
-    ("frac50", "hybrid ribbed on the upper 1/2", ("hybrid",)),
-    ("frac80", "hybrid ribbed on the upper 4/5", ("hybrid",)),
+VARIANTS = (  # (series, suffix, words, chutes run)
+    ("d1", "", "as shipped: ribs 0.2 m high every 0.4 m, hybrid ribbed on the upper 2/3", ("hybrid", "rockbox")),
+    ("d1", "rib10cm", "ribs 0.1 m high", ("hybrid", "rockbox")),
+    ("d1", "rib30cm", "ribs 0.3 m high", ("hybrid", "rockbox")),
+    ("d1", "pitch80cm", "ribs every 0.8 m", ("hybrid", "rockbox")),
+    ("d1", "frac50", "hybrid ribbed on the upper 1/2", ("hybrid",)),
+    ("d1", "frac80", "hybrid ribbed on the upper 4/5", ("hybrid",)),
+    ("d5", "", "as shipped", ("hybrid", "rockbox")),
+    ("d5", "pitch80cm", "ribs every 0.8 m", ("hybrid", "rockbox")),
 )
 
 
@@ -54,19 +56,20 @@ def scene_row(d: Path) -> dict:
 
 
 def collect(pairs: list[tuple[Path, Path]]) -> list[dict]:
-    """One entry per variant: {suffix, words, hybrid: [row per seed], rockbox: [...]}, for the
-    (GEOM_DIR, BASE_DIR) pairs whose scenes of that variant are both there."""
+    """One entry per variant: {series, suffix, words, hybrid: [row per seed], rockbox: [...]},
+    for the (GEOM_DIR, BASE_DIR) pairs whose scenes of that variant are both there."""
     out = []
-    for suffix, words, chutes in VARIANTS:
+    for series, suffix, words, chutes in VARIANTS:
         runs = {"hybrid": [], "rockbox": []}
         for geom_dir, base_dir in pairs:
-            dirs = {c: (geom_dir / f"tata-d1-{c}-{suffix}") if (suffix and c in chutes) else (base_dir / f"tata-d1-{c}")
+            dirs = {c: (geom_dir / f"tata-{series}-{c}-{suffix}") if (suffix and c in chutes)
+                    else (base_dir / f"tata-{series}-{c}")
                     for c in runs}
             if all((d / "delivery.h5").exists() for d in dirs.values()):
                 for c, d in dirs.items():
                     runs[c].append(scene_row(d))
         if runs["hybrid"]:
-            out.append({"suffix": suffix, "words": words, **runs,
+            out.append({"series": series, "suffix": suffix, "words": words, **runs,
                         "rockbox_shipped": suffix != "" and "rockbox" not in chutes})
     return out
 
@@ -97,7 +100,7 @@ def main(pairs: list[tuple[Path, Path]]) -> str:
     used = ", ".join(f"`{rel(g)}` + `{rel(b)}`" for g, b in pairs)
     lines = [f"Crossings from {used} (`docs/tata_geometry.py`, one pair of folders per seed).  Each cell: "
              "hybrid / rock box, the range over the seeds.", "",
-             "| D1, 2x, chute | seeds | mass-weighted CoV, 10 rings × 36 sectors | 10 × 12 | 20 × 36 | excess CoV, 10 × 36 "
+             "| 2x coke, chute | seeds | mass-weighted CoV, 10 rings × 36 sectors | 10 × 12 | 20 × 36 | excess CoV, 10 × 36 "
              "| radial spread [m] | left on the chute [kg] | CPU [s] | hybrid − rock box, mean (10 × 36) |",
              "|---|---|---|---|---|---|---|---|---|---|"]
     for v in collect(pairs):
@@ -108,7 +111,7 @@ def main(pairs: list[tuple[Path, Path]]) -> str:
         words = v["words"] + (" (rock box as shipped)" if v["rockbox_shipped"] else "")
         hc, rc = [x["cov36"] for x in h], [x["cov36"] for x in r]
         diff = sum(hc) / len(hc) - sum(rc) / len(rc)
-        lines.append(f"| {words} | {len(h)} | " + " | ".join(cells) + f" | {diff:+.3f}: {verdict(hc, rc)} |")
+        lines.append(f"| {v['series'].upper()}, {words} | {len(h)} | " + " | ".join(cells) + f" | {diff:+.3f}: {verdict(hc, rc)} |")
     return "\n".join(lines)
 
 

@@ -309,6 +309,7 @@ GEOMETRY_SCENES = {  # cases/tata/geom/: stem -> the chute keys it changes from 
     **{f"tata-d1-{c}-pitch80cm": {"rib_spacing_m": 0.8} for c in ("hybrid", "rockbox")},
     "tata-d1-hybrid-frac50": {"rib_fraction": 0.5},
     "tata-d1-hybrid-frac80": {"rib_fraction": 0.8},
+    **{f"tata-d5-{c}-pitch80cm": {"rib_spacing_m": 0.8} for c in ("hybrid", "rockbox")},
 }
 
 
@@ -318,8 +319,8 @@ def test_geometry_scene_folder_holds_the_documented_scenes():
 
 @pytest.mark.parametrize("stem", sorted(GEOMETRY_SCENES))
 def test_geometry_scenes_change_only_the_documented_chute_key(stem):
-    """cases/tata/geom/ (docs/cases.md, "Is D1's tie the assumed chute's?"): D1's 2x scene of
-    cases/tata/cg2/ on a ribbed chute with one rib dimension changed; its own scene name,
+    """cases/tata/geom/ (docs/cases.md, "Is D1's tie the assumed chute's?"): a 2x scene of
+    cases/tata/cg2/ (D1, D5) on a ribbed chute with one rib dimension changed; its own scene name,
     description and output folder, nothing else differs."""
     name = stem.rsplit("-", 1)[0]
     base = load_lab_case(CASES_DIR / "tata" / "cg2" / f"{name}.toml")

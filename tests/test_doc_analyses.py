@@ -198,7 +198,7 @@ def test_geometry_table_pairs_each_variant_with_its_rock_box(tmp_path):
     write(tmp_path / "geom-a" / "tata-d1-hybrid-rib30cm", 3000, 4.0)   # its rock box is missing: left out
     pairs = [(tmp_path / f"geom-{s}", tmp_path / f"base-{s}") for s in ("a", "b")]
     rows = tata_geometry.collect(pairs)
-    assert [(v["suffix"], len(v["hybrid"])) for v in rows] == [("", 2), ("frac50", 1)]
+    assert [(v["series"], v["suffix"], len(v["hybrid"])) for v in rows] == [("d1", "", 2), ("d1", "frac50", 1)]
     assert [x["left_kg"] for x in rows[1]["hybrid"] + rows[1]["rockbox"]] == [3.0, 2.0]
     assert rows[1]["rockbox_shipped"] and not rows[0]["rockbox_shipped"]
     text = tata_geometry.main(pairs)

@@ -3,13 +3,15 @@ assumed chute's?").
 
     .venv/bin/python docs/tata_geometry.py [GEOM_DIR BASE_DIR ...]
         # default: results/tata-geom results/tata-cg2, then the -s100 and -s200 folders of each (other seeds)
+    .venv/bin/python docs/tata_geometry.py --figure docs/figures/tata_d1_geometry.png   # and the figure
 
 Reads the crossings of `cases/tata/geom/` (GEOM_DIR/tata-<series>-<chute>-<variant>/) and of the
 2x scenes they were made from (BASE_DIR/tata-<series>-<chute>/), one (GEOM_DIR, BASE_DIR) pair per seed,
 and prints one row per chute geometry: the mass-weighted ring CoV (36 and 12 sectors on the 10
 rings; 36 sectors on 20 rings) and the mass-weighted excess CoV (36 sectors, 10 rings) of
 `docs/tata_rings.py`, the radial spread of `docs/tata_spread.py`, what the chute still held at
-the end (`left_kg`) and the CPU time, each as the range over the seeds.  A geometry that
+the end (`left_kg`) and the CPU time, each as the range over the seeds, and the length of
+smooth steel between the lowest rib and the tip.  A geometry that
 changes only the hybrid (its ribbed share) is set against the shipped rock box.  Verdict, on
 the mass-weighted CoV at 36 sectors: with two or more seeds of each chute, one chute is more
 uniform where the two ranges do not overlap; with one seed, where the difference is larger
@@ -21,9 +23,11 @@ from __future__ import annotations
 import importlib.util
 import json
 import sys
+import tomllib
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
 SEED_SCATTER = 0.012       # 2x, three seeds: hybrid 0.137-0.149, rock box 0.140-0.152 (docs/cases.md)
 
 VARIANTS = (  # (series, suffix, words, chutes run)
@@ -45,12 +49,24 @@ def _load(name):
     return mod
 
 
+def smooth_run_m(chute: dict) -> float:
+    """Length of smooth steel between the lowest rib and the tip (the whole chute if straight),
+    from the case's [chute] table and the chute's own rib layout (UChute.rib_positions_m)."""
+    from charging.dem.chute import UChute
+    keys = ("liner", "rib_height_m", "rib_spacing_m", "rib_fraction", "s_top_m")
+    c = UChute(chute["length_m"], chute["width_m"], chute["side_height_m"], chute["pivot_z_m"],
+               **{k: chute[k] for k in keys if k in chute})
+    ribs = c.rib_positions_m()
+    return float(c.length_m - (ribs.max() if len(ribs) else 0.0))
+
+
 def scene_row(d: Path) -> dict:
     """The measures of one scene folder (delivery.h5, case.toml, summary.json)."""
     rings, spread = _load("tata_rings"), _load("tata_spread")
     m = rings.scene_measures(d / "delivery.h5")
     s = json.loads((d / "summary.json").read_text())
-    return {"cov36": m[(10, 36)][0], "cov12": m[(10, 12)][0], "excess36": m[(10, 36)][1],
+    case = tomllib.loads((d / "case.toml").read_text())
+    return {"smooth_m": smooth_run_m(case["chute"]), "cov36": m[(10, 36)][0], "cov12": m[(10, 12)][0], "excess36": m[(10, 36)][1],
             "cov36_20": m[(20, 36)][0], "spread_m": spread.spread(d)["mean_sd_m"],
             "left_kg": s["mass"]["left_kg"], "cpu_s": s.get("cpu_s", float("nan"))}
 
@@ -100,13 +116,13 @@ def main(pairs: list[tuple[Path, Path]]) -> str:
     used = ", ".join(f"`{rel(g)}` + `{rel(b)}`" for g, b in pairs)
     lines = [f"Crossings from {used} (`docs/tata_geometry.py`, one pair of folders per seed).  Each cell: "
              "hybrid / rock box, the range over the seeds.", "",
-             "| 2x coke, chute | seeds | mass-weighted CoV, 10 rings × 36 sectors | 10 × 12 | 20 × 36 | excess CoV, 10 × 36 "
+             "| 2x coke, chute | seeds | smooth run below the last rib [m] | mass-weighted CoV, 10 rings × 36 sectors | 10 × 12 | 20 × 36 | excess CoV, 10 × 36 "
              "| radial spread [m] | left on the chute [kg] | CPU [s] | hybrid − rock box, mean (10 × 36) |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
     for v in collect(pairs):
         h, r = v["hybrid"], v["rockbox"]
         cells = [f"{_range([x[k] for x in h], f)} / {_range([x[k] for x in r], f)}"
-                 for k, f in (("cov36", ".3f"), ("cov12", ".3f"), ("cov36_20", ".3f"), ("excess36", ".3f"),
+                 for k, f in (("smooth_m", ".1f"), ("cov36", ".3f"), ("cov12", ".3f"), ("cov36_20", ".3f"), ("excess36", ".3f"),
                               ("spread_m", ".3f"), ("left_kg", ".0f"), ("cpu_s", ".0f"))]
         words = v["words"] + (" (rock box as shipped)" if v["rockbox_shipped"] else "")
         hc, rc = [x["cov36"] for x in h], [x["cov36"] for x in r]
@@ -115,13 +131,53 @@ def main(pairs: list[tuple[Path, Path]]) -> str:
     return "\n".join(lines)
 
 
+def figure(pairs: list[tuple[Path, Path]], straight: list[Path], png: Path) -> None:
+    """D1's mass-weighted CoV (10 × 36) against the smooth run below the last rib, every scene
+    and seed; the straight chute (STRAIGHT_DIRS/tata-d1-straight) at its full length."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(8.6, 4.2))
+    marks = {"": "o", "rib10cm": "v", "rib30cm": "^", "pitch80cm": "s", "frac50": "D", "frac80": "P"}
+    for v in collect(pairs):
+        if v["series"] != "d1":
+            continue
+        for c, col in (("hybrid", "tab:orange"), ("rockbox", "tab:green")):
+            if c == "rockbox" and v["rockbox_shipped"]:
+                continue
+            xs, ys = [x["smooth_m"] for x in v[c]], [x["cov36"] for x in v[c]]
+            ax.plot(xs, ys, marks[v["suffix"]], color=col, mfc="none" if c == "rockbox" else col, ms=7,
+                    label=f"{'hybrid' if c == 'hybrid' else 'rock box'}: {v['words'].split(':')[0].replace('hybrid ', '')}")
+    st = [scene_row(d / "tata-d1-straight")["cov36"] for d in straight if (d / "tata-d1-straight" / "delivery.h5").exists()]
+    if st:
+        ax.plot([3.5] * len(st), st, "x", color="tab:blue", ms=8, label="straight")
+    ax.set_xlabel("smooth steel between the lowest rib and the tip [m] (chute 3.5 m)")
+    ax.set_ylabel("mass-weighted ring CoV, 10 rings × 36 sectors")
+    ax.set_title("seed 003 D1 coke at 2×: uniformity against the chute's smooth run", fontsize=10)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    fig.tight_layout()
+    tmp = png.with_name(f".{png.name}.tmp.png")
+    fig.savefig(tmp, dpi=130)
+    tmp.replace(png)
+
+
 def default_pairs() -> list[tuple[Path, Path]]:
     res = ROOT / "results"
     return [(res / f"tata-geom{s}", res / f"tata-cg2{s}") for s in ("", "-s100", "-s200")]
 
 
 if __name__ == "__main__":
-    args = [Path(a) for a in sys.argv[1:]]
+    argv = sys.argv[1:]
+    png = None
+    if "--figure" in argv:
+        i = argv.index("--figure")
+        png = Path(argv[i + 1])
+        del argv[i:i + 2]
+    args = [Path(a) for a in argv]
     if len(args) % 2:
         sys.exit("usage: docs/tata_geometry.py [GEOM_DIR BASE_DIR ...] (pairs, one per seed)")
-    print(main(list(zip(args[::2], args[1::2])) if args else default_pairs()))
+    pairs = list(zip(args[::2], args[1::2])) if args else default_pairs()
+    print(main(pairs))
+    if png:
+        figure(pairs, [b for _g, b in pairs], png)

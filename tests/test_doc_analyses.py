@@ -181,9 +181,18 @@ def test_geometry_table_pairs_each_variant_with_its_rock_box(tmp_path):
     tata_geometry = _load("tata_geometry")
     rng = np.random.default_rng(3)
 
+    chute = {"length_m": 3.5, "width_m": 1.0, "side_height_m": 0.4, "pivot_z_m": 4.5, "rib_height_m": 0.2,
+             "rib_spacing_m": 0.4}
+    # the smooth run below the lowest rib: ribs at 0.4 m steps up to 2/3 (2.0 m), 1/2 (1.6 m), the tip (3.2 m)
+    assert tata_geometry.smooth_run_m({**chute, "liner": "hybrid"}) == pytest.approx(1.5)
+    assert tata_geometry.smooth_run_m({**chute, "liner": "hybrid", "rib_fraction": 0.5}) == pytest.approx(1.9)
+    assert tata_geometry.smooth_run_m({**chute, "liner": "rockbox"}) == pytest.approx(0.3)
+    assert tata_geometry.smooth_run_m({**chute, "liner": "straight"}) == pytest.approx(3.5)
+    chute_toml = "".join(f"{k} = {v}\n" for k, v in chute.items()) + 'liner = "hybrid"\n'
+
     def write(d, n, left):
         d.mkdir(parents=True)
-        (d / "case.toml").write_text(CASE)
+        (d / "case.toml").write_text(CASE.replace("[chute]\n", "[chute]\n" + chute_toml))
         r, phi = rng.uniform(0.5, 4.0, n), rng.uniform(0.0, 2.0 * np.pi, n)
         with h5py.File(d / "delivery.h5", "w") as f:
             g = f.create_group("records")
@@ -203,6 +212,8 @@ def test_geometry_table_pairs_each_variant_with_its_rock_box(tmp_path):
     assert rows[1]["rockbox_shipped"] and not rows[0]["rockbox_shipped"]
     text = tata_geometry.main(pairs)
     assert "(rock box as shipped)" in text and "0.3 m high" not in text
+    tata_geometry.figure(pairs, [tmp_path / "base-a"], tmp_path / "g.png")
+    assert (tmp_path / "g.png").stat().st_size > 0
     s = tata_geometry.SEED_SCATTER
     assert tata_geometry.verdict([0.15 + 1.01 * s], [0.15]) == "rock box more uniform"
     assert tata_geometry.verdict([0.15 + 0.99 * s], [0.15]) == "tied"

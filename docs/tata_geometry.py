@@ -15,7 +15,7 @@ smooth steel between the lowest rib and the tip.  A geometry that
 changes only the hybrid (its ribbed share) is set against the shipped rock box.  Verdict, on
 the mass-weighted CoV at 36 sectors: with two or more seeds of each chute, one chute is more
 uniform where the two ranges do not overlap; with one seed, where the difference is larger
-than SEED_SCATTER, the largest spread between seeds of one chute at 2x (docs/cases.md).
+than SEED_SCATTER, the largest spread between the seeds of one D1 chute at 2x (docs/cases.md).
 """
 
 from __future__ import annotations
@@ -28,7 +28,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
-SEED_SCATTER = 0.012       # 2x, three seeds: hybrid 0.137-0.149, rock box 0.140-0.152 (docs/cases.md)
+SEED_SCATTER = 0.021       # 2x, three seeds: the hybrid ribbed on its upper 1/2, 0.137-0.158 (docs/cases.md)
 
 VARIANTS = (  # (series, suffix, words, chutes run)
     ("d1", "", "as shipped: ribs 0.2 m high every 0.4 m, hybrid ribbed on the upper 2/3", ("hybrid", "rockbox")),
@@ -132,30 +132,31 @@ def main(pairs: list[tuple[Path, Path]]) -> str:
 
 
 def figure(pairs: list[tuple[Path, Path]], straight: list[Path], png: Path) -> None:
-    """D1's mass-weighted CoV (10 × 36) against the smooth run below the last rib, every scene
-    and seed; the straight chute (STRAIGHT_DIRS/tata-d1-straight) at its full length."""
+    """D1's mass-weighted CoV (10 rings × 36 sectors) of every scene and seed, one column of
+    hybrid and rock box per rib layout; the straight chute (STRAIGHT_DIRS/tata-d1-straight) as a
+    line."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    fig, ax = plt.subplots(figsize=(8.6, 4.2))
-    marks = {"": "o", "rib10cm": "v", "rib30cm": "^", "pitch80cm": "s", "frac50": "D", "frac80": "P"}
-    for v in collect(pairs):
-        if v["series"] != "d1":
-            continue
-        for c, col in (("hybrid", "tab:orange"), ("rockbox", "tab:green")):
-            if c == "rockbox" and v["rockbox_shipped"]:
-                continue
-            xs, ys = [x["smooth_m"] for x in v[c]], [x["cov36"] for x in v[c]]
-            ax.plot(xs, ys, marks[v["suffix"]], color=col, mfc="none" if c == "rockbox" else col, ms=7,
-                    label=f"{'hybrid' if c == 'hybrid' else 'rock box'}: {v['words'].split(':')[0].replace('hybrid ', '')}")
+    rows = [v for v in collect(pairs) if v["series"] == "d1"]
+    fig, ax = plt.subplots(figsize=(8.6, 4.4))
+    for k, v in enumerate(rows):
+        for c, dx, col, mk in (("hybrid", -0.12, "tab:orange", "o"), ("rockbox", 0.12, "tab:green", "s")):
+            ys = [x["cov36"] for x in v[c]]
+            ax.plot([k + dx] * len(ys), ys, mk, color=col, mfc="none" if (c == "rockbox" and v["rockbox_shipped"]) else col,
+                    ms=7, label=("hybrid" if c == "hybrid" else "rock box") if k == 0 else None)
     st = [scene_row(d / "tata-d1-straight")["cov36"] for d in straight if (d / "tata-d1-straight" / "delivery.h5").exists()]
-    if st:
-        ax.plot([3.5] * len(st), st, "x", color="tab:blue", ms=8, label="straight")
-    ax.set_xlabel("smooth steel between the lowest rib and the tip [m] (chute 3.5 m)")
+    for y in st:
+        ax.axhline(y, color="tab:blue", lw=1, ls="--", label="straight (as shipped)" if y == st[0] else None)
+    ax.set_xticks(range(len(rows)))
+    short = {"": "as shipped\n(0.2 m every 0.4 m)", "rib10cm": "ribs\n0.1 m high", "rib30cm": "ribs\n0.3 m high",
+             "pitch80cm": "ribs\nevery 0.8 m", "frac50": "hybrid ribbed\non the upper 1/2",
+             "frac80": "hybrid ribbed\non the upper 4/5"}
+    ax.set_xticklabels([short.get(v["suffix"], v["suffix"]) for v in rows], fontsize=8)
     ax.set_ylabel("mass-weighted ring CoV, 10 rings × 36 sectors")
-    ax.set_title("seed 003 D1 coke at 2×: uniformity against the chute's smooth run", fontsize=10)
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    ax.set_title("seed 003 D1 coke at 2×, one point per seed (open: the shipped rock box again)", fontsize=10)
+    ax.grid(alpha=0.3, axis="y")
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     fig.tight_layout()
     tmp = png.with_name(f".{png.name}.tmp.png")
     fig.savefig(tmp, dpi=130)

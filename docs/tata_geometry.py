@@ -15,7 +15,7 @@ smooth steel between the lowest rib and the tip.  A geometry that
 changes only the hybrid (its ribbed share) is set against the shipped rock box.  Verdict, on
 the mass-weighted CoV at 36 sectors: with two or more seeds of each chute, one chute is more
 uniform where the two ranges do not overlap; with one seed, where the difference is larger
-than SEED_SCATTER, the largest spread between the seeds of one D1 chute at 2x (docs/cases.md).
+than SEED_SCATTER, the largest spread between the seeds of one chute at 2x (docs/cases.md).
 """
 
 from __future__ import annotations
@@ -28,7 +28,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
-SEED_SCATTER = 0.021       # 2x, three seeds: the hybrid ribbed on its upper 1/2, 0.137-0.158 (docs/cases.md)
+SEED_SCATTER = 0.025       # 2x, three seeds: D5 on the shipped hybrid, 0.154-0.179 (docs/cases.md)
 
 VARIANTS = (  # (series, suffix, words, chutes run)
     ("d1", "", "as shipped: ribs 0.2 m high every 0.4 m, hybrid ribbed on the upper 2/3", ("hybrid", "rockbox")),

@@ -20,7 +20,6 @@ than SEED_SCATTER, the largest spread between the seeds of one chute at 2x (docs
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import sys
 import tomllib
@@ -28,6 +27,11 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "docs"))
+
+import tata_rings  # noqa: E402  (docs/: the ring measures)
+import tata_spread  # noqa: E402  (docs/: the radial spread)
+from charging.dem.chute import UChute  # noqa: E402
 SEED_SCATTER = 0.025       # 2x, three seeds: D5 on the shipped hybrid, 0.154-0.179 (docs/cases.md)
 
 VARIANTS = (  # (series, suffix, words, chutes run)
@@ -42,17 +46,9 @@ VARIANTS = (  # (series, suffix, words, chutes run)
 )
 
 
-def _load(name):
-    spec = importlib.util.spec_from_file_location(name, ROOT / "docs" / f"{name}.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
-
-
 def smooth_run_m(chute: dict) -> float:
     """Length of smooth steel between the lowest rib and the tip (the whole chute if straight),
     from the case's [chute] table and the chute's own rib layout (UChute.rib_positions_m)."""
-    from charging.dem.chute import UChute
     keys = ("liner", "rib_height_m", "rib_spacing_m", "rib_fraction", "s_top_m")
     c = UChute(chute["length_m"], chute["width_m"], chute["side_height_m"], chute["pivot_z_m"],
                **{k: chute[k] for k in keys if k in chute})
@@ -62,12 +58,11 @@ def smooth_run_m(chute: dict) -> float:
 
 def scene_row(d: Path) -> dict:
     """The measures of one scene folder (delivery.h5, case.toml, summary.json)."""
-    rings, spread = _load("tata_rings"), _load("tata_spread")
-    m = rings.scene_measures(d / "delivery.h5")
+    m = tata_rings.scene_measures(d / "delivery.h5")
     s = json.loads((d / "summary.json").read_text())
     case = tomllib.loads((d / "case.toml").read_text())
     return {"smooth_m": smooth_run_m(case["chute"]), "cov36": m[(10, 36)][0], "cov12": m[(10, 12)][0], "excess36": m[(10, 36)][1],
-            "cov36_20": m[(20, 36)][0], "spread_m": spread.spread(d)["mean_sd_m"],
+            "cov36_20": m[(20, 36)][0], "spread_m": tata_spread.spread(d)["mean_sd_m"],
             "left_kg": s["mass"]["left_kg"], "cpu_s": s.get("cpu_s", float("nan"))}
 
 

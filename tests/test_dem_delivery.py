@@ -335,3 +335,30 @@ def test_geometry_scenes_change_only_the_documented_chute_key(stem):
     assert dataclasses.replace(case.scene, name=base.scene.name, description=base.scene.description) == base.scene
     for part in ("material", "wall", "contact", "charge", "delivery", "run"):
         assert getattr(case, part) == getattr(base, part), part
+
+
+ROLL_CHANGES = {"rolling": "sds", "rolling_friction": 0.6, "k_roll_n_m": 3.1e4, "gamma_roll_n_s_m": 120.0}
+ROLL_SCENES = [f"tata-{s}-{c}-sds" for s in ("d1", "d5") for c in ("straight", "hybrid", "rockbox")]
+
+
+def test_roll_scene_folder_holds_the_documented_scenes():
+    assert sorted(f.stem for f in (CASES_DIR / "tata" / "roll").glob("*.toml")) == sorted(ROLL_SCENES)
+
+
+@pytest.mark.parametrize("stem", ROLL_SCENES)
+def test_roll_scenes_change_only_the_rolling_model(stem):
+    """cases/tata/roll/ (docs/cases.md, "Does the rolling dashpot matter?"): a 2x scene of
+    cases/tata/cg2/ with the SDS rolling model and its three parameters in place of the constant
+    torque; its own scene name, description and output folder, nothing else differs."""
+    name = stem.removesuffix("-sds")
+    base = load_lab_case(CASES_DIR / "tata" / "cg2" / f"{name}.toml")
+    case = load_lab_case(CASES_DIR / "tata" / "roll" / f"{stem}.toml")
+    assert base.contact.rolling == "constant_torque" and base.contact.rolling_friction == 0.3
+    for key, value in ROLL_CHANGES.items():
+        assert getattr(case.contact, key) == value != getattr(base.contact, key), key
+    assert dataclasses.replace(case.contact, **{k: getattr(base.contact, k) for k in ROLL_CHANGES}) == base.contact
+    assert case.scene.name == stem and case.output.dir == f"results/tata-roll/{stem}"
+    assert case.scene.description != base.scene.description
+    assert dataclasses.replace(case.scene, name=base.scene.name, description=base.scene.description) == base.scene
+    for part in ("material", "wall", "chute", "charge", "delivery", "run"):
+        assert getattr(case, part) == getattr(base, part), part

@@ -1,5 +1,5 @@
 """The analysis scripts of docs/ on hand-made inputs: tata_spread.py (seed 003's radial-spread
-claim), tata_resolution.py, tata_rpm.py (seed 003 at several chute speeds), tata_rings.py (narrower rings), tata_geometry.py (rib dimensions) and yu_rings.py
+claim), tata_resolution.py, tata_rpm.py (seed 003 at several chute speeds), tata_rings.py (narrower rings), tata_geometry.py (rib dimensions), tata_roll.py (rolling models) and yu_rings.py
 (seed 001's ring coverage)."""
 
 import importlib.util
@@ -221,3 +221,40 @@ def test_geometry_table_pairs_each_variant_with_its_rock_box(tmp_path):
     assert tata_geometry.verdict([0.15, 0.16], [0.13, 0.149]) == "rock box more uniform"
     assert tata_geometry.verdict([0.15, 0.16], [0.13, 0.151]).startswith("tied")
     assert tata_geometry.verdict([0.12, 0.13], [0.131, 0.14]) == "hybrid more uniform"
+
+
+def test_roll_table_orders_the_chutes_per_rolling_model(tmp_path):
+    """docs/tata_roll.py: the SDS scenes (ROLL_DIR/tata-d1-<chute>-sds) and the constant-torque
+    scenes (BASE_DIR/tata-d1-<chute>) are collected per model from every seed's pair of folders
+    that has them; the straight chute is "the least uniform" only where its lowest seed lies
+    above every ribbed seed, and rock box against hybrid is tata_geometry's verdict."""
+    tata_roll = _load("tata_roll")
+    chute = 'length_m = 3.5\nwidth_m = 1.0\nside_height_m = 0.4\npivot_z_m = 4.5\nliner = "straight"\n'
+
+    def write(d, n, s=5):
+        # n crossings of one random field each (seed s): fewer crossings, larger CoV
+        rng = np.random.default_rng(s)
+        d.mkdir(parents=True)
+        (d / "case.toml").write_text(CASE.replace("[chute]\n", "[chute]\n" + chute))
+        r, phi = rng.uniform(0.5, 4.0, n), rng.uniform(0.0, 2.0 * np.pi, n)
+        with h5py.File(d / "delivery.h5", "w") as f:
+            g = f.create_group("records")
+            g["x_m"], g["y_m"], g["mass_kg"] = r * np.cos(phi), r * np.sin(phi), np.ones(n)
+            g["time_s"] = rng.uniform(0.0, 10.0, n)
+        (d / "summary.json").write_text(json.dumps({"mass": {"left_kg": 0.0}, "cpu_s": 2.0}))
+
+    for k, seed in enumerate(("a", "b")):
+        write(tmp_path / f"base-{seed}" / "tata-d1-straight", 300)     # few crossings: the least uniform
+        write(tmp_path / f"base-{seed}" / "tata-d1-hybrid", 20000, k)  # the same crossings as the rock box: tied
+        write(tmp_path / f"base-{seed}" / "tata-d1-rockbox", 20000, k)
+        write(tmp_path / f"roll-{seed}" / "tata-d1-hybrid-sds", 1000)  # the SDS hybrid worse than its rock box
+        write(tmp_path / f"roll-{seed}" / "tata-d1-rockbox-sds", 40000)
+    write(tmp_path / "roll-a" / "tata-d1-straight-sds", 40000)        # one seed, more uniform than the hybrid
+    pairs = [(tmp_path / f"roll-{s}", tmp_path / f"base-{s}") for s in ("a", "b")]
+    runs = tata_roll.collect(pairs)
+    assert sorted(runs) == [("d1", ""), ("d1", "-sds")]
+    assert {c: len(v) for c, v in runs[("d1", "-sds")].items()} == {"straight": 1, "hybrid": 2, "rockbox": 2}
+    assert tata_roll.order(runs[("d1", "")]).startswith("straight the least uniform; tied")
+    assert tata_roll.order(runs[("d1", "-sds")]) == "straight not the least uniform; rock box more uniform"
+    text = tata_roll.main(pairs)
+    assert text.count("| D1 |") == 6 and "SDS" in text

@@ -1,0 +1,95 @@
+"""The coke series at 2x with the SDS rolling model against the constant torque (docs/cases.md,
+"Does the rolling dashpot matter?").
+
+    .venv/bin/python docs/tata_roll.py [ROLL_DIR BASE_DIR ...]
+        # default: results/tata-roll results/tata-cg2, then the -s100 and -s200 folders of each (other seeds)
+
+Reads the crossings of `cases/tata/roll/` (ROLL_DIR/tata-<series>-<chute>-sds/) and of the 2x
+scenes they were made from (BASE_DIR/tata-<series>-<chute>/), one (ROLL_DIR, BASE_DIR) pair per
+seed, and prints one row per series, rolling model and chute: the measures of
+`docs/tata_geometry.py` (mass-weighted ring CoV at 10 rings × 36 and × 12 sectors and at 20 × 36,
+excess CoV, radial spread, mass left on the chute, CPU), each as the range over the seeds that
+are there.  Per series and rolling model it states seed 003's order on the mass-weighted CoV at
+36 sectors: the straight chute the least uniform, where its lowest seed lies above every ribbed
+seed; rock box against hybrid by `tata_geometry.verdict` (non-overlapping seed ranges).
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "docs"))
+
+import tata_geometry  # noqa: E402  (docs/: the measures and the verdict)
+
+CHUTES = ("straight", "hybrid", "rockbox")
+MODELS = (("", "constant torque μ_r = 0.3 (as shipped)"), ("-sds", "SDS: μ_r = 0.6 at R*, k_r, dashpot 1.5"))
+MEASURES = (("cov36", ".3f"), ("cov12", ".3f"), ("cov36_20", ".3f"), ("excess36", ".3f"), ("spread_m", ".3f"),
+            ("left_kg", ".0f"), ("cpu_s", ".0f"))
+
+
+def collect(pairs: list[tuple[Path, Path]]) -> dict:
+    """{(series, suffix): {chute: [scene_row per seed that is there]}}."""
+    out = {}
+    for series in ("d1", "d5"):
+        for suffix, _words in MODELS:
+            runs = {}
+            for chute in CHUTES:
+                rows = []
+                for roll_dir, base_dir in pairs:
+                    d = (roll_dir if suffix else base_dir) / f"tata-{series}-{chute}{suffix}"
+                    if (d / "delivery.h5").exists():
+                        rows.append(tata_geometry.scene_row(d))
+                if rows:
+                    runs[chute] = rows
+            if runs:
+                out[(series, suffix)] = runs
+    return out
+
+
+def order(runs: dict) -> str:
+    """Seed 003's order on the mass-weighted CoV at 36 sectors, from the seeds that are there."""
+    words = []
+    cov = {c: [x["cov36"] for x in runs[c]] for c in runs}
+    ribbed = cov.get("hybrid", []) + cov.get("rockbox", [])
+    if "straight" in cov and ribbed:
+        words.append("straight the least uniform" if min(cov["straight"]) > max(ribbed)
+                     else "straight not the least uniform")
+    if "hybrid" in cov and "rockbox" in cov:
+        words.append(tata_geometry.verdict(cov["hybrid"], cov["rockbox"]))
+    return "; ".join(words)
+
+
+def main(pairs: list[tuple[Path, Path]]) -> str:
+    def rel(p: Path) -> str:
+        return str(p.relative_to(ROOT)) if p.is_relative_to(ROOT) else str(p)
+    used = ", ".join(f"`{rel(r)}` + `{rel(b)}`" for r, b in pairs)
+    lines = [f"Crossings from {used} (`docs/tata_roll.py`, one pair of folders per seed); each cell the range over "
+             "the seeds.", "",
+             "| 2x coke | rolling | chute | seeds | mass-weighted CoV, 10 rings × 36 sectors | 10 × 12 | 20 × 36 "
+             "| excess CoV, 10 × 36 | radial spread [m] | left on the chute [kg] | CPU [s] | seed 003's order (10 × 36) |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    words = dict(MODELS)
+    for (series, suffix), runs in collect(pairs).items():
+        verdict = order(runs)
+        for k, chute in enumerate(c for c in CHUTES if c in runs):
+            rows = runs[chute]
+            cells = [tata_geometry._range([x[m] for x in rows], f) for m, f in MEASURES]
+            lines.append(f"| {series.upper()} | {words[suffix]} | {chute} | {len(rows)} | " + " | ".join(cells)
+                         + f" | {verdict if k == 0 else ''} |")
+    return "\n".join(lines)
+
+
+def default_pairs() -> list[tuple[Path, Path]]:
+    res = ROOT / "results"
+    return [(res / f"tata-roll{s}", res / f"tata-cg2{s}") for s in ("", "-s100", "-s200")]
+
+
+if __name__ == "__main__":
+    args = [Path(a) for a in sys.argv[1:]]
+    if len(args) % 2:
+        sys.exit("usage: docs/tata_roll.py [ROLL_DIR BASE_DIR ...] (pairs, one per seed)")
+    print(main(list(zip(args[::2], args[1::2])) if args else default_pairs()))

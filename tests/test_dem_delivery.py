@@ -342,7 +342,25 @@ ROLL_SCENES = [f"tata-{s}-{c}-sds" for s in ("d1", "d5") for c in ("straight", "
 
 
 def test_roll_scene_folder_holds_the_documented_scenes():
-    assert sorted(f.stem for f in (CASES_DIR / "tata" / "roll").glob("*.toml")) == sorted(ROLL_SCENES)
+    stems = sorted(f.stem for f in (CASES_DIR / "tata" / "roll").glob("*.toml"))
+    assert stems == sorted(ROLL_SCENES + ["pile-coke-ct", "pile-coke-sds"])
+
+
+def test_roll_piles_differ_in_the_rolling_model_only():
+    """cases/tata/roll/pile-coke-{ct,sds}.toml: the same column of 95 mm coke parcels with the
+    constant torque of cases/tata/cg2 and the SDS model of cases/tata/roll at the parcel scale
+    (k_r x l, gamma_r x l^2 with l = 2, as costs.CoarseGraining.registry scales them)."""
+    ct = load_lab_case(CASES_DIR / "tata" / "roll" / "pile-coke-ct.toml")
+    sds = load_lab_case(CASES_DIR / "tata" / "roll" / "pile-coke-sds.toml")
+    cg2 = load_lab_case(CASES_DIR / "tata" / "cg2" / "tata-d1-hybrid.toml")
+    roll = load_lab_case(CASES_DIR / "tata" / "roll" / "tata-d1-hybrid-sds.toml")
+    assert ct.contact == cg2.contact
+    assert sds.contact == dataclasses.replace(roll.contact, k_roll_n_m=2.0 * roll.contact.k_roll_n_m,
+                                              gamma_roll_n_s_m=4.0 * roll.contact.gamma_roll_n_s_m)
+    assert ct.material.diameter_m == 2.0 * cg2.material.diameters_m[1]
+    for part in ("material", "pile", "run"):
+        assert getattr(ct, part) == getattr(sds, part), part
+    assert ct.scene.seed == sds.scene.seed
 
 
 @pytest.mark.parametrize("stem", ROLL_SCENES)

@@ -1,6 +1,7 @@
 """The parcels' surface of a finished DEM run again, with the support's axis spheres held.
 
     .venv/bin/python docs/resurface.py RUN_DIR
+    .venv/bin/python docs/resurface.py RUN_DIR --axis   # the parcels at the axis, per dump
 
 For a run made before 2026-12-15 20:00, when the support's spheres on the axis counted in
 the surface estimate (charging/dem_support.py: in the innermost ring's polar cells, narrower
@@ -53,7 +54,33 @@ def resurface(run_dir: Path) -> list[dict]:
     return out
 
 
+def axis_parcels(run_dir: Path, r_max_m: float = 0.066) -> list[dict]:
+    """Per dump checkpoint: the charged parcels whose centres lie within ``r_max_m`` of the axis
+    (the innermost ring of the surface estimate), highest first, and the highest top of the
+    support's spheres there (`--axis`: is the surface at the axis a charged parcel's?)."""
+    from coupling.cli import restored_run
+
+    out = []
+    for k, cp in enumerate(sorted((run_dir / "checkpoints").glob("dump_*.h5"))):
+        _model, _state = restored_run(run_dir, cp)
+        p = _model.charger.all_particles()
+        r = np.hypot(p.position_m[:, 0], p.position_m[:, 1])
+        top = p.position_m[:, 2] + p.radius_m
+        near = r < r_max_m
+        charged = np.flatnonzero(near & (p.dump_id > 0))
+        charged = charged[np.argsort(-top[charged])]
+        support = near & (p.dump_id == 0)
+        out.append({"dump": k + 1, "r_max_m": r_max_m,
+                    "charged": [{"dump": int(p.dump_id[i]), "r_m": round(float(r[i]), 3),
+                                 "d_m": round(float(2.0 * p.radius_m[i]), 3), "top_z_m": round(float(top[i]), 3)}
+                                for i in charged],
+                    "support_top_z_m": round(float(top[support].max()), 3) if support.any() else None})
+    return out
+
+
 if __name__ == "__main__":
     warnings.filterwarnings("ignore")
-    for row in resurface(Path(sys.argv[1])):
+    args = [a for a in sys.argv[1:] if a != "--axis"]
+    rows = axis_parcels(Path(args[0])) if "--axis" in sys.argv[1:] else resurface(Path(args[0]))
+    for row in rows:
         print(json.dumps(row))

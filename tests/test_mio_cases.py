@@ -59,6 +59,26 @@ def test_resurface_reproduces_a_batch_run_made_with_the_axis_spheres_held(quick_
         np.testing.assert_allclose(row["z_m_axis_held"], row["z_m_as_run"], atol=1.5e-3)   # rounded to mm
 
 
+def test_axis_parcels_lists_the_charged_parcels_near_the_axis_highest_first(quick_dir):
+    """docs/resurface.py --axis (docs/cases.md: the mio-1to3 surface at the axis): per dump the
+    charged parcels within r_max of the axis, against a plain filter of the checkpoint's
+    parcels; none of the support's spheres among them."""
+    import importlib.util
+    spec = importlib.util.spec_from_file_location("resurface", ROOT / "docs" / "resurface.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    rows = mod.axis_parcels(quick_dir, r_max_m=0.3)
+    assert [r["dump"] for r in rows] == [1, 2]
+    model, _state = cli.restored_run(quick_dir, sorted((quick_dir / "checkpoints").glob("dump_*.h5"))[-1])
+    p = model.charger.all_particles()
+    r = np.hypot(p.position_m[:, 0], p.position_m[:, 1])
+    want = sorted((round(float(z), 3) for z, rr, d in zip(p.position_m[:, 2] + p.radius_m, r, p.dump_id)
+                   if rr < 0.3 and d > 0), reverse=True)
+    got = [c["top_z_m"] for c in rows[-1]["charged"]]
+    assert got == want and len(got) > 0
+    assert all(c["r_m"] < 0.3 and c["dump"] >= 1 for c in rows[-1]["charged"])
+
+
 def test_quick_mio_writes_seven_finite_divisions(quick_run):
     last = quick_run["dumps"][-1]
     assert last["material"] == "sinter" and last["division_source"] == "parcels"

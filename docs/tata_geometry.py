@@ -15,7 +15,8 @@ smooth steel between the lowest rib and the tip.  A geometry that
 changes only the hybrid (its ribbed share) is set against the shipped rock box.  Verdict, on
 the mass-weighted CoV at 36 sectors: with two or more seeds of each chute, one chute is more
 uniform where the two ranges do not overlap; with one seed, where the difference is larger
-than SEED_SCATTER, the largest spread between the seeds of one chute at 2x (docs/cases.md).
+than SEED_SCATTER, the largest spread between the seeds of one chute at 2x (docs/cases.md); with one
+seed on one side only, where the difference of the means is larger than SEED_SCATTER.
 """
 
 from __future__ import annotations
@@ -92,7 +93,7 @@ def verdict(hybrid_covs: list[float], rockbox_covs: list[float]) -> str:
         if max(hybrid_covs) < min(rockbox_covs):
             return "hybrid more uniform"
         return "tied (the seeds' ranges overlap)"
-    d = hybrid_covs[0] - rockbox_covs[0]
+    d = sum(hybrid_covs) / len(hybrid_covs) - sum(rockbox_covs) / len(rockbox_covs)   # one side has one seed
     if d > SEED_SCATTER:
         return "rock box more uniform"
     if d < -SEED_SCATTER:

@@ -221,6 +221,9 @@ def test_geometry_table_pairs_each_variant_with_its_rock_box(tmp_path):
     assert tata_geometry.verdict([0.15, 0.16], [0.13, 0.149]) == "rock box more uniform"
     assert tata_geometry.verdict([0.15, 0.16], [0.13, 0.151]).startswith("tied")
     assert tata_geometry.verdict([0.12, 0.13], [0.131, 0.14]) == "hybrid more uniform"
+    # one seed on one side: the means (not the first seeds) against the seed scatter
+    assert tata_geometry.verdict([0.15, 0.15 + 2.2 * s], [0.15]) == "rock box more uniform"
+    assert tata_geometry.verdict([0.15 + 2.2 * s, 0.15], [0.15]) == "rock box more uniform"
 
 
 def test_roll_table_orders_the_chutes_per_rolling_model(tmp_path):

@@ -2,7 +2,7 @@
 "Does the rolling dashpot matter?").
 
     .venv/bin/python docs/tata_roll.py [ROLL_DIR BASE_DIR ...]
-        # default: results/tata-roll results/tata-cg2, then the -s100 and -s200 folders of each (other seeds)
+        # default: results/tata-roll results/tata-cg2, then the -s100 ... -s400 folders of each (other seeds)
 
 Reads the crossings of `cases/tata/roll/` (ROLL_DIR/tata-<series>-<chute>-sds/) and of the 2x
 scenes they were made from (BASE_DIR/tata-<series>-<chute>/), one (ROLL_DIR, BASE_DIR) pair per
@@ -11,7 +11,8 @@ seed, and prints one row per series, rolling model and chute: the measures of
 excess CoV, radial spread, mass left on the chute, CPU), each as the range over the seeds that
 are there.  Per series and rolling model it states seed 003's order on the mass-weighted CoV at
 36 sectors: the straight chute the least uniform, where its lowest seed lies above every ribbed
-seed; rock box against hybrid by `tata_geometry.verdict` (non-overlapping seed ranges).
+seed; rock box against hybrid by `tata_geometry.verdict` (non-overlapping seed ranges), with the
+difference of the means and its standard error beside it.
 """
 
 from __future__ import annotations
@@ -60,7 +61,23 @@ def order(runs: dict) -> str:
                      else "straight not the least uniform")
     if "hybrid" in cov and "rockbox" in cov:
         words.append(tata_geometry.verdict(cov["hybrid"], cov["rockbox"]))
+        d, se = mean_difference(cov["hybrid"], cov["rockbox"])
+        if se is not None:
+            words.append(f"hybrid − rock box {d:+.3f} ± {se:.3f} (s.e.)")
     return "; ".join(words)
+
+
+def mean_difference(a: list[float], b: list[float]) -> tuple[float, float | None]:
+    """Difference of the means and its standard error sqrt(s_a²/n_a + s_b²/n_b) (sample
+    variances); the error is None unless both sides have two or more seeds."""
+    d = sum(a) / len(a) - sum(b) / len(b)
+    if min(len(a), len(b)) < 2:
+        return d, None
+
+    def var(x):
+        m = sum(x) / len(x)
+        return sum((v - m) ** 2 for v in x) / (len(x) - 1)
+    return d, (var(a) / len(a) + var(b) / len(b)) ** 0.5
 
 
 def main(pairs: list[tuple[Path, Path]]) -> str:
@@ -85,7 +102,7 @@ def main(pairs: list[tuple[Path, Path]]) -> str:
 
 def default_pairs() -> list[tuple[Path, Path]]:
     res = ROOT / "results"
-    return [(res / f"tata-roll{s}", res / f"tata-cg2{s}") for s in ("", "-s100", "-s200")]
+    return [(res / f"tata-roll{s}", res / f"tata-cg2{s}") for s in ("", "-s100", "-s200", "-s300", "-s400")]
 
 
 if __name__ == "__main__":

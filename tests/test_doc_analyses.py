@@ -258,6 +258,10 @@ def test_roll_table_orders_the_chutes_per_rolling_model(tmp_path):
     assert sorted(runs) == [("d1", ""), ("d1", "-sds")]
     assert {c: len(v) for c, v in runs[("d1", "-sds")].items()} == {"straight": 1, "hybrid": 2, "rockbox": 2}
     assert tata_roll.order(runs[("d1", "")]).startswith("straight the least uniform; tied")
-    assert tata_roll.order(runs[("d1", "-sds")]) == "straight not the least uniform; rock box more uniform"
+    assert tata_roll.order(runs[("d1", "-sds")]).startswith("straight not the least uniform; rock box more uniform; "
+                                                           "hybrid − rock box +")
+    d, se = tata_roll.mean_difference([1.0, 2.0, 3.0], [0.0, 1.0])
+    assert d == pytest.approx(1.5) and se == pytest.approx((1.0 / 3 + 0.5 / 2) ** 0.5)
+    assert tata_roll.mean_difference([1.0], [0.0, 1.0]) == (0.5, None)
     text = tata_roll.main(pairs)
     assert text.count("| D1 |") == 6 and "SDS" in text

@@ -12,7 +12,9 @@ excess CoV, radial spread, mass left on the chute, CPU), each as the range over 
 are there.  Per series and rolling model it states seed 003's order on the mass-weighted CoV at
 36 sectors: the straight chute the least uniform, where its lowest seed lies above every ribbed
 seed; rock box against hybrid by `tata_geometry.verdict` (non-overlapping seed ranges), with the
-difference of the means and its standard error beside it.
+difference of the means and its standard error beside it.  Without arguments it also prints the
+angle of repose of the two coke piles (`cases/tata/roll/pile-coke-*.toml`, the file's seed and
+the copies with seed + 1 ... + 7 in results/tata-roll-s1 ... -s7).
 """
 
 from __future__ import annotations
@@ -100,6 +102,32 @@ def main(pairs: list[tuple[Path, Path]]) -> str:
     return "\n".join(lines)
 
 
+def piles(dirs: list[Path]) -> str:
+    """The coke piles' angle of repose (cases/tata/roll/pile-coke-{ct,sds}.toml and their seed
+    copies, DIR/pile-coke-<law>/summary.json): per rolling model the seeds, each angle, the
+    mean and the sample standard deviation."""
+    import json
+    import statistics
+    lines = []
+    for law, words in (("ct", "constant torque"), ("sds", "SDS")):
+        runs = [json.loads((d / f"pile-coke-{law}" / "summary.json").read_text()) for d in dirs
+                if (d / f"pile-coke-{law}" / "summary.json").exists()]
+        if not runs:
+            continue
+        a = [s["angle_of_repose_deg"] for s in runs]
+        sd = f" ± {statistics.stdev(a):.1f}" if len(a) > 1 else ""
+        lines.append(f"| {words} | {len(a)} | " + ", ".join(f"{x:.1f}" for x in a) + f" | {statistics.mean(a):.1f}{sd} |")
+    if not lines:
+        return ""
+    return "\n".join(["| coke pile, 95 mm parcels | seeds | angle of repose [°] | mean ± s.d. [°] |",
+                      "|---|---|---|---|"] + lines)
+
+
+def default_pile_dirs() -> list[Path]:
+    res = ROOT / "results"
+    return [res / "tata-roll"] + [res / f"tata-roll-s{k}" for k in range(1, 8)]
+
+
 def default_pairs() -> list[tuple[Path, Path]]:
     res = ROOT / "results"
     return [(res / f"tata-roll{s}", res / f"tata-cg2{s}") for s in ("", "-s100", "-s200", "-s300", "-s400")]
@@ -110,3 +138,6 @@ if __name__ == "__main__":
     if len(args) % 2:
         sys.exit("usage: docs/tata_roll.py [ROLL_DIR BASE_DIR ...] (pairs, one per seed)")
     print(main(list(zip(args[::2], args[1::2])) if args else default_pairs()))
+    if not args:
+        print()
+        print(piles(default_pile_dirs()))

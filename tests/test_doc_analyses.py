@@ -265,3 +265,16 @@ def test_roll_table_orders_the_chutes_per_rolling_model(tmp_path):
     assert tata_roll.mean_difference([1.0], [0.0, 1.0]) == (0.5, None)
     text = tata_roll.main(pairs)
     assert text.count("| D1 |") == 6 and "SDS" in text
+
+
+def test_roll_piles_give_mean_and_sample_sd_per_rolling_model(tmp_path):
+    """docs/tata_roll.py piles(): the repose angles of each rolling model's pile folders, their
+    mean and sample standard deviation; a model with no folder is left out."""
+    tata_roll = _load("tata_roll")
+    for k, angle in enumerate((24.0, 26.0, 28.0)):
+        d = tmp_path / f"s{k}" / "pile-coke-ct"
+        d.mkdir(parents=True)
+        (d / "summary.json").write_text(json.dumps({"angle_of_repose_deg": angle}))
+    text = tata_roll.piles([tmp_path / f"s{k}" for k in range(4)])
+    assert "| constant torque | 3 | 24.0, 26.0, 28.0 | 26.0 ± 2.0 |" in text and "SDS" not in text
+    assert tata_roll.piles([tmp_path / "none"]) == ""

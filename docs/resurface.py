@@ -62,8 +62,8 @@ def axis_parcels(run_dir: Path, r_max_m: float = 0.066) -> list[dict]:
 
     out = []
     for k, cp in enumerate(sorted((run_dir / "checkpoints").glob("dump_*.h5"))):
-        _model, _state = restored_run(run_dir, cp)
-        p = _model.charger.all_particles()
+        model, _state = restored_run(run_dir, cp)
+        p = model.charger.all_particles()
         r = np.hypot(p.position_m[:, 0], p.position_m[:, 1])
         top = p.position_m[:, 2] + p.radius_m
         near = r < r_max_m

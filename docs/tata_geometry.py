@@ -101,15 +101,20 @@ def verdict(hybrid_covs: list[float], rockbox_covs: list[float]) -> str:
     return "tied"
 
 
-def _range(vals: list[float], fmt: str) -> str:
+def span(vals: list[float], fmt: str) -> str:
     lo, hi = min(vals), max(vals)
     return f"{lo:{fmt}}" if f"{lo:{fmt}}" == f"{hi:{fmt}}" else f"{lo:{fmt}}–{hi:{fmt}}"
 
 
-def main(pairs: list[tuple[Path, Path]]) -> str:
+def folders_used(pairs: list[tuple[Path, Path]]) -> str:
+    """The (variant, base) folder pairs as the tables name them, relative to the repository."""
     def rel(p: Path) -> str:
         return str(p.relative_to(ROOT)) if p.is_relative_to(ROOT) else str(p)
-    used = ", ".join(f"`{rel(g)}` + `{rel(b)}`" for g, b in pairs)
+    return ", ".join(f"`{rel(g)}` + `{rel(b)}`" for g, b in pairs)
+
+
+def main(pairs: list[tuple[Path, Path]]) -> str:
+    used = folders_used(pairs)
     lines = [f"Crossings from {used} (`docs/tata_geometry.py`, one pair of folders per seed).  Each cell: "
              "hybrid / rock box, the range over the seeds.", "",
              "| 2x coke, chute | seeds | smooth run below the last rib [m] | mass-weighted CoV, 10 rings × 36 sectors | 10 × 12 | 20 × 36 | excess CoV, 10 × 36 "
@@ -117,7 +122,7 @@ def main(pairs: list[tuple[Path, Path]]) -> str:
              "|---|---|---|---|---|---|---|---|---|---|---|"]
     for v in collect(pairs):
         h, r = v["hybrid"], v["rockbox"]
-        cells = [f"{_range([x[k] for x in h], f)} / {_range([x[k] for x in r], f)}"
+        cells = [f"{span([x[k] for x in h], f)} / {span([x[k] for x in r], f)}"
                  for k, f in (("smooth_m", ".1f"), ("cov36", ".3f"), ("cov12", ".3f"), ("cov36_20", ".3f"), ("excess36", ".3f"),
                               ("spread_m", ".3f"), ("left_kg", ".0f"), ("cpu_s", ".0f"))]
         words = v["words"] + (" (rock box as shipped)" if v["rockbox_shipped"] else "")

@@ -19,6 +19,8 @@ the copies with seed + 1 ... + 7 in results/tata-roll-s1 ... -s7).
 
 from __future__ import annotations
 
+import json
+import statistics
 import sys
 from pathlib import Path
 
@@ -72,20 +74,14 @@ def order(runs: dict) -> str:
 def mean_difference(a: list[float], b: list[float]) -> tuple[float, float | None]:
     """Difference of the means and its standard error sqrt(s_a²/n_a + s_b²/n_b) (sample
     variances); the error is None unless both sides have two or more seeds."""
-    d = sum(a) / len(a) - sum(b) / len(b)
+    d = statistics.mean(a) - statistics.mean(b)
     if min(len(a), len(b)) < 2:
         return d, None
-
-    def var(x):
-        m = sum(x) / len(x)
-        return sum((v - m) ** 2 for v in x) / (len(x) - 1)
-    return d, (var(a) / len(a) + var(b) / len(b)) ** 0.5
+    return d, (statistics.variance(a) / len(a) + statistics.variance(b) / len(b)) ** 0.5
 
 
 def main(pairs: list[tuple[Path, Path]]) -> str:
-    def rel(p: Path) -> str:
-        return str(p.relative_to(ROOT)) if p.is_relative_to(ROOT) else str(p)
-    used = ", ".join(f"`{rel(r)}` + `{rel(b)}`" for r, b in pairs)
+    used = tata_geometry.folders_used(pairs)
     lines = [f"Crossings from {used} (`docs/tata_roll.py`, one pair of folders per seed); each cell the range over "
              "the seeds.", "",
              "| 2x coke | rolling | chute | seeds | mass-weighted CoV, 10 rings × 36 sectors | 10 × 12 | 20 × 36 "
@@ -96,7 +92,7 @@ def main(pairs: list[tuple[Path, Path]]) -> str:
         verdict = order(runs)
         for k, chute in enumerate(c for c in CHUTES if c in runs):
             rows = runs[chute]
-            cells = [tata_geometry._range([x[m] for x in rows], f) for m, f in MEASURES]
+            cells = [tata_geometry.span([x[m] for x in rows], f) for m, f in MEASURES]
             lines.append(f"| {series.upper()} | {words[suffix]} | {chute} | {len(rows)} | " + " | ".join(cells)
                          + f" | {verdict if k == 0 else ''} |")
     return "\n".join(lines)
@@ -106,8 +102,6 @@ def piles(dirs: list[Path]) -> str:
     """The coke piles' angle of repose (cases/tata/roll/pile-coke-{ct,sds}.toml and their seed
     copies, DIR/pile-coke-<law>/summary.json): per rolling model the seeds, each angle, the
     mean and the sample standard deviation."""
-    import json
-    import statistics
     lines = []
     for law, words in (("ct", "constant torque"), ("sds", "SDS")):
         runs = [json.loads((d / f"pile-coke-{law}" / "summary.json").read_text()) for d in dirs

@@ -34,6 +34,19 @@ tilt_rate_deg_s = 10.0
 """
 
 
+def _write_scene(d, n, rng, chute_toml, left_kg=0.0, cpu_s=1.0):
+    """A scene folder for the tata tables: case.toml (CASE with the chute), n unit-mass crossings
+    spread at random over the throat, and the summary's left_kg and cpu_s."""
+    d.mkdir(parents=True)
+    (d / "case.toml").write_text(CASE.replace("[chute]\n", "[chute]\n" + chute_toml))
+    r, phi = rng.uniform(0.5, 4.0, n), rng.uniform(0.0, 2.0 * np.pi, n)
+    with h5py.File(d / "delivery.h5", "w") as f:
+        g = f.create_group("records")
+        g["x_m"], g["y_m"], g["mass_kg"] = r * np.cos(phi), r * np.sin(phi), np.ones(n)
+        g["time_s"] = rng.uniform(0.0, 10.0, n)
+    (d / "summary.json").write_text(json.dumps({"mass": {"left_kg": left_kg}, "cpu_s": cpu_s}))
+
+
 def test_hold_windows_follow_the_charging_table():
     """10 s of charge, 50 % each at 40° and 30° (35° at 0 % is passed through), a 1 s move."""
     import tomllib
@@ -191,14 +204,7 @@ def test_geometry_table_pairs_each_variant_with_its_rock_box(tmp_path):
     chute_toml = "".join(f"{k} = {v}\n" for k, v in chute.items()) + 'liner = "hybrid"\n'
 
     def write(d, n, left):
-        d.mkdir(parents=True)
-        (d / "case.toml").write_text(CASE.replace("[chute]\n", "[chute]\n" + chute_toml))
-        r, phi = rng.uniform(0.5, 4.0, n), rng.uniform(0.0, 2.0 * np.pi, n)
-        with h5py.File(d / "delivery.h5", "w") as f:
-            g = f.create_group("records")
-            g["x_m"], g["y_m"], g["mass_kg"] = r * np.cos(phi), r * np.sin(phi), np.ones(n)
-            g["time_s"] = rng.uniform(0.0, 10.0, n)
-        (d / "summary.json").write_text(json.dumps({"mass": {"left_kg": left}, "cpu_s": 1.0}))
+        _write_scene(d, n, rng, chute_toml, left_kg=left)
 
     for seed in ("a", "b"):
         write(tmp_path / f"base-{seed}" / "tata-d1-hybrid", 3000, 1.0)
@@ -236,15 +242,7 @@ def test_roll_table_orders_the_chutes_per_rolling_model(tmp_path):
 
     def write(d, n, s=5):
         # n crossings of one random field each (seed s): fewer crossings, larger CoV
-        rng = np.random.default_rng(s)
-        d.mkdir(parents=True)
-        (d / "case.toml").write_text(CASE.replace("[chute]\n", "[chute]\n" + chute))
-        r, phi = rng.uniform(0.5, 4.0, n), rng.uniform(0.0, 2.0 * np.pi, n)
-        with h5py.File(d / "delivery.h5", "w") as f:
-            g = f.create_group("records")
-            g["x_m"], g["y_m"], g["mass_kg"] = r * np.cos(phi), r * np.sin(phi), np.ones(n)
-            g["time_s"] = rng.uniform(0.0, 10.0, n)
-        (d / "summary.json").write_text(json.dumps({"mass": {"left_kg": 0.0}, "cpu_s": 2.0}))
+        _write_scene(d, n, np.random.default_rng(s), chute)
 
     for k, seed in enumerate(("a", "b")):
         write(tmp_path / f"base-{seed}" / "tata-d1-straight", 300)     # few crossings: the least uniform

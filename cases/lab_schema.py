@@ -60,9 +60,13 @@ class Contact:
     damping: str = key(Str(choices=("tsuji", "linear", "none"), doc="normal dashpot"), "tsuji")
     tangential: str = key(Str(choices=("mindlin", "linear_history", "none"), doc="tangential spring"), "mindlin")
     rolling: str = key(Str(choices=("none", "constant_torque", "sds"), doc="rolling resistance"), "none")
+    twisting: str = key(Str(choices=("none", "constant_torque"),
+                            doc="twisting resistance: a couple -mu_tw (R_i + R_j)/2 F_n against the spin about the normal"),
+                        "none")
     restitution: float = key(Num(0.0, 1.0, lo_open=True, unit="-", doc="normal coefficient of restitution e"), 0.5)
     friction: float = key(Num(0.0, 10.0, unit="-", doc="sliding friction coefficient μ"), 0.5)
     rolling_friction: float = key(Num(0.0, 10.0, unit="-", doc="rolling friction coefficient μ_r"), 0.0)
+    twisting_friction: float = key(Num(0.0, 10.0, unit="-", doc="twisting friction coefficient μ_tw (twisting 'constant_torque')"), 0.0)
     k_roll_n_m: float = key(Num(0.0, 1e12, unit="N/m", doc="SDS rolling spring k_r (rolling 'sds')"), 0.0)
     gamma_roll_n_s_m: float = key(Num(0.0, 1e9, unit="N s/m", doc="SDS rolling dashpot γ_r (rolling 'sds')"), 0.0)
     tangential_damping: float = key(Num(0.0, 10.0, unit="-", doc="scale of the tangential dashpot (1: Tsuji form)"),

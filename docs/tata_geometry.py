@@ -106,11 +106,12 @@ def span(vals: list[float], fmt: str) -> str:
     return f"{lo:{fmt}}" if f"{lo:{fmt}}" == f"{hi:{fmt}}" else f"{lo:{fmt}}–{hi:{fmt}}"
 
 
-def folders_used(pairs: list[tuple[Path, Path]]) -> str:
-    """The (variant, base) folder pairs as the tables name them, relative to the repository."""
+def folders_used(groups: list[tuple[Path, ...]]) -> str:
+    """The folder groups of each seed ((variant, base) pairs here) as the tables name them,
+    relative to the repository."""
     def rel(p: Path) -> str:
         return str(p.relative_to(ROOT)) if p.is_relative_to(ROOT) else str(p)
-    return ", ".join(f"`{rel(g)}` + `{rel(b)}`" for g, b in pairs)
+    return ", ".join(" + ".join(f"`{rel(d)}`" for d in group) for group in groups)
 
 
 def main(pairs: list[tuple[Path, Path]]) -> str:

@@ -1,15 +1,17 @@
-"""The coke series at 2x with the SDS rolling model against the constant torque (docs/cases.md,
-"Does the rolling dashpot matter?").
+"""The coke series at 2x with other rolling and twisting laws against the shipped constant torque
+(docs/cases.md, "Does the rolling dashpot matter?" and "Does twisting resistance matter?").
 
-    .venv/bin/python docs/tata_roll.py [ROLL_DIR BASE_DIR ...]
-        # default: results/tata-roll results/tata-cg2, then the -s100 ... -s400 folders of each (other seeds)
+    .venv/bin/python docs/tata_roll.py [DIR,DIR,... ...]
+        # default: results/tata-roll,results/tata-twist,results/tata-cg2, then the -s100 ... -s400
+        # folders of each (other seeds)
 
-Reads the crossings of `cases/tata/roll/` (ROLL_DIR/tata-<series>-<chute>-sds/) and of the 2x
-scenes they were made from (BASE_DIR/tata-<series>-<chute>/), one (ROLL_DIR, BASE_DIR) pair per
-seed, and prints one row per series, rolling model and chute: the measures of
+Each argument is one seed's folders, comma-separated.  A scene is looked up in them by its
+folder name: `cases/tata/roll/` (tata-<series>-<chute>-sds/), `cases/tata/twist/`
+(tata-<series>-<chute>-twist/) and the 2x scenes they were made from (tata-<series>-<chute>/).
+It prints one row per series, contact law and chute: the measures of
 `docs/tata_geometry.py` (mass-weighted ring CoV at 10 rings × 36 and × 12 sectors and at 20 × 36,
 excess CoV, radial spread, mass left on the chute, CPU), each as the range over the seeds that
-are there.  Per series and rolling model it states seed 003's order on the mass-weighted CoV at
+are there.  Per series and law it states seed 003's order on the mass-weighted CoV at
 36 sectors: the straight chute the least uniform, where its lowest seed lies above every ribbed
 seed; rock box against hybrid by `tata_geometry.verdict` (non-overlapping seed ranges), with the
 difference of the means and its standard error beside it.  Without arguments it also prints the
@@ -31,23 +33,26 @@ sys.path.insert(0, str(ROOT / "docs"))
 import tata_geometry  # noqa: E402  (docs/: the measures and the verdict)
 
 CHUTES = ("straight", "hybrid", "rockbox")
-MODELS = (("", "constant torque μ_r = 0.3 (as shipped)"), ("-sds", "SDS: μ_r = 0.6 at R*, k_r, dashpot 1.5"))
+MODELS = (("", "constant torque μ_r = 0.3 (as shipped)"), ("-sds", "SDS: μ_r = 0.6 at R*, k_r, dashpot 1.5"),
+          ("-twist", "constant torque μ_r = 0.3 + twisting μ_tw = 0.3"))
 MEASURES = (("cov36", ".3f"), ("cov12", ".3f"), ("cov36_20", ".3f"), ("excess36", ".3f"), ("spread_m", ".3f"),
             ("left_kg", ".0f"), ("cpu_s", ".0f"))
 
 
-def collect(pairs: list[tuple[Path, Path]]) -> dict:
-    """{(series, suffix): {chute: [scene_row per seed that is there]}}."""
+def collect(groups: list[tuple[Path, ...]]) -> dict:
+    """{(series, suffix): {chute: [scene_row per seed that is there]}}; each group is one seed's
+    folders, searched in order for the scene's folder."""
     out = {}
     for series in ("d1", "d5"):
         for suffix, _words in MODELS:
             runs = {}
             for chute in CHUTES:
                 rows = []
-                for roll_dir, base_dir in pairs:
-                    d = (roll_dir if suffix else base_dir) / f"tata-{series}-{chute}{suffix}"
-                    if (d / "delivery.h5").exists():
-                        rows.append(tata_geometry.scene_row(d))
+                for group in groups:
+                    found = [d / f"tata-{series}-{chute}{suffix}" for d in group]
+                    found = [d for d in found if (d / "delivery.h5").exists()]
+                    if found:
+                        rows.append(tata_geometry.scene_row(found[0]))
                 if rows:
                     runs[chute] = rows
             if runs:
@@ -80,15 +85,15 @@ def mean_difference(a: list[float], b: list[float]) -> tuple[float, float | None
     return d, (statistics.variance(a) / len(a) + statistics.variance(b) / len(b)) ** 0.5
 
 
-def main(pairs: list[tuple[Path, Path]]) -> str:
-    used = tata_geometry.folders_used(pairs)
-    lines = [f"Crossings from {used} (`docs/tata_roll.py`, one pair of folders per seed); each cell the range over "
+def main(groups: list[tuple[Path, ...]]) -> str:
+    used = tata_geometry.folders_used(groups)
+    lines = [f"Crossings from {used} (`docs/tata_roll.py`, one group of folders per seed); each cell the range over "
              "the seeds.", "",
-             "| 2x coke | rolling | chute | seeds | mass-weighted CoV, 10 rings × 36 sectors | 10 × 12 | 20 × 36 "
+             "| 2x coke | rolling, twisting | chute | seeds | mass-weighted CoV, 10 rings × 36 sectors | 10 × 12 | 20 × 36 "
              "| excess CoV, 10 × 36 | radial spread [m] | left on the chute [kg] | CPU [s] | seed 003's order (10 × 36) |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     words = dict(MODELS)
-    for (series, suffix), runs in collect(pairs).items():
+    for (series, suffix), runs in collect(groups).items():
         verdict = order(runs)
         for k, chute in enumerate(c for c in CHUTES if c in runs):
             rows = runs[chute]
@@ -122,16 +127,15 @@ def default_pile_dirs() -> list[Path]:
     return [res / "tata-roll"] + [res / f"tata-roll-s{k}" for k in range(1, 8)]
 
 
-def default_pairs() -> list[tuple[Path, Path]]:
+def default_groups() -> list[tuple[Path, ...]]:
     res = ROOT / "results"
-    return [(res / f"tata-roll{s}", res / f"tata-cg2{s}") for s in ("", "-s100", "-s200", "-s300", "-s400")]
+    return [tuple(res / f"{v}{s}" for v in ("tata-roll", "tata-twist", "tata-cg2"))
+            for s in ("", "-s100", "-s200", "-s300", "-s400")]
 
 
 if __name__ == "__main__":
-    args = [Path(a) for a in sys.argv[1:]]
-    if len(args) % 2:
-        sys.exit("usage: docs/tata_roll.py [ROLL_DIR BASE_DIR ...] (pairs, one per seed)")
-    print(main(list(zip(args[::2], args[1::2])) if args else default_pairs()))
-    if not args:
+    groups = [tuple(Path(d) for d in a.split(",") if d) for a in sys.argv[1:]]
+    print(main(groups if groups else default_groups()))
+    if not groups:
         print()
         print(piles(default_pile_dirs()))

@@ -380,3 +380,31 @@ def test_roll_scenes_change_only_the_rolling_model(stem):
     assert dataclasses.replace(case.scene, name=base.scene.name, description=base.scene.description) == base.scene
     for part in ("material", "wall", "chute", "charge", "delivery", "run"):
         assert getattr(case, part) == getattr(base, part), part
+
+
+TWIST_CHANGES = {"twisting": "constant_torque", "twisting_friction": 0.3}
+TWIST_SCENES = [f"tata-d1-{c}-twist" for c in ("straight", "hybrid", "rockbox")]
+
+
+def test_twist_scene_folder_holds_the_documented_scenes():
+    stems = sorted(f.stem for f in (CASES_DIR / "tata" / "twist").glob("*.toml"))
+    assert stems == sorted(TWIST_SCENES)
+
+
+@pytest.mark.parametrize("stem", TWIST_SCENES)
+def test_twist_scenes_add_only_the_twisting_couple(stem):
+    """cases/tata/twist/ (docs/cases.md, "Does twisting resistance matter?"): a 2x scene of
+    cases/tata/cg2/ with seed 003 Table 1's twisting coefficient as a constant twisting couple;
+    its own scene name, description and output folder, nothing else differs."""
+    name = stem.removesuffix("-twist")
+    base = load_lab_case(CASES_DIR / "tata" / "cg2" / f"{name}.toml")
+    case = load_lab_case(CASES_DIR / "tata" / "twist" / f"{stem}.toml")
+    assert base.contact.twisting == "none"
+    for key, value in TWIST_CHANGES.items():
+        assert getattr(case.contact, key) == value != getattr(base.contact, key), key
+    assert dataclasses.replace(case.contact, **{k: getattr(base.contact, k) for k in TWIST_CHANGES}) == base.contact
+    assert case.scene.name == stem and case.output.dir == f"results/tata-twist/{stem}"
+    assert case.scene.description != base.scene.description
+    assert dataclasses.replace(case.scene, name=base.scene.name, description=base.scene.description) == base.scene
+    for part in ("material", "wall", "chute", "charge", "delivery", "run"):
+        assert getattr(case, part) == getattr(base, part), part

@@ -23,6 +23,10 @@ MODELS = [
     PairModel("hertz", "tsuji", "mindlin", "constant_torque", restitution=0.7, friction=0.6, rolling_friction=0.05),
     PairModel("hooke", "linear", "linear_history", "area_torque", restitution=0.4, friction=0.3, kn_n_m=2.0e4),
     PairModel("hooke", "none", "none", "none", restitution=1.0, friction=0.0, kn_n_m=5.0e3),
+    PairModel("hertz", "tsuji", "mindlin", "constant_torque", twisting="constant_torque", restitution=0.5,
+              friction=0.8, rolling_friction=0.3, twisting_friction=0.3),
+    PairModel("hertz", "tsuji", "mindlin", "sds", twisting="constant_torque", restitution=0.3, friction=0.4,
+              rolling_friction=0.1, k_roll_n_m=1000.0, gamma_roll_n_s_m=0.5, twisting_friction=2.0),
 ]
 
 
@@ -33,7 +37,11 @@ def _registry(model_pp, model_pw=None):
     return ContactRegistry([BEAD, COKE, STEEL], pairs)
 
 
-@pytest.mark.parametrize("model", MODELS, ids=lambda m: f"{m.normal}-{m.tangential}-{m.rolling}")
+def _model_id(m):
+    return f"{m.normal}-{m.tangential}-{m.rolling}" + ("" if m.twisting == "none" else f"-twist-{m.twisting}")
+
+
+@pytest.mark.parametrize("model", MODELS, ids=_model_id)
 def test_contact_matches_reference(model):
     reg = _registry(model)
     k = 40
@@ -131,7 +139,7 @@ def _cluster(model, n=18, walls=True, parallel=False, seed=7):
     return Engine(p, _registry(model), wl, parallel=parallel, overlap_guard=0.9, skin_m=0.002)
 
 
-@pytest.mark.parametrize("model", MODELS, ids=lambda m: f"{m.normal}-{m.tangential}-{m.rolling}")
+@pytest.mark.parametrize("model", MODELS, ids=_model_id)
 def test_forces_match_all_pairs_reference(model):
     eng = _cluster(model)
     p, nl = eng.particles, eng.nlist
@@ -170,7 +178,7 @@ def test_forces_match_all_pairs_reference(model):
             np.testing.assert_allclose(eng.wall_hist[k][used], wall_hist[key][used], rtol=1e-9, atol=1e-18)
 
 
-@pytest.mark.parametrize("model", MODELS[:4], ids=lambda m: m.rolling)
+@pytest.mark.parametrize("model", MODELS[:4] + MODELS[5:6], ids=_model_id)
 def test_parallel_is_bit_identical_to_serial(model):
     runs = []
     for parallel in (False, True):

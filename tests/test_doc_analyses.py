@@ -233,9 +233,9 @@ def test_geometry_table_pairs_each_variant_with_its_rock_box(tmp_path):
 
 
 def test_roll_table_orders_the_chutes_per_rolling_model(tmp_path):
-    """docs/tata_roll.py: the SDS scenes (ROLL_DIR/tata-d1-<chute>-sds) and the constant-torque
-    scenes (BASE_DIR/tata-d1-<chute>) are collected per model from every seed's pair of folders
-    that has them; the straight chute is "the least uniform" only where its lowest seed lies
+    """docs/tata_roll.py: the SDS scenes (tata-d1-<chute>-sds), the twisting scenes
+    (tata-d1-<chute>-twist) and the constant-torque scenes (tata-d1-<chute>) are collected per
+    law from every seed's group of folders that has them; the straight chute is "the least uniform" only where its lowest seed lies
     above every ribbed seed, and rock box against hybrid is tata_geometry's verdict."""
     tata_roll = _load("tata_roll")
     chute = 'length_m = 3.5\nwidth_m = 1.0\nside_height_m = 0.4\npivot_z_m = 4.5\nliner = "straight"\n'
@@ -251,9 +251,11 @@ def test_roll_table_orders_the_chutes_per_rolling_model(tmp_path):
         write(tmp_path / f"roll-{seed}" / "tata-d1-hybrid-sds", 1000)  # the SDS hybrid worse than its rock box
         write(tmp_path / f"roll-{seed}" / "tata-d1-rockbox-sds", 40000)
     write(tmp_path / "roll-a" / "tata-d1-straight-sds", 40000)        # one seed, more uniform than the hybrid
-    pairs = [(tmp_path / f"roll-{s}", tmp_path / f"base-{s}") for s in ("a", "b")]
+    write(tmp_path / "twist-b" / "tata-d1-hybrid-twist", 20000)       # one seed only, in a third folder
+    pairs = [(tmp_path / f"roll-{s}", tmp_path / f"twist-{s}", tmp_path / f"base-{s}") for s in ("a", "b")]
     runs = tata_roll.collect(pairs)
-    assert sorted(runs) == [("d1", ""), ("d1", "-sds")]
+    assert sorted(runs) == [("d1", ""), ("d1", "-sds"), ("d1", "-twist")]
+    assert {c: len(v) for c, v in runs[("d1", "-twist")].items()} == {"hybrid": 1}
     assert {c: len(v) for c, v in runs[("d1", "-sds")].items()} == {"straight": 1, "hybrid": 2, "rockbox": 2}
     assert tata_roll.order(runs[("d1", "")]).startswith("straight the least uniform; tied")
     assert tata_roll.order(runs[("d1", "-sds")]).startswith("straight not the least uniform; rock box more uniform; "
@@ -262,7 +264,8 @@ def test_roll_table_orders_the_chutes_per_rolling_model(tmp_path):
     assert d == pytest.approx(1.5) and se == pytest.approx((1.0 / 3 + 0.5 / 2) ** 0.5)
     assert tata_roll.mean_difference([1.0], [0.0, 1.0]) == (0.5, None)
     text = tata_roll.main(pairs)
-    assert text.count("| D1 |") == 6 and "SDS" in text
+    assert text.count("| D1 |") == 7 and "SDS" in text and "twisting μ_tw = 0.3 | hybrid | 1 |" in text
+    assert "`" + str(tmp_path / "roll-a") + "` + `" + str(tmp_path / "twist-a") + "` + `" in text
 
 
 def test_roll_piles_give_mean_and_sample_sd_per_rolling_model(tmp_path):

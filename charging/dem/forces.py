@@ -19,8 +19,8 @@ The composed law (n from i to j, ℓ = R − δ/2 for pairs, ℓ_i + ℓ_j = |x_
 momentum is conserved; ℓ = R − δ for walls; v = v_j − v_i − (ℓ_i·ω_i + ℓ_j·ω_j) × n the
 relative velocity of the contact points):
 
-    F_i = −(F_ne − η_n·v_n)·n + F_t,        T_i = ℓ_i·(n × F_t) + T_roll,i
-    F_j = −F_i,                              T_j = ℓ_j·(n × F_t) + T_roll,j
+    F_i = −(F_ne − η_n·v_n)·n + F_t,        T_i = ℓ_i·(n × F_t) + T_roll,i + T_tw
+    F_j = −F_i,                              T_j = ℓ_j·(n × F_t) + T_roll,j − T_tw
 """
 
 from __future__ import annotations
@@ -32,9 +32,10 @@ import numpy as np
 from ._jit import jit, jit_inline, jit_parallel, prange
 from .contact_normal import damping_coefficient, normal_elastic
 from .contact_rolling import rolling_torque
+from .contact_twisting import twisting_torque
 from .contact_tangential import tangential_force, tangential_stiffness
 from .pairs import NB, K, pair_rows
-from .registry import DAMP_NONE, P_CN, P_CT, P_CTN, P_GR, P_KN, P_KR, P_KT, P_MU, P_MUR, ROLL_NONE
+from .registry import DAMP_NONE, P_CN, P_CT, P_CTN, P_GR, P_KN, P_KR, P_KT, P_MU, P_MUR, P_MUT, ROLL_NONE, TWIST_NONE
 from .walls import NGEOM, wall_geometry
 
 assert NGEOM == 24, "_walls_of passes the 24 geometry slots of a wall as one tuple"
@@ -44,14 +45,14 @@ assert NGEOM == 24, "_walls_of passes the 24 geometry slots of a wall as one tup
 def contact(code, par, dt, delta, n, v, w, rstar, mstar, inertia, ri, rj, li, lj, alpha_i, alpha_j, h):
     """(F_i ×3, T_i ×3, T_j ×3, new history ×6) of one contact.
 
-    code = (normal, damping, tangential, rolling) and par (registry P_* order) of the pair;
+    code = (normal, damping, tangential, rolling, twisting) and par (registry P_* order) of the pair;
     n the unit normal i → j; v the contact-point velocity of j relative to i; w = ω_i − ω_j;
     inertia = (I_i, I_j) (I_j = inf for a wall); h = (ξ_t, ξ_r) the history.  Scalars and tuples only: an array argument of an inlined
     function costs a reference-count pair per call in numba (and CPython passes calls of
     more than 30 arguments as *args, which numba cannot inline).
     """
-    cn, cd, ct, cr = code
-    kn, kt, c_n, c_t, mu, mu_r, k_r, g_r, c_tn = par
+    cn, cd, ct, cr, cw = code
+    kn, kt, c_n, c_t, mu, mu_r, k_r, g_r, c_tn, mu_tw = par
     nx, ny, nz = n
     vx, vy, vz = v
     wx, wy, wz = w
@@ -86,6 +87,14 @@ def contact(code, par, dt, delta, n, v, w, rstar, mstar, inertia, ri, rj, li, lj
         tjx += rjx
         tjy += rjy
         tjz += rjz
+    if cw != TWIST_NONE:
+        qx, qy, qz = twisting_torque(cw, mu_tw, fne, ri, rj, inertia[0], inertia[1], nx, ny, nz, wx, wy, wz, dt)
+        tix += qx
+        tiy += qy
+        tiz += qz
+        tjx -= qx
+        tjy -= qy
+        tjz -= qz
     return fx, fy, fz, tix, tiy, tiz, tjx, tjy, tjz, h0, h1, h2, h3, h4, h5
 
 
@@ -152,10 +161,12 @@ def _walls_of(i, pos, vel, omg, rad, mass, inertia, mat, rollc, wkind, wmat, wge
         matw = wmat[w]
         (cfx, cfy, cfz, ctx, cty, ctz, _a, _b, _c,
          h0, h1, h2, h3, h4, h5) = contact(
-            (codes[mati, matw, 0], codes[mati, matw, 1], codes[mati, matw, 2], codes[mati, matw, 3]),
+            (codes[mati, matw, 0], codes[mati, matw, 1], codes[mati, matw, 2], codes[mati, matw, 3],
+             codes[mati, matw, 4]),
             (params[mati, matw, P_KN], params[mati, matw, P_KT], params[mati, matw, P_CN],
              params[mati, matw, P_CT], params[mati, matw, P_MU], params[mati, matw, P_MUR],
-             params[mati, matw, P_KR], params[mati, matw, P_GR], params[mati, matw, P_CTN]), dt, delta, (nx, ny, nz),
+             params[mati, matw, P_KR], params[mati, matw, P_GR], params[mati, matw, P_CTN],
+             params[mati, matw, P_MUT]), dt, delta, (nx, ny, nz),
             (uwx - vxi - (sy * nz - sz * ny), uwy - vyi - (sz * nx - sx * nz), uwz - vzi - (sx * ny - sy * nx)),
             (wxi - omx, wyi - omy, wzi - omz), ri, mi, (ii, math.inf), ri, ri, li, 0.0, ai, 0.0,
             (whist[k, 0], whist[k, 1], whist[k, 2], whist[k, 3], whist[k, 4], whist[k, 5]))

@@ -65,6 +65,7 @@ def registry_of(case) -> ContactRegistry:
     m, c = case.material, case.contact
     mat = Material(m.name, m.youngs_modulus_pa, m.poisson_ratio, m.density_kg_m3)
     model = PairModel(normal=c.normal, damping=c.damping, tangential=c.tangential, rolling=c.rolling,
+                      twisting=c.twisting, twisting_friction=c.twisting_friction,
                       restitution=c.restitution, friction=c.friction, rolling_friction=c.rolling_friction,
                       kn_n_m=c.kn_n_m, kt_n_m=c.kt_n_m, k_roll_n_m=c.k_roll_n_m,
                       gamma_roll_n_s_m=c.gamma_roll_n_s_m, tangential_damping=c.tangential_damping)

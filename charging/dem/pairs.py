@@ -19,9 +19,10 @@ import math
 from ._jit import jit, jit_inline
 from .contact_normal import damping_coefficient, normal_elastic
 from .contact_rolling import rolling_constant, rolling_sds
+from .contact_twisting import twisting_constant
 from .contact_tangential import tangential_force, tangential_stiffness
-from .registry import (DAMP_NONE, P_CN, P_CT, P_CTN, P_GR, P_KN, P_KR, P_KT, P_MU, P_MUR, ROLL_AREA,
-                       ROLL_CONSTANT, ROLL_SDS, TANG_NONE)
+from .registry import (DAMP_NONE, P_CN, P_CT, P_CTN, P_GR, P_KN, P_KR, P_KT, P_MU, P_MUR, P_MUT, ROLL_AREA,
+                       ROLL_CONSTANT, ROLL_SDS, TANG_NONE, TWIST_CONSTANT)
 
 K = 128  # contacts per chunk: the chunk buffer (NB·K doubles, 50 kB) stays in L1/L2
 # rows of the chunk buffer: inputs, then scratch, then outputs (history is updated in place)
@@ -34,10 +35,10 @@ NB = 48
 
 
 @jit_inline
-def chunk_math(k, buf, cn, cd, ct, cr, kn, kt, c_n, c_t, mu, mu_r, k_r, g_r, c_tn, dt):
+def chunk_math(k, buf, cn, cd, ct, cr, cw, kn, kt, c_n, c_t, mu, mu_r, k_r, g_r, c_tn, mu_tw, dt):
     """The contact law of ``contact`` over k contacts of one material pair in ``buf``.
 
-    One loop per part (normal, tangential, rolling), each free of data-dependent branches
+    One loop per part (normal, tangential, rolling, twisting), each free of data-dependent branches
     so that it vectorises; the model codes are the same for the whole chunk.
     """
     damped = cd != DAMP_NONE
@@ -126,15 +127,29 @@ def chunk_math(k, buf, cn, cd, ct, cr, kn, kt, c_n, c_t, mu, mu_r, k_r, g_r, c_t
             buf[B_TJX * K + c] += tjx
             buf[B_TJY * K + c] += tjy
             buf[B_TJZ * K + c] += tjz
+    if cw == TWIST_CONSTANT:
+        for c in range(k):
+            qx, qy, qz = twisting_constant(
+                mu_tw * 0.5 * (buf[B_RI * K + c] + buf[B_RJ * K + c]) * buf[B_FNE * K + c],
+                buf[B_II * K + c], buf[B_IJ * K + c],
+                buf[B_NX * K + c], buf[B_NY * K + c], buf[B_NZ * K + c],
+                buf[B_WIX * K + c] - buf[B_WJX * K + c], buf[B_WIY * K + c] - buf[B_WJY * K + c],
+                buf[B_WIZ * K + c] - buf[B_WJZ * K + c], dt)
+            buf[B_TIX * K + c] += qx
+            buf[B_TIY * K + c] += qy
+            buf[B_TIZ * K + c] += qz
+            buf[B_TJX * K + c] -= qx
+            buf[B_TJY * K + c] -= qy
+            buf[B_TJZ * K + c] -= qz
 
 
 @jit
 def flush(k, buf, cidx, ma, mb, codes, params, dt, hist, op, q, jside, worst, scatter):
     """Evaluate a chunk and scatter it, in chunk order: history, own sums P_i, partner sums."""
-    chunk_math(k, buf, codes[ma, mb, 0], codes[ma, mb, 1], codes[ma, mb, 2], codes[ma, mb, 3],
+    chunk_math(k, buf, codes[ma, mb, 0], codes[ma, mb, 1], codes[ma, mb, 2], codes[ma, mb, 3], codes[ma, mb, 4],
                params[ma, mb, P_KN], params[ma, mb, P_KT], params[ma, mb, P_CN], params[ma, mb, P_CT],
                params[ma, mb, P_MU], params[ma, mb, P_MUR], params[ma, mb, P_KR], params[ma, mb, P_GR],
-               params[ma, mb, P_CTN], dt)
+               params[ma, mb, P_CTN], params[ma, mb, P_MUT], dt)
     for c in range(k):
         e, i, j = cidx[0, c], cidx[1, c], cidx[2, c]
         for h in range(6):

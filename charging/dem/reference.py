@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .registry import (DAMP_NONE, NORMAL_HERTZ, P_CN, P_CT, P_GR, P_KN, P_KR, P_KT, P_MU, P_MUR,
-                       ROLL_AREA, ROLL_CONSTANT, ROLL_SDS, TANG_LINEAR, TANG_MINDLIN)
+from .registry import (DAMP_NONE, NORMAL_HERTZ, P_CN, P_CT, P_GR, P_KN, P_KR, P_KT, P_MU, P_MUR, P_MUT,
+                       ROLL_AREA, ROLL_CONSTANT, ROLL_SDS, TANG_LINEAR, TANG_MINDLIN, TWIST_CONSTANT)
 from .walls import WALL_CONE, WALL_CYLINDER, WALL_PLANE, WALL_PLATE
 
 
@@ -28,11 +28,11 @@ def _rotate(n, h):
 
 
 def contact_ref(code, par, dt, delta, n, v, w, rstar, mstar, ired, ri, rj, li, lj, ai, aj, hist):
-    """Vectorised twin of forces.contact: arrays of K contacts; code (4,), par (NPARAM,).
+    """Vectorised twin of forces.contact: arrays of K contacts; code (5,), par (NPARAM,).
 
     Returns F_i (K,3), T_i (K,3), T_j (K,3), new history (K,6).
     """
-    cn, cd, ct, cr = (int(c) for c in code)
+    cn, cd, ct, cr, cw = (int(c) for c in code)
     k = len(delta)
     a = np.sqrt(rstar * delta)
     if cn == NORMAL_HERTZ:
@@ -92,6 +92,13 @@ def contact_ref(code, par, dt, delta, n, v, w, rstar, mstar, ired, ri, rj, li, l
         h[:, 3:6] = 0.0
     else:
         h[:, 3:6] = 0.0
+    if cw == TWIST_CONSTANT:
+        # a couple −min(μ_tw·(R_i + R_j)/2·F_ne, I_red·|ω_n|/Δt)·sign(ω_n)·n on i, its opposite on j
+        wn = _dot(w, n)
+        lim = ired * np.abs(wn) / dt if dt > 0 else np.full(k, np.inf)
+        tw = -(np.minimum(par[P_MUT] * 0.5 * (ri + rj) * fne, lim) * np.sign(wn))[:, None] * n
+        ti += tw
+        tj -= tw
     return f, ti, tj, h
 
 

@@ -1,7 +1,7 @@
 """Materials and the contact model of every material pair, composed as LAMMPS `pair granular`.
 
-A contact model is four independent parts chosen by keyword, as in LAMMPS's `pair granular`
-(normal / damping / tangential / rolling):
+A contact model is five independent parts chosen by keyword, as in LAMMPS's `pair granular`
+(normal / damping / tangential / rolling / twisting):
 
 =============  ====================================================================
 part           keywords
@@ -14,6 +14,8 @@ tangential     ``mindlin`` (k_t = 8·G*·a, history), ``linear_history`` (k_t gi
 rolling        ``none``, ``constant_torque`` (seeds/README item 4), ``area_torque``
                (seed 002, per-particle α_i), ``sds`` (spring–dashpot–slider, the EPSD
                family; LAMMPS ``rolling sds``)
+twisting       ``none``, ``constant_torque`` (μ_tw·R̄·F_n against the spin about the
+               normal; Yade's twisting limit; contact_twisting.py)
 =============  ====================================================================
 
 Mixing rules (seed 001 appendix, Eqs. A3, corrected A7c per seeds/README item 3):
@@ -22,7 +24,7 @@ Mixing rules (seed 001 appendix, Eqs. A3, corrected A7c per seeds/README item 3)
     G* = [(2 − ν_i)/G_i + (2 − ν_j)/G_j]⁻¹,   G = E / (2(1 + ν))
 
 The registry turns the keywords into two arrays read by the jitted kernels: ``codes``
-(int32, [M, M, 4]) and ``params`` (float64, [M, M, NPARAM]); see the P_* indices below.
+(int32, [M, M, 5]) and ``params`` (float64, [M, M, NPARAM]); see the P_* indices below.
 The damping prefactors c_n, c_t are stored so that every model reads η = c·sqrt(S·m*)
 with S the contact stiffness (dF/dδ for the normal part, the tangential spring for the
 tangential part).
@@ -35,17 +37,19 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-# ---- model codes (part 0 normal, 1 damping, 2 tangential, 3 rolling) -------------------
+# ---- model codes (part 0 normal, 1 damping, 2 tangential, 3 rolling, 4 twisting) ---------
 NORMAL_HOOKE, NORMAL_HERTZ = 0, 1
 DAMP_NONE, DAMP_TSUJI, DAMP_LINEAR = 0, 1, 2
 TANG_NONE, TANG_MINDLIN, TANG_LINEAR = 0, 1, 2
 ROLL_NONE, ROLL_CONSTANT, ROLL_AREA, ROLL_SDS = 0, 1, 2, 3
+TWIST_NONE, TWIST_CONSTANT = 0, 1
 
 NORMAL_MODELS = {"hooke": NORMAL_HOOKE, "hertz": NORMAL_HERTZ}
 DAMPING_MODELS = {"none": DAMP_NONE, "tsuji": DAMP_TSUJI, "linear": DAMP_LINEAR}
 TANGENTIAL_MODELS = {"none": TANG_NONE, "mindlin": TANG_MINDLIN, "linear_history": TANG_LINEAR}
 ROLLING_MODELS = {"none": ROLL_NONE, "constant_torque": ROLL_CONSTANT,
                   "area_torque": ROLL_AREA, "sds": ROLL_SDS}
+TWISTING_MODELS = {"none": TWIST_NONE, "constant_torque": TWIST_CONSTANT}
 
 # ---- parameter slots ------------------------------------------------------------------
 P_KN = 0    # hertz: E* [Pa]; hooke: kn [N/m]
@@ -58,7 +62,8 @@ P_KR = 6    # rolling spring k_r [N/m] (sds)
 P_GR = 7    # rolling dashpot γ_r [N·s/m] (sds)
 P_CTN = 8   # c_t·sqrt(S_t/S_n) where S_t/S_n is a constant of the pair (hertz+mindlin: 4G*/E*,
             # hooke+linear_history: k_t/k_n), else −1: then η_t = P_CTN·sqrt(S_n·m*) saves a sqrt
-NPARAM = 9
+P_MUT = 9   # twisting friction μ_tw [-] (constant_torque)
+NPARAM = 10
 
 
 @dataclass(frozen=True)
@@ -93,9 +98,11 @@ class PairModel:
     damping: str = "tsuji"
     tangential: str = "mindlin"
     rolling: str = "none"
+    twisting: str = "none"
     restitution: float = 0.5
     friction: float = 0.5
     rolling_friction: float = 0.0
+    twisting_friction: float = 0.0       # constant_torque twisting only
     kn_n_m: float | None = None          # hooke only
     kt_n_m: float | None = None          # linear_history; default kn/(2(1+ν)) (seed 004)
     k_roll_n_m: float = 0.0              # sds only
@@ -164,7 +171,7 @@ class ContactRegistry:
 
     def _build(self) -> tuple[np.ndarray, np.ndarray]:
         nm = len(self.materials)
-        codes = np.zeros((nm, nm, 4), dtype=np.int32)
+        codes = np.zeros((nm, nm, 5), dtype=np.int32)
         params = np.zeros((nm, nm, NPARAM), dtype=np.float64)
         for i, mi in enumerate(self.materials):
             for j, mj in enumerate(self.materials):
@@ -181,9 +188,10 @@ class ContactRegistry:
         cd = _pick(DAMPING_MODELS, pm.damping, "damping", pair)
         ct = _pick(TANGENTIAL_MODELS, pm.tangential, "tangential", pair)
         cr = _pick(ROLLING_MODELS, pm.rolling, "rolling", pair)
+        cw = _pick(TWISTING_MODELS, pm.twisting, "twisting", pair)
         if not 0.0 < pm.restitution <= 1.0:
             raise ValueError(f"pair {pair}: restitution = {pm.restitution} must be in (0, 1]")
-        for name in ("friction", "rolling_friction"):
+        for name in ("friction", "rolling_friction", "twisting_friction"):
             value = getattr(pm, name)
             if not (math.isfinite(value) and value >= 0.0):
                 raise ValueError(f"pair {pair}: {name} = {value} must be finite and >= 0, i.e. in [0, inf)")
@@ -229,7 +237,8 @@ class ContactRegistry:
                 raise ValueError(f"pair {pair}: rolling 'sds' needs k_roll_n_m > 0 and gamma_roll_n_s_m >= 0")
         p[P_KR] = pm.k_roll_n_m
         p[P_GR] = pm.gamma_roll_n_s_m
-        return np.array([cn, cd, ct, cr], dtype=np.int32), p
+        p[P_MUT] = pm.twisting_friction if cw != TWIST_NONE else 0.0
+        return np.array([cn, cd, ct, cr, cw], dtype=np.int32), p
 
     def has_model(self, i: int, j: int) -> bool:
         a, b = self.materials[i].name, self.materials[j].name

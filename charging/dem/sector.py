@@ -51,7 +51,7 @@ import numpy as np
 
 from ._jit import jit
 from .forces import contact
-from .registry import P_CN, P_CT, P_CTN, P_GR, P_KN, P_KR, P_KT, P_MU, P_MUR
+from .registry import P_CN, P_CT, P_CTN, P_GR, P_KN, P_KR, P_KT, P_MU, P_MUR, P_MUT
 from .walls import G_VEL, WALL_CONE, WALL_CYLINDER, WALL_PLANE
 
 
@@ -106,10 +106,10 @@ def seam_forces(pt, sm, md, dt, cs, sn, worst):
         mi = mass[i]
         mj = mass[j]
         (fx, fy, fz, tix, tiy, tiz, tjx, tjy, tjz, h0, h1, h2, h3, h4, h5) = contact(
-            (codes[ma, mb, 0], codes[ma, mb, 1], codes[ma, mb, 2], codes[ma, mb, 3]),
+            (codes[ma, mb, 0], codes[ma, mb, 1], codes[ma, mb, 2], codes[ma, mb, 3], codes[ma, mb, 4]),
             (params[ma, mb, P_KN], params[ma, mb, P_KT], params[ma, mb, P_CN], params[ma, mb, P_CT],
              params[ma, mb, P_MU], params[ma, mb, P_MUR], params[ma, mb, P_KR], params[ma, mb, P_GR],
-             params[ma, mb, P_CTN]), dt, delta, (nx, ny, nz), (vx, vy, vz),
+             params[ma, mb, P_CTN], params[ma, mb, P_MUT]), dt, delta, (nx, ny, nz), (vx, vy, vz),
             (wix - wjx, wiy - wjy, wiz - wjz), ri * rj / rsum, mi * mj / (mi + mj),
             (inertia[i], inertia[j]), ri, rj, li, lj, rollc[i], rollc[j],
             (hist[e, 0], hist[e, 1], hist[e, 2], hist[e, 3], hist[e, 4], hist[e, 5]))

@@ -71,6 +71,7 @@ class Material:
     poisson_ratio: float = key(Num(0.0, 0.49, unit="-", doc="DEM: Poisson's ratio"), 0.25)
     restitution: float = key(Num(0.01, 1.0, unit="-", doc="DEM: coefficient of restitution (particle-particle and wall)"), 0.3)
     rolling_friction: float = key(Num(0.0, 1.0, unit="-", doc="DEM: rolling friction mu_r (torque mu_r R F_n, seeds/README item 4)"), 0.1)
+    twisting_friction: float = key(Num(0.0, 1.0, unit="-", doc="DEM, dem.twisting = 'constant_torque': twisting friction mu_tw (couple mu_tw (R_i + R_j)/2 F_n against the spin about the contact normal)"), 0.0)
     coarse_grain: float | None = key(Num(1.0, 50.0, unit="-", doc="DEM: parcel/particle diameter ratio of this material (default dem.coarse_grain)"), None)
     rolling_alpha_mean: float = key(Num(0.0, 100.0, unit="-", doc="DEM, dem.rolling = 'area_torque': mean of the per-parcel rolling coefficient alpha_i of M_r = -(3/8) alpha_i b F_n (seed 002)"), 0.0)
     rolling_alpha_spread: float = key(Num(0.0, 1.0, unit="-", doc="DEM, dem.rolling = 'area_torque': alpha_i uniform in mean*(1 -/+ spread)"), 0.0)
@@ -212,6 +213,7 @@ class Dem:
     contact: str = key(Str(choices=("hertz-mindlin", "linear"), doc="contact law: Hertz-Mindlin with Tsuji damping, or the linear spring-dashpot (Voigt) normal and tangential with a Coulomb slider (seed 002)"), "hertz-mindlin")
     normal_stiffness_n_m: float | None = key(Num(1.0, 1e10, unit="N/m", doc="contact = 'linear': normal spring k_n of every pair (tangential k_t = k_n/(2(1+nu)), seed 004)"), None)
     rolling: str = key(Str(choices=("constant_torque", "area_torque"), doc="rolling resistance: -mu_r R F_n w (materials' rolling_friction) or seed 002's -(3/8) alpha_i b F_n w with alpha_i per parcel (materials' rolling_alpha_mean/spread)"), "constant_torque")
+    twisting: str = key(Str(choices=("none", "constant_torque"), doc="twisting resistance: none, or a couple -mu_tw (R_i + R_j)/2 F_n against the spin about the contact normal (materials' twisting_friction)"), "none")
 
 
 @dataclass(frozen=True, kw_only=True)

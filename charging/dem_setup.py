@@ -14,6 +14,9 @@ linear history spring k_t = k_n/(2(1+ν)) (seed 004) with a dashpot and the Coul
 included).  With dem.rolling = "area_torque" (seed 002): M_r = −(3/8)·α_i·b·F_ne·ω̂, b =
 sqrt(R*·δ) the contact radius, α_i per parcel drawn uniform in ᾱ·(1 ∓ s) (the material's
 rolling_alpha_mean ᾱ and rolling_alpha_spread s; `rolling_alphas`).
+With dem.twisting = "constant_torque": a couple −μ_tw·(R_i + R_j)/2·F_ne against the spin
+about the contact normal (charging/dem/contact_twisting.py), μ_tw the mean of the two
+materials' `twisting_friction` (the material's own against steel).
 
 Coarse-graining (dem.coarse_grain = ℓ, or the material's own `coarse_grain`): a parcel of diameter ℓ·d stands for ℓ³ particles
 of diameter d and keeps the particle's density, E, ν, e, μ and μ_r (the scaling of
@@ -73,18 +76,20 @@ def build_registry(case) -> ContactRegistry:
     else:
         law = dict(normal="hertz", damping="tsuji", tangential="mindlin")
         pole = dict(normal="hertz", damping="tsuji", tangential="none")
-    roll = case.dem.rolling
+    roll, twist = case.dem.rolling, case.dem.twisting
     for i, a in enumerate(names):
         ma = case.materials[a]
         for b in names[i:]:
             mb = case.materials[b]
-            pairs[(a, b)] = PairModel(**law, rolling=roll,
+            pairs[(a, b)] = PairModel(**law, rolling=roll, twisting=twist,
                                       restitution=0.5 * (ma.restitution + mb.restitution),
                                       friction=0.5 * (ma.burden_friction + mb.burden_friction),
-                                      rolling_friction=0.5 * (ma.rolling_friction + mb.rolling_friction))
+                                      rolling_friction=0.5 * (ma.rolling_friction + mb.rolling_friction),
+                                      twisting_friction=0.5 * (ma.twisting_friction + mb.twisting_friction))
         pairs[(a, "pole")] = PairModel(**pole, rolling="none", restitution=ma.restitution, friction=0.0)
-        pairs[(a, "steel")] = PairModel(**law, rolling=roll, restitution=ma.restitution,
-                                        friction=ma.chute_friction, rolling_friction=ma.rolling_friction)
+        pairs[(a, "steel")] = PairModel(**law, rolling=roll, twisting=twist, restitution=ma.restitution,
+                                        friction=ma.chute_friction, rolling_friction=ma.rolling_friction,
+                                        twisting_friction=ma.twisting_friction)
     return ContactRegistry(mats, pairs=pairs)
 
 

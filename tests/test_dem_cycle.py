@@ -363,3 +363,23 @@ def test_resurface_refuses_a_run_whose_burden_descended(one_cycle):
     spec.loader.exec_module(mod)
     with pytest.raises(ValueError, match="descended"):
         mod.resurface(out)
+
+
+def test_twisting_in_the_cycle_is_off_unless_asked_and_mixes_the_materials():
+    """dem.twisting = "constant_torque" puts the twisting couple on the burden pairs and the
+    steel, with μ_tw the mean of the two materials' twisting_friction (the material's own
+    against steel), never on the frictionless pole; by default no pair twists."""
+    from charging.dem.registry import P_MUT, TWIST_CONSTANT, TWIST_NONE
+    from charging.dem_setup import build_registry
+    plain = build_registry(loads_case(QUICK, "quick.toml"))
+    assert (plain.codes[..., 4] == TWIST_NONE).all() and (plain.params[..., P_MUT] == 0.0).all()
+    text = edit_case(QUICK, "[dem]\n", '[dem]\ntwisting = "constant_torque"\n')
+    text = edit_case(text, "[materials.coke]\n", "[materials.coke]\ntwisting_friction = 0.3\n")
+    text = edit_case(text, "[materials.sinter]\n", "[materials.sinter]\ntwisting_friction = 0.1\n")
+    reg = build_registry(loads_case(text, "quick.toml"))
+    coke, sinter, steel, pole = (reg.index(n) for n in ("coke", "sinter", "steel", "pole"))
+    assert reg.codes[coke, sinter, 4] == reg.codes[coke, steel, 4] == TWIST_CONSTANT
+    assert reg.params[coke, sinter, P_MUT] == pytest.approx(0.2)
+    assert reg.params[coke, coke, P_MUT] == pytest.approx(0.3)
+    assert reg.params[sinter, steel, P_MUT] == pytest.approx(0.1)
+    assert reg.codes[coke, pole, 4] == TWIST_NONE and reg.params[coke, pole, P_MUT] == 0.0

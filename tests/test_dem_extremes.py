@@ -246,7 +246,7 @@ def test_bad_poisson_refused(nu):
         ContactRegistry([Material("bead", 1e7, nu, RHO)], default=PairModel())
 
 
-@pytest.mark.parametrize("field", ["friction", "rolling_friction"])
+@pytest.mark.parametrize("field", ["friction", "rolling_friction", "twisting_friction"])
 @pytest.mark.parametrize("mu", [-0.1, float("nan")])
 def test_bad_friction_refused(field, mu):
     with pytest.raises(ValueError, match=rf"{field} = .* must be finite and >= 0"):

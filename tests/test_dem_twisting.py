@@ -84,3 +84,17 @@ def test_twisting_leaves_a_rolling_sphere_alone():
         decel.append(np.polyfit(t[5:], v[5:], 1)[0])
     assert decel[0] == pytest.approx(-5.0 / 7.0 * mu_r * G, rel=0.02)
     assert decel[1] == pytest.approx(decel[0], rel=1e-9)
+
+
+@pytest.mark.parametrize("mu_tw", [10.0, 1e-6])
+def test_extreme_twisting_friction_neither_reverses_nor_blows_up(mu_tw):
+    """μ_tw at the lab schema's upper end stops the spin within a few steps without reversing it
+    (the I_red·|ω_n|/Δt limit); a vanishing μ_tw leaves it spinning at the predicted rate."""
+    spin = 20.0
+    eng = _engine(mu_tw, spin=spin)
+    t, w = _series(eng, 0.01, samples=50)
+    assert np.all(np.isfinite(w)) and np.all(w >= 0.0) and np.all(np.diff(w) <= 1e-12)
+    if mu_tw > 1.0:
+        assert w[-1] < 1e-3 * spin
+    else:
+        assert w[-1] == pytest.approx(spin - 2.5 * mu_tw * G / R * t[-1], abs=1e-6)

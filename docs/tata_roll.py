@@ -15,8 +15,9 @@ are there.  Per series and law it states seed 003's order on the mass-weighted C
 36 sectors: the straight chute the least uniform, where its lowest seed lies above every ribbed
 seed; rock box against hybrid by `tata_geometry.verdict` (non-overlapping seed ranges), with the
 difference of the means and its standard error beside it.  Without arguments it also prints the
-angle of repose of the two coke piles (`cases/tata/roll/pile-coke-*.toml`, the file's seed and
-the copies with seed + 1 ... + 7 in results/tata-roll-s1 ... -s7).
+angle of repose of the three coke piles (`cases/tata/roll/pile-coke-*.toml`,
+`cases/tata/twist/pile-coke-twist.toml`, the file's seed and the copies with seed + 1 ... + 7 in
+results/tata-roll-s1 ... -s7 and results/tata-twist-s1 ... -s7).
 """
 
 from __future__ import annotations
@@ -104,11 +105,11 @@ def main(groups: list[tuple[Path, ...]]) -> str:
 
 
 def piles(dirs: list[Path]) -> str:
-    """The coke piles' angle of repose (cases/tata/roll/pile-coke-{ct,sds}.toml and their seed
-    copies, DIR/pile-coke-<law>/summary.json): per rolling model the seeds, each angle, the
-    mean and the sample standard deviation."""
+    """The coke piles' angle of repose (cases/tata/roll/pile-coke-{ct,sds}.toml,
+    cases/tata/twist/pile-coke-twist.toml and their seed copies, DIR/pile-coke-<law>/summary.json):
+    per contact law the seeds, each angle, the mean and the sample standard deviation."""
     lines = []
-    for law, words in (("ct", "constant torque"), ("sds", "SDS")):
+    for law, words in (("ct", "constant torque"), ("sds", "SDS"), ("twist", "constant torque + twisting")):
         runs = [json.loads((d / f"pile-coke-{law}" / "summary.json").read_text()) for d in dirs
                 if (d / f"pile-coke-{law}" / "summary.json").exists()]
         if not runs:
@@ -124,7 +125,7 @@ def piles(dirs: list[Path]) -> str:
 
 def default_pile_dirs() -> list[Path]:
     res = ROOT / "results"
-    return [res / "tata-roll"] + [res / f"tata-roll-s{k}" for k in range(1, 8)]
+    return [res / f"{v}{s}" for v in ("tata-roll", "tata-twist") for s in [""] + [f"-s{k}" for k in range(1, 8)]]
 
 
 def default_groups() -> list[tuple[Path, ...]]:

@@ -388,7 +388,20 @@ TWIST_SCENES = [f"tata-d1-{c}-twist" for c in ("straight", "hybrid", "rockbox")]
 
 def test_twist_scene_folder_holds_the_documented_scenes():
     stems = sorted(f.stem for f in (CASES_DIR / "tata" / "twist").glob("*.toml"))
-    assert stems == sorted(TWIST_SCENES)
+    assert stems == sorted(TWIST_SCENES + ["pile-coke-twist"])
+
+
+def test_twist_pile_adds_only_the_twisting_couple():
+    """cases/tata/twist/pile-coke-twist.toml: cases/tata/roll/pile-coke-ct.toml (the constant
+    torque of cases/tata/cg2) with the twisting couple of the twist scenes."""
+    ct = load_lab_case(CASES_DIR / "tata" / "roll" / "pile-coke-ct.toml")
+    tw = load_lab_case(CASES_DIR / "tata" / "twist" / "pile-coke-twist.toml")
+    for key, value in TWIST_CHANGES.items():
+        assert getattr(tw.contact, key) == value != getattr(ct.contact, key), key
+    assert dataclasses.replace(tw.contact, **{k: getattr(ct.contact, k) for k in TWIST_CHANGES}) == ct.contact
+    assert tw.scene.name == "pile-coke-twist" and tw.output.dir == "results/tata-twist/pile-coke-twist"
+    for part in ("material", "pile", "run"):
+        assert getattr(tw, part) == getattr(ct, part), part
 
 
 @pytest.mark.parametrize("stem", TWIST_SCENES)

@@ -288,3 +288,23 @@ def test_restore_into_the_prange_kernels(tmp_path):
     back.run(600)
     for name in ("position_m", "velocity_m_s", "omega_rad_s", "force_n", "torque_n_m"):
         assert np.array_equal(ref.particles.by_pid(name), back.particles.by_pid(name)), name
+
+
+def test_a_state_saved_before_the_twisting_part_restores_while_twisting_is_off(tmp_path):
+    """States written before the registry had its fifth part (codes[..., :4], params[..., :9])
+    restore into a registry whose twisting is off, and are refused by one that twists."""
+    eng = _scene()
+    eng.run(50)
+    save_state(tmp_path / "s.h5", eng)
+    with h5py.File(tmp_path / "s.h5", "r+") as f:
+        for key, n in (("codes", 4), ("params", 9)):
+            old = f["registry"][key][()][..., :n]
+            del f["registry"][key]
+            f["registry"][key] = old
+    back = restore_engine(tmp_path / "s.h5", _registry(), _walls())
+    assert back.steps_done == 50
+    model = PairModel(rolling="sds", twisting="constant_torque", restitution=0.5, friction=0.5,
+                      rolling_friction=0.1, k_roll_n_m=1000.0, gamma_roll_n_s_m=0.5, twisting_friction=0.3)
+    twisting = ContactRegistry([BEAD, ORE, STEEL], default=model)
+    with pytest.raises(StateFormatError, match="differ from the saved ones"):
+        restore_engine(tmp_path / "s.h5", twisting, _walls())

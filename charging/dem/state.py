@@ -172,13 +172,23 @@ def load_rng(path: str | os.PathLike) -> np.random.Generator | None:
     return None if text is None else rng_from_json(text)
 
 
+def _pad_parts(saved: np.ndarray, shape: tuple) -> np.ndarray:
+    """A state saved before the registry gained a part (the twisting code, codes[..., 4], and
+    its slot, params[..., 9]) has fewer entries on the last axis; the missing ones are the
+    new part switched off (0), so they are padded with zeros and then compared as usual."""
+    if saved.ndim == len(shape) and saved.shape[:-1] == tuple(shape[:-1]) and saved.shape[-1] < shape[-1]:
+        pad = np.zeros(saved.shape[:-1] + (shape[-1] - saved.shape[-1],), saved.dtype)
+        return np.concatenate([saved, pad], axis=-1)
+    return saved
+
+
 def _check_registry(f: h5py.File, registry, path) -> None:
     names = json.loads(f["registry"].attrs["material_names"])
     have = [m.name for m in registry.materials]
     if names != have:
         raise StateFormatError(f"{path}: saved with materials {names}, the registry given has {have}")
     for key in ("codes", "params"):
-        saved = f["registry"][key][()]
+        saved = _pad_parts(f["registry"][key][()], getattr(registry, key).shape)
         given = getattr(registry, key)
         if saved.shape != given.shape or not np.array_equal(saved, given):
             bad = np.argwhere(saved != given)[0] if saved.shape == given.shape else "shape"

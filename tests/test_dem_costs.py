@@ -118,6 +118,7 @@ def test_coarse_graining_conserves_mass_exactly(ell):
 
 def test_coarse_graining_scales_parameters_and_timestep():
     hooke = PairModel(normal="hooke", damping="linear", tangential="linear_history", rolling="sds",
+                      twisting="constant_torque", twisting_friction=0.3,
                       kn_n_m=2000.0, k_roll_n_m=100.0, gamma_roll_n_s_m=0.2, restitution=0.5)
     reg = ContactRegistry([BEAD], default=hooke)
     cg = coarse_grain([0.01], [1.0], 2.0)
@@ -125,6 +126,7 @@ def test_coarse_graining_scales_parameters_and_timestep():
     pm = r2.default
     assert pm.kn_n_m == 4000.0 and pm.k_roll_n_m == 200.0 and pm.gamma_roll_n_s_m == pytest.approx(0.8)
     assert (pm.restitution, pm.friction, pm.rolling_friction) == (0.5, 0.5, 0.0)
+    assert (pm.twisting, pm.twisting_friction) == ("constant_torque", 0.3)   # μ_tw kept (the couple carries R)
     rh = cg.registry(_registry())
     assert rh.materials == _registry().materials       # Hertz, same material: E, ν, ρ kept
     assert rh.default.k_roll_n_m == 2000.0 and rh.default.gamma_roll_n_s_m == pytest.approx(2.0)

@@ -32,6 +32,7 @@ Coarse-graining (parcels of ℓ× the diameter)
     ==========================  =========  =================================================
     E, ν, ρ, e, μ               1          Bierwisch et al. 2009 (Hertz, same material)
     μ_r (constant_torque, sds)  1          torque μ_r·R·F already carries the radius
+    μ_tw (twisting couple)      1          couple μ_tw·R̄·F already carries the radius
     α_i (area_torque, seed 002) 1          torque (3/8)·α·b·F, contact radius b ∝ ℓ
     Hooke k_n, k_t [N/m]        ℓ          δ/d kept under forces ∝ ℓ²
     SDS k_r [N/m]               ℓ          rolling displacement ∝ ℓ, force ∝ ℓ²

@@ -363,6 +363,20 @@ def test_roll_piles_differ_in_the_rolling_model_only():
     assert ct.scene.seed == sds.scene.seed
 
 
+def _assert_contact_study(base, case, changes, stem, out_root):
+    """``case`` is the delivery scene ``base`` with the contact keys ``changes`` set (each
+    differing from base's), its own scene name ``stem``, description and output folder
+    ``out_root/stem``; nothing else differs."""
+    for key, value in changes.items():
+        assert getattr(case.contact, key) == value != getattr(base.contact, key), key
+    assert dataclasses.replace(case.contact, **{k: getattr(base.contact, k) for k in changes}) == base.contact
+    assert case.scene.name == stem and case.output.dir == f"{out_root}/{stem}"
+    assert case.scene.description != base.scene.description
+    assert dataclasses.replace(case.scene, name=base.scene.name, description=base.scene.description) == base.scene
+    for part in ("material", "wall", "chute", "charge", "delivery", "run"):
+        assert getattr(case, part) == getattr(base, part), part
+
+
 @pytest.mark.parametrize("stem", ROLL_SCENES)
 def test_roll_scenes_change_only_the_rolling_model(stem):
     """cases/tata/roll/ (docs/cases.md, "Does the rolling dashpot matter?"): a 2x scene of
@@ -372,14 +386,7 @@ def test_roll_scenes_change_only_the_rolling_model(stem):
     base = load_lab_case(CASES_DIR / "tata" / "cg2" / f"{name}.toml")
     case = load_lab_case(CASES_DIR / "tata" / "roll" / f"{stem}.toml")
     assert base.contact.rolling == "constant_torque" and base.contact.rolling_friction == 0.3
-    for key, value in ROLL_CHANGES.items():
-        assert getattr(case.contact, key) == value != getattr(base.contact, key), key
-    assert dataclasses.replace(case.contact, **{k: getattr(base.contact, k) for k in ROLL_CHANGES}) == base.contact
-    assert case.scene.name == stem and case.output.dir == f"results/tata-roll/{stem}"
-    assert case.scene.description != base.scene.description
-    assert dataclasses.replace(case.scene, name=base.scene.name, description=base.scene.description) == base.scene
-    for part in ("material", "wall", "chute", "charge", "delivery", "run"):
-        assert getattr(case, part) == getattr(base, part), part
+    _assert_contact_study(base, case, ROLL_CHANGES, stem, "results/tata-roll")
 
 
 TWIST_CHANGES = {"twisting": "constant_torque", "twisting_friction": 0.3}
@@ -413,11 +420,4 @@ def test_twist_scenes_add_only_the_twisting_couple(stem):
     base = load_lab_case(CASES_DIR / "tata" / "cg2" / f"{name}.toml")
     case = load_lab_case(CASES_DIR / "tata" / "twist" / f"{stem}.toml")
     assert base.contact.twisting == "none"
-    for key, value in TWIST_CHANGES.items():
-        assert getattr(case.contact, key) == value != getattr(base.contact, key), key
-    assert dataclasses.replace(case.contact, **{k: getattr(base.contact, k) for k in TWIST_CHANGES}) == base.contact
-    assert case.scene.name == stem and case.output.dir == f"results/tata-twist/{stem}"
-    assert case.scene.description != base.scene.description
-    assert dataclasses.replace(case.scene, name=base.scene.name, description=base.scene.description) == base.scene
-    for part in ("material", "wall", "chute", "charge", "delivery", "run"):
-        assert getattr(case, part) == getattr(base, part), part
+    _assert_contact_study(base, case, TWIST_CHANGES, stem, "results/tata-twist")

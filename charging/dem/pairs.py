@@ -19,7 +19,7 @@ import math
 from ._jit import jit, jit_inline
 from .contact_normal import damping_coefficient, normal_elastic
 from .contact_rolling import rolling_constant, rolling_sds
-from .contact_twisting import twisting_constant
+from .contact_twisting import twisting_torque
 from .contact_tangential import tangential_force, tangential_stiffness
 from .registry import (DAMP_NONE, P_CN, P_CT, P_CTN, P_GR, P_KN, P_KR, P_KT, P_MU, P_MUR, P_MUT, ROLL_AREA,
                        ROLL_CONSTANT, ROLL_SDS, TANG_NONE, TWIST_CONSTANT)
@@ -129,8 +129,8 @@ def chunk_math(k, buf, cn, cd, ct, cr, cw, kn, kt, c_n, c_t, mu, mu_r, k_r, g_r,
             buf[B_TJZ * K + c] += tjz
     if cw == TWIST_CONSTANT:
         for c in range(k):
-            qx, qy, qz = twisting_constant(
-                mu_tw * 0.5 * (buf[B_RI * K + c] + buf[B_RJ * K + c]) * buf[B_FNE * K + c],
+            qx, qy, qz = twisting_torque(
+                cw, mu_tw, buf[B_FNE * K + c], buf[B_RI * K + c], buf[B_RJ * K + c],
                 buf[B_II * K + c], buf[B_IJ * K + c],
                 buf[B_NX * K + c], buf[B_NY * K + c], buf[B_NZ * K + c],
                 buf[B_WIX * K + c] - buf[B_WJX * K + c], buf[B_WIY * K + c] - buf[B_WJY * K + c],

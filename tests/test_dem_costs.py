@@ -22,7 +22,8 @@ import pytest
 from charging.dem import ContactRegistry, Cylinder, Engine, Material, PairModel, Particles, Plane
 from charging.dem.costs import CostControls, coarse_grain, soften
 from charging.dem.freeze import Freezer, contact_counts, surface_height_m
-from charging.dem.sampling import SamplingPlane, centroid_offset_m, delivery_map, ring_cov, symmetry_figures
+from charging.dem.sampling import (SamplingPlane, area_evenness, centroid_offset_m, delivery_map, ring_cov,
+                                   symmetry_figures)
 from charging.dem.timestep import hertz_contact_time_s, rayleigh_time_s
 
 NO_JIT = os.environ.get("NUMBA_DISABLE_JIT", "0") not in ("", "0")
@@ -323,6 +324,44 @@ def test_particles_that_never_were_above_the_plane_are_not_recorded():
     plane.run(eng, 2000, check_every=100)
     assert list(plane.records()["pid"]) == [1]
     assert list(eng.particles.pid) == [0]
+
+
+def _area_cov_naive(dmap, edges):
+    """Area-weighted CoV of mass per area over every ring × sector cell, cell by cell."""
+    s_n = dmap.shape[1]
+    cell_area = np.repeat((np.pi * (edges[1:] ** 2 - edges[:-1] ** 2) / s_n)[:, None], s_n, axis=1)
+    rho = dmap / cell_area
+    mean = dmap.sum() / cell_area.sum()
+    return math.sqrt(float(np.sum(cell_area * (rho - mean) ** 2) / cell_area.sum())) / mean
+
+
+def test_area_evenness_against_the_cell_by_cell_sum_and_closed_forms():
+    edges = np.array([0.0, 0.5, 1.3, 2.0, 4.1])
+    s_n = 12
+    rng = np.random.default_rng(7)
+    dmap = rng.gamma(2.0, 1.0, (4, s_n)) * np.array([0.1, 3.0, 0.0, 8.0])[:, None]   # ring 2 empty
+    e = area_evenness(dmap, edges)
+    assert e["area_cov"] == pytest.approx(_area_cov_naive(dmap, edges), rel=1e-12)
+    assert e["area_cov"] ** 2 == pytest.approx(e["radial"] ** 2 + e["circumferential"] ** 2, rel=1e-12)
+    # the same mass per unit area everywhere: perfectly even
+    area = np.pi * (edges[1:] ** 2 - edges[:-1] ** 2)
+    flat = area_evenness(np.repeat((area / s_n)[:, None], s_n, axis=1), edges)
+    assert flat["area_cov"] == pytest.approx(0.0, abs=1e-12)
+    # one ring, evenly: no circumferential part, radial part sqrt((1 − f)/f), f its area share
+    one = np.zeros((4, s_n))
+    one[1] = 1.0
+    f = area[1] / area.sum()
+    e1 = area_evenness(one, edges)
+    assert e1["circumferential"] == pytest.approx(0.0, abs=1e-12)
+    assert e1["radial"] == pytest.approx(math.sqrt((1 - f) / f), rel=1e-12)
+    # all the mass in one cell of area a: CoV_area = sqrt(A/a − 1)
+    cell = np.zeros((4, s_n))
+    cell[3, 5] = 2.0
+    assert area_evenness(cell, edges)["area_cov"] == pytest.approx(math.sqrt(area.sum() / (area[3] / s_n) - 1), rel=1e-12)
+    # given ring CoVs replace the map's own in the circumferential part only
+    zero = area_evenness(dmap, edges, ring_cov_k=np.zeros(4))
+    assert zero["circumferential"] == 0.0 and zero["radial"] == pytest.approx(e["radial"], rel=1e-15)
+    assert all(math.isnan(v) for v in area_evenness(np.zeros((4, s_n)), edges).values())
 
 
 def test_symmetry_figures_against_hand_values():

@@ -90,6 +90,11 @@ def test_quick_delivery_conserves_mass(quick_runs):
     d = s["delivery"]
     assert len(d["ring_radii_m"]) == len(d["ring_cov"]) == case.delivery.rings
     assert math.isclose(sum(d["ring_mass_kg"]) + d["mass_outside_rings_kg"], m["delivered_kg"], rel_tol=1e-12)
+    # the evenness over the disc: the ring masses alone give its radial part
+    area = np.pi * np.diff(np.asarray(d["ring_edges_m"]) ** 2)
+    rel = np.asarray(d["ring_mass_kg"]) / area / (sum(d["ring_mass_kg"]) / area.sum())
+    assert math.isclose(d["area_cov_radial"], math.sqrt(float(np.sum(area / area.sum() * (rel - 1) ** 2))), rel_tol=1e-12)
+    assert math.isclose(d["area_cov"] ** 2, d["area_cov_radial"] ** 2 + d["area_cov_circumferential"] ** 2, rel_tol=1e-12)
 
 
 def test_quick_delivery_is_deterministic(quick_runs):
@@ -154,7 +159,8 @@ def test_cli_runs_a_delivery_scene(tmp_path, capsys):
     assert "delivery scene, seed 3001" in capsys.readouterr().out
     s = json.loads((out / "summary.json").read_text())
     assert s["scene"] == "delivery" and s["seed"] == 3001 and s["wall_s"] > 0
-    for k in ("ring_radii_m", "ring_cov", "mean_cov", "centroid_offset_m"):
+    for k in ("ring_radii_m", "ring_cov", "mean_cov", "centroid_offset_m", "area_cov", "area_cov_radial",
+              "area_cov_circumferential"):
         assert k in s["delivery"]
     for k in ("inserted_kg", "delivered_kg", "left_kg"):
         assert k in s["mass"]
@@ -390,7 +396,7 @@ def test_roll_scenes_change_only_the_rolling_model(stem):
 
 
 TWIST_CHANGES = {"twisting": "constant_torque", "twisting_friction": 0.3}
-TWIST_SCENES = [f"tata-d1-{c}-twist" for c in ("straight", "hybrid", "rockbox")]
+TWIST_SCENES = [f"tata-{s}-{c}-twist" for s in ("d1", "d5") for c in ("straight", "hybrid", "rockbox")]
 
 
 def test_twist_scene_folder_holds_the_documented_scenes():

@@ -1,5 +1,5 @@
 """The analysis scripts of docs/ on hand-made inputs: tata_spread.py (seed 003's radial-spread
-claim), tata_resolution.py, tata_rpm.py (seed 003 at several chute speeds), tata_rings.py (narrower rings), tata_geometry.py (rib dimensions), tata_roll.py (rolling models) and yu_rings.py
+claim), tata_resolution.py, tata_rpm.py (seed 003 at several chute speeds), tata_rings.py (narrower rings), tata_geometry.py (rib dimensions), tata_roll.py (rolling models), tata_evenness.py (evenness over the plane) and yu_rings.py
 (seed 001's ring coverage)."""
 
 import importlib.util
@@ -279,3 +279,49 @@ def test_roll_piles_give_mean_and_sample_sd_per_rolling_model(tmp_path):
     text = tata_roll.piles([tmp_path / f"s{k}" for k in range(4)])
     assert "| constant torque | 3 | 24.0, 26.0, 28.0 | 26.0 ± 2.0 |" in text and "SDS" not in text
     assert tata_roll.piles([tmp_path / "none"]) == ""
+
+
+def test_evenness_table_splits_radial_from_circumferential_and_groups_the_seeds(tmp_path):
+    """docs/tata_evenness.py: a chute that puts everything in one ring evenly around it has only a
+    radial part; parcels spread evenly over the disc at random have only counting noise, which the
+    excess column takes out; seed folders (-s<N>) of one scene are collected together."""
+    tata_evenness = _load("tata_evenness")
+    from charging.dem.sampling import area_evenness, delivery_map
+
+    def write(d, x, y):
+        d.mkdir(parents=True)
+        with h5py.File(d / "delivery.h5", "w") as f:
+            g = f.create_group("records")
+            g["x_m"], g["y_m"], g["mass_kg"] = x, y, np.ones(len(x))
+
+    phi = (np.arange(3600) + 0.5) * 2 * np.pi / 3600          # 100 per sector, exactly even around
+    ring = (2.1 + 0.3 * (np.arange(3600) % 7) / 7, phi)       # inside ring 5 (2.05-2.46 m)
+    rng = np.random.default_rng(3)
+    for k, s in enumerate(("", "-s100")):
+        write(tmp_path / f"base{s}" / "tata-d5-straight", ring[0] * np.cos(ring[1]), ring[0] * np.sin(ring[1]))
+        for chute in ("hybrid", "rockbox"):
+            r = 4.1 * np.sqrt(rng.uniform(0.0, 1.0, 20000))  # even in area
+            a = rng.uniform(0.0, 2 * np.pi, 20000)
+            write(tmp_path / f"base{s}" / f"tata-d5-{chute}", r * np.cos(a), r * np.sin(a))
+    write(tmp_path / "twist" / "tata-d5-hybrid-twist", np.ones(10), np.zeros(10))
+    runs = tata_evenness.collect([(tmp_path / "base", tmp_path / "twist"), (tmp_path / "base-s100",)])
+    assert sorted(runs) == [("d5", "base", ""), ("d5", "twist", "-twist")]
+    assert {c: len(v) for c, v in runs[("d5", "base", "")].items()} == {"straight": 2, "hybrid": 2, "rockbox": 2}
+    st = runs[("d5", "base", "")]["straight"][0]
+    area = np.pi * np.diff(np.linspace(0, 4.1, 11) ** 2)
+    f = area[5] / area.sum()
+    assert st["radial"] == pytest.approx(np.sqrt((1 - f) / f), rel=1e-12) and st["circumferential"] < 1e-12
+    hy = runs[("d5", "base", "")]["hybrid"][0]
+    assert hy["radial"] < 0.1 and 0.05 < hy["circumferential"] < 0.2    # counting noise of 20,000 parcels
+    assert hy["circ_excess"] < 0.5 * hy["circumferential"]
+    x, y = np.ones(10), np.zeros(10)
+    e = tata_evenness.evenness(x, y, np.ones(10))
+    assert e["area_cov"] == pytest.approx(area_evenness(delivery_map(x, y, np.ones(10), np.linspace(0, 4.1, 11), 36),
+                                                        np.linspace(0, 4.1, 11))["area_cov"], rel=1e-12)
+    assert tata_evenness.verdict([3.0], [2.0, 2.1], [1.0, 1.9]) == "yes"
+    assert tata_evenness.verdict([3.0], [2.0, 2.1], [1.0, 2.05]) == "straight highest"
+    assert tata_evenness.verdict([2.0], [2.0, 2.1], [1.0]) == "no"
+    text = tata_evenness.main([(tmp_path / "base", tmp_path / "twist"), (tmp_path / "base-s100",)])
+    assert "| D5 | base | straight | 2 |" in text and "| D5 | twist | hybrid | 1 |" in text
+    line = next(s for s in text.splitlines() if s.startswith("| D5 | base | straight"))
+    assert line.split(" | ")[-1].split(" / ")[0] in ("yes", "straight highest")     # one ring is far from even

@@ -26,6 +26,20 @@ Delivery map and symmetry figures (seed 003 compares chutes by them):
 
 A uniform ring gives CoV 0 and offset 0; all the mass of a ring in one of S sectors gives
 CoV_k = sqrt(S − 1).
+
+Evenness over the plane (seed 003 judges "the most even distribution" as well as symmetry):
+the area-weighted CoV of mass per unit area over the ring × sector cells of the whole disc
+(out to the last ring edge), and its two exact parts,
+
+    ρ_k = M_k / A_k,  ρ̄ = M / A,  A_k = π(r_{k+1}² − r_k²)
+    CoV_area²  = Σ_k Σ_s (A_k/(S·A))·(ρ_ks/ρ̄ − 1)²  =  CoV_radial² + CoV_circ²
+    CoV_radial² = Σ_k (A_k/A)·(ρ_k/ρ̄ − 1)²             (ring means against the disc's)
+    CoV_circ²   = Σ_k (A_k/A)·(ρ_k/ρ̄)²·CoV_k²          (the symmetry figure, area-weighted)
+
+All the mass in rings covering a share f of the disc's area, evenly, gives CoV_radial² =
+(1 − f)/f.  Between chutes charged with one program, CoV_radial measures how much each
+smooths the program's rings across the radius; CoV_circ is the symmetry figure weighted by
+ring density² × area instead of ring mass.
 """
 
 from __future__ import annotations
@@ -135,12 +149,36 @@ def centroid_offset_m(x_m, y_m, mass_kg) -> float:
     return float(np.hypot(np.dot(m, x_m), np.dot(m, y_m)) / tot)
 
 
+def area_evenness(delivery: np.ndarray, r_edges_m, ring_cov_k=None) -> dict:
+    """CoV_area, CoV_radial, CoV_circ of a ring × sector map (module docstring); nan without mass.
+
+    ``ring_cov_k`` replaces the map's own ring CoVs in CoV_circ (e.g. with the counting noise
+    taken out); empty rings count 0."""
+    d = np.asarray(delivery, float)
+    edges = np.asarray(r_edges_m, float)
+    area = np.pi * (edges[1:] ** 2 - edges[:-1] ** 2)
+    mass = d.sum(axis=1)
+    total = float(mass.sum())
+    if total <= 0.0:
+        return dict(area_cov=float("nan"), radial=float("nan"), circumferential=float("nan"))
+    w = area / area.sum()
+    rel = (mass / area) / (total / area.sum())
+    cov = ring_cov(d) if ring_cov_k is None else np.asarray(ring_cov_k, float)
+    cov = np.where(np.isfinite(cov), cov, 0.0)
+    radial2 = float(np.sum(w * (rel - 1.0) ** 2))
+    circ2 = float(np.sum(w * rel**2 * cov**2))
+    return dict(area_cov=float(np.sqrt(radial2 + circ2)), radial=float(np.sqrt(radial2)),
+                circumferential=float(np.sqrt(circ2)))
+
+
 def symmetry_figures(x_m, y_m, mass_kg, r_edges_m, n_sectors: int) -> dict:
     """The delivery map and seed 003's symmetry figures of one dump (module docstring)."""
     dmap = delivery_map(x_m, y_m, mass_kg, r_edges_m, n_sectors)
     cov = ring_cov(dmap)
     has = np.isfinite(cov)
-    return dict(map_kg=dmap, ring_mass_kg=dmap.sum(axis=1), ring_cov=cov,
+    even = area_evenness(dmap, r_edges_m)
+    return dict(map_kg=dmap, area_cov=even["area_cov"], area_cov_radial=even["radial"],
+                area_cov_circumferential=even["circumferential"], ring_mass_kg=dmap.sum(axis=1), ring_cov=cov,
                 mean_cov=float(cov[has].mean()) if has.any() else float("nan"),
                 mass_weighted_cov=(float(np.sum(cov[has] * dmap.sum(axis=1)[has]) / dmap[has].sum())
                                    if has.any() else float("nan")),

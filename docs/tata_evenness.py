@@ -1,0 +1,114 @@
+"""Seed 003's "most even distribution" read as evenness over the plane, not only symmetry per ring
+(docs/cases.md, "Even over the plane, or symmetric around it?").
+
+    .venv/bin/python docs/tata_evenness.py DIR[,DIR...] [DIR[,DIR...] ...]
+        # e.g. results/tata results/tata-cg2,results/tata-twist results/tata-cg2-s100,results/tata-twist-s100
+
+Each argument is one seed's folders, comma-separated.  Every `<folder>/tata-<series>-<chute>[-<variant>]/`
+with a `delivery.h5` is one run; runs with the same series, variant and folder name (the name without
+its `-s<N>` seed suffix) are seeds of one scene.  From the recorded crossings on 10 rings × 36
+sectors to 4.1 m (the shipped map) it gives, per chute, the range over the seeds of
+
+* CoV_area, the area-weighted CoV of mass per unit area over the disc, and its exact parts
+  CoV_radial (ring means) and CoV_circ (the symmetry figure, area-weighted): `charging.dem.sampling.
+  area_evenness`;
+* CoV_circ with each ring's counting noise taken out (its CoV replaced by the excess CoV
+  sqrt(max(CoV_k² − CoV_counting,k², 0)) of `docs/tata_rings.py`).
+
+Per scene it states seed 003's order (straight > hybrid > rock box) on CoV_area, CoV_radial and the
+excess CoV_circ: "yes" where the seeds' ranges do not overlap, "straight highest" where only that
+part holds, "no" otherwise.
+"""
+
+from __future__ import annotations
+
+import re
+import sys
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from charging.dem.delivery import counting_cov  # noqa: E402
+from charging.dem.sampling import area_evenness, delivery_map, ring_cov  # noqa: E402
+
+RINGS, SECTORS, OUTER_M = 10, 36, 4.1
+CHUTES = ("straight", "hybrid", "rockbox")
+NAME = re.compile(r"^tata-(d1|d5|d2|d4)-(straight|hybrid|rockbox)(-[a-z0-9-]+)?$")
+MEASURES = ("area_cov", "radial", "circumferential", "circ_excess")
+
+
+def evenness(x, y, m, rings: int = RINGS, sectors: int = SECTORS, outer_m: float = OUTER_M) -> dict:
+    """area_cov, radial, circumferential and circ_excess of the crossings (module docstring)."""
+    edges = np.linspace(0.0, outer_m, rings + 1)
+    dmap = delivery_map(x, y, m, edges, sectors)
+    cov = ring_cov(dmap)
+    _n, s1, s2 = counting_cov(x, y, m, edges)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        floor = np.where(s1 > 0.0, np.sqrt((sectors - 1) * s2) / np.where(s1 > 0.0, s1, 1.0), 0.0)
+    excess = np.sqrt(np.maximum(np.where(np.isfinite(cov), cov, 0.0) ** 2 - floor**2, 0.0))
+    out = area_evenness(dmap, edges)
+    out["circ_excess"] = area_evenness(dmap, edges, ring_cov_k=excess)["circumferential"]
+    return out
+
+
+def scene_evenness(d: Path) -> dict:
+    with h5py.File(d / "delivery.h5", "r") as f:
+        r = f["records"]
+        return evenness(r["x_m"][()], r["y_m"][()], r["mass_kg"][()])
+
+
+def collect(groups: list[tuple[Path, ...]]) -> dict:
+    """{(series, folder name, variant): {chute: [evenness of each seed]}}."""
+    out: dict = {}
+    for group in groups:
+        for folder in group:
+            label = re.sub(r"-s\d+$", "", folder.name)
+            for p in sorted(folder.glob("tata-*/delivery.h5")):
+                hit = NAME.match(p.parent.name)
+                if hit:
+                    series, chute, variant = hit.group(1), hit.group(2), hit.group(3) or ""
+                    out.setdefault((series, label, variant), {}).setdefault(chute, []).append(scene_evenness(p.parent))
+    return out
+
+
+def verdict(st: list[float], hy: list[float], rb: list[float]) -> str:
+    if max(rb) < min(hy) and max(hy) < min(st):
+        return "yes"
+    if min(st) > max(max(hy), max(rb)):
+        return "straight highest"
+    return "no"
+
+
+def _cell(vals: list[float]) -> str:
+    lo, hi = min(vals), max(vals)
+    return f"{lo:.3f}" if f"{lo:.3f}" == f"{hi:.3f}" else f"{lo:.3f}–{hi:.3f}"
+
+
+def main(groups: list[tuple[Path, ...]]) -> str:
+    lines = ["| series | runs | chute | seeds | CoV_area | CoV_radial | CoV_circ | CoV_circ, counting noise out "
+             "| (1) by CoV_area / CoV_radial / CoV_circ excess |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for (series, label, variant), runs in sorted(collect(groups).items()):
+        have = [c for c in CHUTES if c in runs]
+        words = ""
+        if len(have) == 3:
+            words = " / ".join(verdict(*[[r[k] for r in runs[c]] for c in CHUTES])
+                               for k in ("area_cov", "radial", "circ_excess"))
+        for i, chute in enumerate(have):
+            rows = runs[chute]
+            cells = " | ".join(_cell([r[k] for r in rows]) for k in MEASURES)
+            runs_name = label if variant.lstrip("-") in label else label + variant
+            lines.append(f"| {series.upper()} | {runs_name} | {chute} | {len(rows)} | {cells} | "
+                         f"{words if i == 0 else ''} |")
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    args = [tuple(Path(d) for d in a.split(",") if d) for a in sys.argv[1:]]
+    if not args:
+        sys.exit("usage: tata_evenness.py DIR[,DIR...] [DIR[,DIR...] ...]   (one seed's folders per argument)")
+    print(main(args))

@@ -17,7 +17,9 @@ sectors to 4.1 m (the shipped map) it gives, per chute, the range over the seeds
 
 Per scene it states seed 003's order (straight > hybrid > rock box) on CoV_area, CoV_radial and the
 excess CoV_circ: "yes" where the seeds' ranges do not overlap, "straight highest" where only that
-part holds, "no" otherwise.
+part holds, "no" otherwise.  A second table gives, per scene and chute, the excess CoV of each of
+the 10 rings (the mean over the seeds) and the ring's share of the delivered mass: where across
+the radius the chutes differ.
 """
 
 from __future__ import annotations
@@ -52,6 +54,8 @@ def evenness(x, y, m, rings: int = RINGS, sectors: int = SECTORS, outer_m: float
     excess = np.sqrt(np.maximum(np.where(np.isfinite(cov), cov, 0.0) ** 2 - floor**2, 0.0))
     out = area_evenness(dmap, edges)
     out["circ_excess"] = area_evenness(dmap, edges, ring_cov_k=excess)["circumferential"]
+    out["ring_excess"] = excess
+    out["ring_share"] = s1 / max(float(s1.sum()), 1e-300)
     return out
 
 
@@ -104,6 +108,16 @@ def main(groups: list[tuple[Path, ...]]) -> str:
             runs_name = label if variant.lstrip("-") in label else label + variant
             lines.append(f"| {series.upper()} | {runs_name} | {chute} | {len(rows)} | {cells} | "
                          f"{words if i == 0 else ''} |")
+    lines += ["", "| series | runs | chute | seeds | excess CoV per ring, axis to wall (mean over the seeds) "
+              "| mass share per ring |", "|---|---|---|---|---|---|"]
+    for (series, label, variant), runs in sorted(collect(groups).items()):
+        for chute in (c for c in CHUTES if c in runs):
+            rows = runs[chute]
+            ex = np.mean([r["ring_excess"] for r in rows], axis=0)
+            sh = np.mean([r["ring_share"] for r in rows], axis=0)
+            runs_name = label if variant.lstrip("-") in label else label + variant
+            lines.append(f"| {series.upper()} | {runs_name} | {chute} | {len(rows)} | "
+                         + " ".join(f"{v:.3f}" for v in ex) + " | " + " ".join(f"{v:.2f}" for v in sh) + " |")
     return "\n".join(lines)
 
 

@@ -323,5 +323,8 @@ def test_evenness_table_splits_radial_from_circumferential_and_groups_the_seeds(
     assert tata_evenness.verdict([2.0], [2.0, 2.1], [1.0]) == "no"
     text = tata_evenness.main([(tmp_path / "base", tmp_path / "twist"), (tmp_path / "base-s100",)])
     assert "| D5 | base | straight | 2 |" in text and "| D5 | twist | hybrid | 1 |" in text
+    assert st["ring_share"][5] == 1.0 and st["ring_excess"][5] < 1e-12          # the per-ring table's inputs
+    assert "| D5 | base | straight | 2 | 0.000 0.000 0.000 0.000 0.000 0.000 0.000 0.000 0.000 0.000 | " \
+           "0.00 0.00 0.00 0.00 0.00 1.00 0.00 0.00 0.00 0.00 |" in text
     line = next(s for s in text.splitlines() if s.startswith("| D5 | base | straight"))
     assert line.split(" | ")[-1].split(" / ")[0] in ("yes", "straight highest")     # one ring is far from even

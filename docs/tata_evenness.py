@@ -3,6 +3,7 @@
 
     .venv/bin/python docs/tata_evenness.py DIR[,DIR...] [DIR[,DIR...] ...]
         # e.g. results/tata results/tata-cg2,results/tata-twist results/tata-cg2-s100,results/tata-twist-s100
+    .venv/bin/python docs/tata_evenness.py --ring 4 --windows 0,56,72,80 --series d1 DIR[,DIR...] ...
 
 Each argument is one seed's folders, comma-separated.  Every `<folder>/tata-<series>-<chute>[-<variant>]/`
 with a `delivery.h5` is one run; runs with the same series, variant and folder name (the name without
@@ -20,6 +21,11 @@ excess CoV_circ: "yes" where the seeds' ranges do not overlap, "straight highest
 part holds, "no" otherwise.  A second table gives, per scene and chute, the excess CoV of each of
 the 10 rings (the mean over the seeds) and the ring's share of the delivered mass: where across
 the radius the chutes differ.
+
+With `--ring K --windows T0,T1,...` it prints instead, for ring K (1 = the axis) of each scene of
+`--series`, the mass that crossed it in each time window [T_i, T_i+1) (the last window runs to the
+end) and the excess CoV of that window's crossings alone, each the mean over the seeds: which part
+of the charge makes a ring uneven.
 """
 
 from __future__ import annotations
@@ -59,10 +65,52 @@ def evenness(x, y, m, rings: int = RINGS, sectors: int = SECTORS, outer_m: float
     return out
 
 
-def scene_evenness(d: Path) -> dict:
+def _records(d: Path):
     with h5py.File(d / "delivery.h5", "r") as f:
         r = f["records"]
-        return evenness(r["x_m"][()], r["y_m"][()], r["mass_kg"][()])
+        return r["x_m"][()], r["y_m"][()], r["mass_kg"][()], r["time_s"][()]
+
+
+def scene_evenness(d: Path) -> dict:
+    x, y, m, _t = _records(d)
+    return evenness(x, y, m)
+
+
+def ring_windows(d: Path, ring: int, windows_s: list[float]) -> list[tuple[float, float]]:
+    """(mass [kg], excess CoV) of ring ``ring`` (1-based) per time window of the crossings."""
+    x, y, m, t = _records(d)
+    bounds = list(windows_s) + [np.inf]
+    out = []
+    for t0, t1 in zip(bounds[:-1], bounds[1:]):
+        sel = (t >= t0) & (t < t1)
+        e = evenness(x[sel], y[sel], m[sel])
+        edges = np.linspace(0.0, OUTER_M, RINGS + 1)
+        r = np.hypot(x[sel], y[sel])
+        in_ring = (r >= edges[ring - 1]) & (r < edges[ring])
+        out.append((float(m[sel][in_ring].sum()), float(e["ring_excess"][ring - 1])))
+    return out
+
+
+def windows_table(groups: list[tuple[Path, ...]], ring: int, windows_s: list[float], series: str) -> str:
+    edges = np.linspace(0.0, OUTER_M, RINGS + 1)
+    heads = [f"{a:g}–{b:g} s" for a, b in zip(windows_s[:-1], windows_s[1:])] + [f"from {windows_s[-1]:g} s"]
+    lines = [f"Ring {ring} ({edges[ring - 1]:.2f}–{edges[ring]:.2f} m): mass [kg] / excess CoV of the crossings "
+             "in each time window, the mean over the seeds.", "",
+             "| runs | chute | seeds | " + " | ".join(heads) + " |", "|---|---|---|" + "---|" * len(heads)]
+    found: dict = {}
+    for group in groups:
+        for folder in group:
+            label = re.sub(r"-s\d+$", "", folder.name)
+            for p in sorted(folder.glob(f"tata-{series}-*/delivery.h5")):
+                hit = NAME.match(p.parent.name)
+                if hit:
+                    key = (label, hit.group(3) or "", hit.group(2))
+                    found.setdefault(key, []).append(ring_windows(p.parent, ring, windows_s))
+    for (label, variant, chute), rows in sorted(found.items(), key=lambda kv: (kv[0][0], kv[0][1], CHUTES.index(kv[0][2]))):
+        a = np.mean(np.asarray(rows), axis=0)
+        runs_name = label if variant.lstrip("-") in label else label + variant
+        lines.append(f"| {runs_name} | {chute} | {len(rows)} | " + " | ".join(f"{mk:.0f} / {ek:.3f}" for mk, ek in a) + " |")
+    return "\n".join(lines)
 
 
 def collect(groups: list[tuple[Path, ...]]) -> dict:
@@ -122,7 +170,17 @@ def main(groups: list[tuple[Path, ...]]) -> str:
 
 
 if __name__ == "__main__":
-    args = [tuple(Path(d) for d in a.split(",") if d) for a in sys.argv[1:]]
-    if not args:
-        sys.exit("usage: tata_evenness.py DIR[,DIR...] [DIR[,DIR...] ...]   (one seed's folders per argument)")
-    print(main(args))
+    import argparse
+    ap = argparse.ArgumentParser(description="evenness over the plane of seed 003's delivery scenes")
+    ap.add_argument("groups", nargs="+", help="one seed's folders, comma-separated")
+    ap.add_argument("--ring", type=int, help="1-based ring for the time-window table")
+    ap.add_argument("--windows", help="window starts [s], comma-separated")
+    ap.add_argument("--series", default="d1")
+    a = ap.parse_args()
+    groups = [tuple(Path(d) for d in g.split(",") if d) for g in a.groups]
+    if a.ring:
+        if not a.windows or not 1 <= a.ring <= RINGS:
+            ap.error(f"--ring takes 1-{RINGS} and needs --windows")
+        print(windows_table(groups, a.ring, [float(v) for v in a.windows.split(",")], a.series))
+    else:
+        print(main(groups))

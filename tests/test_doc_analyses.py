@@ -293,6 +293,7 @@ def test_evenness_table_splits_radial_from_circumferential_and_groups_the_seeds(
         with h5py.File(d / "delivery.h5", "w") as f:
             g = f.create_group("records")
             g["x_m"], g["y_m"], g["mass_kg"] = x, y, np.ones(len(x))
+            g["time_s"] = np.linspace(0.0, 10.0, len(x))     # the straight ring: one turn in 10 s
 
     phi = (np.arange(3600) + 0.5) * 2 * np.pi / 3600          # 100 per sector, exactly even around
     ring = (2.1 + 0.3 * (np.arange(3600) % 7) / 7, phi)       # inside ring 5 (2.05-2.46 m)
@@ -328,3 +329,10 @@ def test_evenness_table_splits_radial_from_circumferential_and_groups_the_seeds(
            "0.00 0.00 0.00 0.00 0.00 1.00 0.00 0.00 0.00 0.00 |" in text
     line = next(s for s in text.splitlines() if s.startswith("| D5 | base | straight"))
     assert line.split(" | ")[-1].split(" / ")[0] in ("yes", "straight highest")     # one ring is far from even
+    # the time windows of one ring: each half of the ring's turn is a half ring, the whole turn even
+    (m0, e0), (m1, e1) = tata_evenness.ring_windows(tmp_path / "base" / "tata-d5-straight", 6, [0.0, 5.0])
+    assert m0 + m1 == 3600 and abs(m0 - 1800) <= 1
+    # half the sectors empty: CoV 1, less the counting floor of 1,800 parcels, sqrt(35/1800)
+    assert e0 == pytest.approx(np.sqrt(1 - 35 / 1800), abs=1e-3) and e1 == pytest.approx(np.sqrt(1 - 35 / 1800), abs=1e-3)
+    table = tata_evenness.windows_table([(tmp_path / "base",), (tmp_path / "base-s100",)], 6, [0.0, 5.0], "d5")
+    assert "| base | straight | 2 | 1800 / 0.990 | 1800 / 0.990 |" in table and "from 5 s" in table

@@ -37,9 +37,10 @@ the area-weighted CoV of mass per unit area over the ring × sector cells of the
     CoV_circ²   = Σ_k (A_k/A)·(ρ_k/ρ̄)²·CoV_k²          (the symmetry figure, area-weighted)
 
 All the mass in rings covering a share f of the disc's area, evenly, gives CoV_radial² =
-(1 − f)/f.  Between chutes charged with one program, CoV_radial measures how much each
-smooths the program's rings across the radius; CoV_circ is the symmetry figure weighted by
-ring density² × area instead of ring mass.
+(1 − f)/f.  Between chutes charged with one program, CoV_radial is set by where each chute
+lands the program's angles as much as by how widely it spreads them (docs/cases.md, "Even over
+the plane, or symmetric around it?"); CoV_circ is the symmetry figure weighted by ring
+density² × area instead of ring mass.
 """
 
 from __future__ import annotations

@@ -1,5 +1,5 @@
 """The analysis scripts of docs/ on hand-made inputs: tata_spread.py (seed 003's radial-spread
-claim), tata_resolution.py, tata_rpm.py (seed 003 at several chute speeds), tata_rings.py (narrower rings), tata_geometry.py (rib dimensions), tata_roll.py (rolling models), tata_evenness.py (evenness over the plane) and yu_rings.py
+claim), tata_resolution.py, tata_rpm.py (seed 003 at several chute speeds), tata_rings.py (narrower rings), tata_geometry.py (rib dimensions), tata_roll.py (rolling models), tata_evenness.py (evenness over the plane), mio_variants.py and yu_rings.py
 (seed 001's ring coverage)."""
 
 import importlib.util
@@ -336,3 +336,21 @@ def test_evenness_table_splits_radial_from_circumferential_and_groups_the_seeds(
     assert e0 == pytest.approx(np.sqrt(1 - 35 / 1800), abs=1e-3) and e1 == pytest.approx(np.sqrt(1 - 35 / 1800), abs=1e-3)
     table = tata_evenness.windows_table([(tmp_path / "base",), (tmp_path / "base-s100",)], 6, [0.0, 5.0], "d5")
     assert "| base | straight | 2 | 1800 / 0.990 | 1800 / 0.990 |" in table and "from 5 s" in table
+
+
+def test_mio_variants_table_lists_each_run_per_division(tmp_path):
+    """docs/mio_variants.py: one row per quantity and run from the last dump of each summary."""
+    mio_variants = _load("mio_variants")
+    for label, scale in (("a", 1.0), ("b", 2.0)):
+        d = tmp_path / label
+        d.mkdir()
+        last = {"d_norm_divisions": [1.1 * scale, 0.9], "division_ore_d_mean_mm": [14.0, 12.0],
+                "division_ore_kg": [1000.0 * scale, 2000.0], "division_coke_kg": [10.0, 20.0],
+                "o_c_divisions": [None, 3.0], "wall_s": 10.0,
+                "dem": {"particle_steps": 2e6, "max_overlap_ratio": 0.4 * scale}}
+        (d / "summary.json").write_text(json.dumps({"seed": 7, "dumps": [{"wall_s": 5.0, "dem": {}}, last],
+                                                    "conservation": {"parcel_mass_rel_error": 0.0}}))
+    text = mio_variants.table([("one", tmp_path / "a"), ("two", tmp_path / "b")])
+    assert "| d_norm, one | 1.100 | 0.900 |" in text and "| d_norm, two | 2.200 | 0.900 |" in text
+    assert "| sinter in the division (kg), two | 2,000 | 2,000 |" in text and "| O/C, one | – | 3.00 |" in text
+    assert "* two: seed 7, dumps' wall time 15 s, 2 M particle-steps, parcel mass balance 0.0e+00, largest overlap / R 0.80" in text

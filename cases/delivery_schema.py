@@ -12,7 +12,8 @@ horizontal sampling plane where every parcel is recorded and removed
     [contact]   PairModel keywords (particle–particle and particle–wall alike, seed 003 Table 1)
     [chute]     length_m, width_m, side_height_m, pivot_z_m, liner, ribs, rpm, tilt rate
     [charge]    mass_t, rate_t_s, angles_deg (decreasing), weight_percent, the spout
-    [delivery]  plane_z_m, throat_radius_m, rings, ring_outer_m, sectors, check_every_s, drain_s
+    [delivery]  plane_z_m, throat_radius_m, rings, ring_outer_m, sectors, check_every_s, drain_s,
+                checkpoint_every_min
     [run]       dt_s (0: the engine's recommended Δt), skin_m, overlap_guard, max_impact_speed_m_s
     [output]    dir
 
@@ -114,6 +115,8 @@ class DeliveryPlane:
     check_every_s: float = key(Num(0.0, 1.0, lo_open=True, unit="s", doc="interval of the plane checks"), 0.02)
     drain_s: float = key(Num(0.0, 600.0, unit="s",
                              doc="longest run after the stream ends (until nothing is left above the plane)"), 30.0)
+    checkpoint_every_min: float = key(Num(0.0, 1440.0, unit="min",
+                                          doc="wall time between restart checkpoints (bfsim run --resume); 0: none"), 10.0)
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -152,23 +152,48 @@ def cmd_run(args) -> int:
 def _run_lab(args) -> int:
     from charging.dem.engine import OverlapError
     from charging.dem.lab import run_lab_case
+    from charging.dem.delivery_restart import CheckpointError, DeliveryStopped, latest
+    from charging.dem.lab import checkpoint_dir
     case = load_lab_case(args.case)
     out = Path(args.out or case.output.dir or Path("results") / "lab" / case.scene.name)
-    if args.resume:
-        raise UsageError(f"{args.case}: a lab scene cannot be resumed; run it again (--force to replace {out})")
+    delivery = case.scene.kind == "delivery"
+    if (args.resume or args.max_wall_min is not None) and not delivery:
+        what = "--resume" if args.resume else "--max-wall-min"
+        raise UsageError(f"{args.case}: {what} is for delivery scenes; a {case.scene.kind} scene runs in one go "
+                         f"(--force to replace {out})")
+    if args.max_wall_min is not None and not args.max_wall_min > 0:
+        raise UsageError(f"--max-wall-min {args.max_wall_min}: must be > 0 (minutes)")
     if out.exists() and not out.is_dir():
         raise UsageError(f"{out}: is a file, not an output folder")
-    if out.exists() and any(out.iterdir()) and not args.force:
+    if out.exists() and any(out.iterdir()) and not (args.force or args.resume):
         raise UsageError(f"{out}: the output folder is not empty; use --force to replace it, or --out for another")
+    ckdir = checkpoint_dir(out)
+    if delivery and args.resume and latest(ckdir) is None:
+        raise UsageError(f"{args.case}: no checkpoint to resume from in {ckdir}; run it without --resume")
+    if delivery and not args.resume and latest(ckdir) is not None:
+        if not args.force:
+            raise UsageError(f"{ckdir}: holds a checkpoint of an unfinished run of this output folder; continue it "
+                             f"with --resume, or start over with --force")
+        shutil.rmtree(ckdir)
     from .lab_progress import LabProgress
     bar = LabProgress(case, enabled=False if args.quiet else None)
     try:
-        s = run_lab_case(case, out, replace=args.force, progress=bar)
+        s = run_lab_case(case, out, replace=args.force or args.resume, progress=bar, resume=args.resume,
+                         max_wall_min=args.max_wall_min)
         bar.close(s)
     except OverlapError as exc:
         bar.close()                    # before the message, not after it
         print(f"bfsim: {case.path}: the lab scene stopped, nothing written: {exc}", file=sys.stderr)
         return 3
+    except CheckpointError as exc:
+        bar.close()
+        raise UsageError(str(exc)) from None
+    except DeliveryStopped as exc:
+        bar.close()
+        print(f"{case.scene.name}: stopped at the wall-time limit ({args.max_wall_min:g} min) at t = {exc.time_s:.2f} s "
+              f"simulated; its checkpoint is {exc.path}; continue with: bfsim run {args.case} --out {out} --resume",
+              file=sys.stderr)
+        return 4
     finally:
         bar.close()
     if s["scene"] == "delivery":

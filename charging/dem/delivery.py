@@ -141,14 +141,36 @@ def build(case):
     return eng, chute, prog, ins, SamplingPlane(dl.plane_z_m), T
 
 
-def run_delivery(case, progress=None) -> dict:
-    """Run the scene (module docstring); the records, the figures and the mass balance."""
+def run_delivery(case, progress=None, checkpoint_dir=None, resume: bool = False,
+                 max_wall_min: float | None = None, stop_at_s: float | None = None) -> dict:
+    """Run the scene (module docstring); the records, the figures and the mass balance.
+
+    ``checkpoint_dir``: write a restart checkpoint there every ``delivery.checkpoint_every_min``
+    minutes of wall time (delivery_restart.py); ``resume``: continue from its newest one;
+    ``max_wall_min`` (or ``stop_at_s`` simulated seconds): stop at a checkpoint once past it
+    (raises delivery_restart.DeliveryStopped)."""
+    from . import delivery_restart as rs
+
     t_wall, t_cpu = time.perf_counter(), time.process_time()
     eng, chute, prog, ins, plane, T = build(case)
     q, dl, ch = case.charge, case.delivery, case.chute
+    state = dict(next_ins=0.0, next_chk=0.0, last_cross=0.0, peak=0, backlog=0, phase="stream", t_stream=None)
+    spent = dict(wall_s=0.0, cpu_s=0.0)
+    t0_driver = 0.0
+    if resume:
+        cp = rs.latest(checkpoint_dir)
+        if cp is None:
+            raise rs.CheckpointError(f"{checkpoint_dir}: no checkpoint to resume from")
+        sizes = SizeClasses(tuple(float(d) for d in parcels_of(case).parcel_diameter_m),
+                            tuple(float(f) for f in parcels_of(case).mass_fraction))
+        eng, state, spent, t0_driver = rs.restore(cp, case.text, eng, ins, plane,
+                                                  StreamInsertion.template(sizes, case.material.density_kg_m3))
     drv = ChuteDriver(eng, chute, prog, ch.rpm, azimuth0_deg=ch.azimuth0_deg, first_wall=0,
                       max_wall_step_m=ch.max_wall_step_m or None)
-    state = dict(next_ins=0.0, next_chk=0.0, last_cross=0.0, peak=0, backlog=0, last_report=0.0)
+    drv.t0_s = t0_driver
+    last_report = [0.0]
+    every_s = 60.0 * dl.checkpoint_every_min
+    last_ckpt = [time.perf_counter()]
 
     def callback(d):
         t = eng.time_s
@@ -161,22 +183,40 @@ def run_delivery(case, progress=None) -> dict:
                 state["last_cross"] = t
             state["next_chk"] = t + dl.check_every_s
             state["peak"] = max(state["peak"], len(eng.particles))
-            if progress is not None and time.perf_counter() - state["last_report"] > 1.0:
-                state["last_report"] = time.perf_counter()
+            if progress is not None and time.perf_counter() - last_report[0] > 1.0:
+                last_report[0] = time.perf_counter()
                 progress(dict(time_s=t, charge_s=T, alive=len(eng.particles), inserted_kg=ins.inserted_kg,
                               delivered_kg=plane.delivered_mass_kg()))
 
+    def between_chunks():
+        """A checkpoint on the schedule, and the stop at the limits (after a checkpoint)."""
+        if checkpoint_dir is None:
+            return
+        now = time.perf_counter()
+        stop = ((max_wall_min is not None and now - t_wall >= 60.0 * max_wall_min)
+                or (stop_at_s is not None and eng.time_s >= stop_at_s))
+        if stop or (every_s > 0.0 and now - last_ckpt[0] >= every_s):
+            sp = dict(wall_s=spent["wall_s"] + now - t_wall, cpu_s=spent["cpu_s"] + time.process_time() - t_cpu)
+            path = rs.save(checkpoint_dir, case.text, eng, ins, plane, dict(state), sp, drv.t0_s)
+            last_ckpt[0] = time.perf_counter()
+            if stop:
+                raise rs.DeliveryStopped(path, eng.time_s)
+
     # the stream: until the whole charge is drawn (T), and placed (a backlog waits)
     step_s = max(q.insert_every_s, dl.check_every_s)
-    while eng.time_s < T - 0.5 * eng.dt_s or (ins.backlog_k and eng.time_s < T + 5.0):
-        drv.advance(min(step_s, max(T - eng.time_s, eng.dt_s)), callback)
-    ins.insert(T)                      # the last parcels due at the end of the charge time
-    t_stream = eng.time_s
+    if state["phase"] == "stream":
+        while eng.time_s < T - 0.5 * eng.dt_s or (ins.backlog_k and eng.time_s < T + 5.0):
+            drv.advance(min(step_s, max(T - eng.time_s, eng.dt_s)), callback)
+            between_chunks()
+        ins.insert(T)                      # the last parcels due at the end of the charge time
+        state["phase"], state["t_stream"] = "drain", eng.time_s
+    t_stream = state["t_stream"]
     # the drain: until nothing crosses for 2 s (parcels resting in the rock boxes stay), or drain_s
     while eng.time_s < t_stream + dl.drain_s - 0.5 * eng.dt_s and len(eng.particles):
         drv.advance(min(0.1, t_stream + dl.drain_s - eng.time_s), callback)
         if eng.time_s - max(state["last_cross"], t_stream) > 2.0:
             break
+        between_chunks()
     plane.check(eng)
     rec = plane.records()
     p = eng.particles
@@ -188,8 +228,8 @@ def run_delivery(case, progress=None) -> dict:
                 inserted_particles=int(eng.next_pid), delivered_particles=len(rec["mass_kg"]),
                 peak_alive=state["peak"], max_backlog=state["backlog"], charge_time_s=T, stream_end_s=t_stream,
                 simulated_s=eng.time_s, steps=eng.steps_done, dt_s=eng.dt_s, rebuilds=eng.rebuilds,
-                max_overlap_ratio=float(eng.peak_overlap[0]), program=prog, wall_s=time.perf_counter() - t_wall,
-                cpu_s=time.process_time() - t_cpu)
+                max_overlap_ratio=float(eng.peak_overlap[0]), program=prog,
+                wall_s=spent["wall_s"] + time.perf_counter() - t_wall, cpu_s=spent["cpu_s"] + time.process_time() - t_cpu)
 
 
 # ---- the reference: the profile model's trajectory to the plane -------------------------------

@@ -308,16 +308,28 @@ def _plot_bed(path: Path, pos: np.ndarray, case: BedCase) -> None:
     plt.close(fig)
 
 
-def run_lab_case(case, out: Path, replace: bool = False, progress=None) -> dict:
+def checkpoint_dir(out: Path) -> Path:
+    """Where a delivery scene writing into ``out`` keeps its restart checkpoints: a hidden
+    sibling of ``out`` (``out`` itself only ever holds a finished scene's outputs)."""
+    out = Path(out)
+    return out.with_name(f".{out.name}.checkpoints")
+
+
+def run_lab_case(case, out: Path, replace: bool = False, progress=None, resume: bool = False,
+                 max_wall_min: float | None = None) -> dict:
     """Run a loaded lab case and put its outputs into ``out`` atomically; returns the summary.
 
     The files are written into a hidden sibling folder which is renamed onto ``out`` at the
-    end (``out`` must be absent or empty unless ``replace``).
+    end (``out`` must be absent or empty unless ``replace``).  A delivery scene also writes
+    restart checkpoints into ``checkpoint_dir(out)`` (removed once the outputs are in place),
+    continues from the newest with ``resume``, and stops at one after ``max_wall_min``
+    (delivery_restart.DeliveryStopped).
     """
     out = Path(out)
     if case.scene.kind == "delivery":
         from .delivery import delivery_summary, run_delivery, write_outputs
-        res = run_delivery(case, progress=progress)
+        res = run_delivery(case, progress=progress, checkpoint_dir=checkpoint_dir(out), resume=resume,
+                           max_wall_min=max_wall_min)
         summary = delivery_summary(case, res)
     elif isinstance(case, PileCase):
         res = run_pile(case, progress=progress)
@@ -350,4 +362,6 @@ def run_lab_case(case, out: Path, replace: bool = False, progress=None) -> dict:
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
+    if summary["scene"] == "delivery":
+        shutil.rmtree(checkpoint_dir(out), ignore_errors=True)
     return summary

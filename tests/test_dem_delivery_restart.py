@@ -1,0 +1,125 @@
+"""Restart checkpoints of a delivery scene (charging/dem/delivery_restart.py): a run stopped at a
+checkpoint and resumed is the run made in one go, bit for bit; checkpoints on a schedule do not
+change the run; the command line stops at --max-wall-min with exit status 4 and continues with
+--resume; a checkpoint of another case text, or none, is refused."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import h5py
+import numpy as np
+import pytest
+
+from cases.lab_schema import load_lab_case, loads_lab_case
+from charging.dem import delivery_restart as rs
+from charging.dem.delivery import delivery_summary, run_delivery
+from charging.dem.lab import checkpoint_dir, run_lab_case
+from coupling import cli
+
+ROOT = Path(__file__).resolve().parents[1]
+QUICK = ROOT / "tests" / "data" / "delivery-quick.toml"   # 0.3 t at 0.2 t/s: 1.5 s of stream, then the drain
+
+
+def _same(a: dict, b: dict) -> None:
+    """The summaries of two runs agree in everything but the wall and CPU seconds."""
+    a, b = dict(a), dict(b)
+    for s in (a, b):
+        s.pop("wall_s"), s.pop("cpu_s")
+    assert json.dumps(a, sort_keys=True) == json.dumps(b, sort_keys=True)
+
+
+@pytest.fixture(scope="module")
+def plain():
+    case = load_lab_case(QUICK)
+    res = run_delivery(case)
+    return case, res, delivery_summary(case, res)
+
+
+def test_a_run_stopped_twice_and_resumed_is_the_run_in_one_go(plain, tmp_path):
+    case, res0, s0 = plain
+    ck = tmp_path / "ck"
+    with pytest.raises(rs.DeliveryStopped) as stop1:           # in the stream
+        run_delivery(case, checkpoint_dir=ck, stop_at_s=0.5)
+    assert 0.5 <= stop1.value.time_s < 0.6 and rs.latest(ck) == stop1.value.path
+    with pytest.raises(rs.DeliveryStopped) as stop2:           # in the drain, after a resume
+        run_delivery(case, checkpoint_dir=ck, resume=True, stop_at_s=1.9)
+    assert stop2.value.time_s >= 1.9 and len(list(ck.glob("ckpt-*"))) == 1   # the older one removed
+    with h5py.File(stop2.value.path / "scene.h5", "r") as f:
+        assert json.loads(f.attrs["scene"])["loop"]["phase"] == "drain"
+    res = run_delivery(case, checkpoint_dir=ck, resume=True)
+    _same(s0, delivery_summary(case, res))
+    for name, col in res0["records"].items():
+        np.testing.assert_array_equal(res["records"][name], col, err_msg=name)
+    assert res["delivered_kg"] == res0["delivered_kg"] and res["left_kg"] == res0["left_kg"]
+    assert res["max_overlap_ratio"] == res0["max_overlap_ratio"] > 0.0
+    assert res["cpu_s"] > 0.0
+
+
+def test_checkpoints_on_a_schedule_leave_the_run_as_it_is(plain, tmp_path):
+    case0, _res0, s0 = plain
+    text = QUICK.read_text().replace("drain_s = 4.0", "drain_s = 4.0\ncheckpoint_every_min = 1e-6")
+    case = loads_lab_case(text, str(QUICK))
+    assert case.delivery.checkpoint_every_min == 1e-6          # a checkpoint after every chunk
+    out = tmp_path / "out"
+    s = run_lab_case(case, out)
+    s0 = dict(s0, case=s["case"], case_file=s["case_file"])     # the case text differs by the key only
+    _same(s0, s)
+    assert not checkpoint_dir(out).exists()                   # removed once the outputs are in place
+    assert (out / "delivery.h5").exists()
+
+
+def test_a_checkpoint_of_another_case_or_none_is_refused(plain, tmp_path):
+    case, _res, _s = plain
+    ck = tmp_path / "ck"
+    with pytest.raises(rs.CheckpointError, match="no checkpoint"):
+        run_delivery(case, checkpoint_dir=ck, resume=True)
+    with pytest.raises(rs.DeliveryStopped):
+        run_delivery(case, checkpoint_dir=ck, stop_at_s=0.1)
+    other = loads_lab_case(QUICK.read_text().replace("drain_s = 4.0", "drain_s = 3.9"), str(QUICK))
+    with pytest.raises(rs.CheckpointError, match="another case text"):
+        run_delivery(other, checkpoint_dir=ck, resume=True)
+
+
+def test_the_command_line_stops_at_the_wall_limit_and_resumes(plain, tmp_path, capsys):
+    _case, _res, s0 = plain
+    out = tmp_path / "out"
+    args = ["run", str(QUICK), "--out", str(out), "--quiet"]
+    assert cli.main(args + ["--max-wall-min", "1e-9"]) == 4
+    err = capsys.readouterr().err
+    assert "stopped at the wall-time limit" in err and "--resume" in err
+    assert not (out / "summary.json").exists() and rs.latest(checkpoint_dir(out)) is not None
+    assert cli.main(args) == 2                                 # a run's checkpoint is not overwritten silently
+    assert "holds a checkpoint of an unfinished run" in capsys.readouterr().err
+    assert cli.main(args + ["--resume"]) == 0
+    _same(s0, json.loads((out / "summary.json").read_text()))
+    assert not checkpoint_dir(out).exists()
+    assert cli.main(args + ["--resume"]) == 2                  # nothing left to resume
+    assert "no checkpoint to resume from" in capsys.readouterr().err
+
+
+def test_resume_and_the_wall_limit_are_refused_for_other_lab_scenes(capsys):
+    pile = ROOT / "cases" / "lab" / "pile.toml"
+    assert cli.main(["run", str(pile), "--resume"]) == 2
+    assert "--resume is for delivery scenes" in capsys.readouterr().err
+    assert cli.main(["run", str(pile), "--max-wall-min", "5"]) == 2
+    assert "--max-wall-min is for delivery scenes" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("value", [-1.0, 1441.0, float("nan")])
+def test_a_checkpoint_interval_out_of_range_is_refused(value):
+    from cases import CaseError
+    text = QUICK.read_text().replace("drain_s = 4.0", f"drain_s = 4.0\ncheckpoint_every_min = {value}")
+    with pytest.raises(CaseError, match="delivery.checkpoint_every_min"):
+        loads_lab_case(text, str(QUICK))
+
+
+def test_no_scheduled_checkpoint_at_interval_zero_but_the_stop_still_writes_one(plain, tmp_path):
+    case0, _res, _s = plain
+    case = loads_lab_case(QUICK.read_text().replace("drain_s = 4.0", "drain_s = 4.0\ncheckpoint_every_min = 0"),
+                          str(QUICK))
+    ck = tmp_path / "ck"
+    with pytest.raises(rs.DeliveryStopped):
+        run_delivery(case, checkpoint_dir=ck, stop_at_s=1.0)
+    assert len(list(ck.glob("ckpt-*"))) == 1

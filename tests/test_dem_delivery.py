@@ -254,13 +254,14 @@ def test_quick_case_is_a_variant_of_a_shipped_scene():
 
 
 FINER_SCENES = sorted(f"{d.name}/{f.stem}" for d in (CASES_DIR / "tata" / "cg2", CASES_DIR / "tata" / "cg15",
-                                                       CASES_DIR / "tata" / "fine")
+                                                       CASES_DIR / "tata" / "cg1", CASES_DIR / "tata" / "fine")
                       for f in d.glob("*.toml"))
 
 
 def test_finer_scene_folders_hold_the_documented_scenes():
     assert FINER_SCENES == sorted([f"cg2/tata-{d}-{c}" for d in ("d1", "d5") for c in ("straight", "hybrid", "rockbox")]
                                   + [f"cg15/tata-d1-{c}" for c in ("hybrid", "rockbox")]
+                                  + [f"cg1/tata-d1-{c}" for c in ("hybrid", "rockbox")]
                                   + [f"fine/tata-{d}-{c}" for d in ("d2", "d4") for c in ("straight", "hybrid", "rockbox")]
                                   + [f"fine/tata-ledge-{k}" for k in (1, 2, 3)])
 

@@ -48,7 +48,7 @@ def table(runs: list[tuple[str, Path]]) -> str:
 
 
 if __name__ == "__main__":
-    pairs = [a.split("=", 1) for a in sys.argv[1:]]
+    pairs = [a.rsplit("=", 1) for a in sys.argv[1:]]   # a label may hold "="
     if not pairs or any(len(p) != 2 for p in pairs):
         sys.exit("usage: mio_variants.py LABEL=RUN_DIR [LABEL=RUN_DIR ...]")
     print(table([(label, Path(d)) for label, d in pairs]))

@@ -151,9 +151,8 @@ def cmd_run(args) -> int:
 
 def _run_lab(args) -> int:
     from charging.dem.engine import OverlapError
-    from charging.dem.lab import run_lab_case
     from charging.dem.delivery_restart import CheckpointError, DeliveryStopped, latest
-    from charging.dem.lab import checkpoint_dir
+    from charging.dem.lab import checkpoint_dir, run_lab_case
     case = load_lab_case(args.case)
     out = Path(args.out or case.output.dir or Path("results") / "lab" / case.scene.name)
     delivery = case.scene.kind == "delivery"

@@ -91,6 +91,22 @@ def ring_windows(d: Path, ring: int, windows_s: list[float]) -> list[tuple[float
     return out
 
 
+def _runs(groups: list[tuple[Path, ...]]):
+    """(series, folder name without its -s<N> seed suffix, variant, chute, scene folder) of every
+    run under the groups' folders."""
+    for group in groups:
+        for folder in group:
+            label = re.sub(r"-s\d+$", "", folder.name)
+            for p in sorted(folder.glob("tata-*/delivery.h5")):
+                hit = NAME.match(p.parent.name)
+                if hit:
+                    yield hit.group(1), label, hit.group(3) or "", hit.group(2), p.parent
+
+
+def _runs_name(label: str, variant: str) -> str:
+    return label if variant.lstrip("-") in label else label + variant
+
+
 def windows_table(groups: list[tuple[Path, ...]], ring: int, windows_s: list[float], series: str) -> str:
     edges = np.linspace(0.0, OUTER_M, RINGS + 1)
     heads = [f"{a:g}–{b:g} s" for a, b in zip(windows_s[:-1], windows_s[1:])] + [f"from {windows_s[-1]:g} s"]
@@ -98,32 +114,20 @@ def windows_table(groups: list[tuple[Path, ...]], ring: int, windows_s: list[flo
              "in each time window, the mean over the seeds.", "",
              "| runs | chute | seeds | " + " | ".join(heads) + " |", "|---|---|---|" + "---|" * len(heads)]
     found: dict = {}
-    for group in groups:
-        for folder in group:
-            label = re.sub(r"-s\d+$", "", folder.name)
-            for p in sorted(folder.glob(f"tata-{series}-*/delivery.h5")):
-                hit = NAME.match(p.parent.name)
-                if hit:
-                    key = (label, hit.group(3) or "", hit.group(2))
-                    found.setdefault(key, []).append(ring_windows(p.parent, ring, windows_s))
+    for s, label, variant, chute, d in _runs(groups):
+        if s == series:
+            found.setdefault((label, variant, chute), []).append(ring_windows(d, ring, windows_s))
     for (label, variant, chute), rows in sorted(found.items(), key=lambda kv: (kv[0][0], kv[0][1], CHUTES.index(kv[0][2]))):
         a = np.mean(np.asarray(rows), axis=0)
-        runs_name = label if variant.lstrip("-") in label else label + variant
-        lines.append(f"| {runs_name} | {chute} | {len(rows)} | " + " | ".join(f"{mk:.0f} / {ek:.3f}" for mk, ek in a) + " |")
+        lines.append(f"| {_runs_name(label, variant)} | {chute} | {len(rows)} | " + " | ".join(f"{mk:.0f} / {ek:.3f}" for mk, ek in a) + " |")
     return "\n".join(lines)
 
 
 def collect(groups: list[tuple[Path, ...]]) -> dict:
     """{(series, folder name, variant): {chute: [evenness of each seed]}}."""
     out: dict = {}
-    for group in groups:
-        for folder in group:
-            label = re.sub(r"-s\d+$", "", folder.name)
-            for p in sorted(folder.glob("tata-*/delivery.h5")):
-                hit = NAME.match(p.parent.name)
-                if hit:
-                    series, chute, variant = hit.group(1), hit.group(2), hit.group(3) or ""
-                    out.setdefault((series, label, variant), {}).setdefault(chute, []).append(scene_evenness(p.parent))
+    for series, label, variant, chute, d in _runs(groups):
+        out.setdefault((series, label, variant), {}).setdefault(chute, []).append(scene_evenness(d))
     return out
 
 
@@ -153,8 +157,7 @@ def main(groups: list[tuple[Path, ...]]) -> str:
         for i, chute in enumerate(have):
             rows = runs[chute]
             cells = " | ".join(_cell([r[k] for r in rows]) for k in MEASURES)
-            runs_name = label if variant.lstrip("-") in label else label + variant
-            lines.append(f"| {series.upper()} | {runs_name} | {chute} | {len(rows)} | {cells} | "
+            lines.append(f"| {series.upper()} | {_runs_name(label, variant)} | {chute} | {len(rows)} | {cells} | "
                          f"{words if i == 0 else ''} |")
     lines += ["", "| series | runs | chute | seeds | excess CoV per ring, axis to wall (mean over the seeds) "
               "| mass share per ring |", "|---|---|---|---|---|---|"]
@@ -163,8 +166,7 @@ def main(groups: list[tuple[Path, ...]]) -> str:
             rows = runs[chute]
             ex = np.mean([r["ring_excess"] for r in rows], axis=0)
             sh = np.mean([r["ring_share"] for r in rows], axis=0)
-            runs_name = label if variant.lstrip("-") in label else label + variant
-            lines.append(f"| {series.upper()} | {runs_name} | {chute} | {len(rows)} | "
+            lines.append(f"| {series.upper()} | {_runs_name(label, variant)} | {chute} | {len(rows)} | "
                          + " ".join(f"{v:.3f}" for v in ex) + " | " + " ".join(f"{v:.2f}" for v in sh) + " |")
     return "\n".join(lines)
 

@@ -21,17 +21,20 @@ class LabProgress:
         self.enabled = self.file.isatty() if enabled is None else enabled
         self.bar = None
 
-    def _open(self, total: float, unit: str) -> None:
+    def _open(self, total: float, unit: str, initial: float = 0) -> None:
+        """``initial``: where a resumed scene starts (tqdm's rate and ETA count from there)."""
         from tqdm import tqdm
-        self.bar = tqdm(total=total, unit=unit, file=self.file, desc=self.case.scene.name, dynamic_ncols=True)
+        self.bar = tqdm(total=total, unit=unit, file=self.file, desc=self.case.scene.name, dynamic_ncols=True,
+                        initial=initial)
 
     def __call__(self, *args) -> None:
         if not self.enabled:
             return
         if len(args) == 1:                 # delivery: a dict of the stream's state
             d = args[0]
-            if self.bar is None:
-                self._open(round(d["charge_s"] + self.case.delivery.drain_s, 1), "s")
+            if self.bar is None:              # a resumed scene's first report is past 0 s
+                total = round(d["charge_s"] + self.case.delivery.drain_s, 1)
+                self._open(total, "s", initial=min(round(d["time_s"], 1), total))
             self.bar.n = min(round(d["time_s"], 1), self.bar.total)
             self.bar.set_postfix_str(f"{d['alive']:,} parcels alive, {d['inserted_kg'] / 1e3:.2f} t in, "
                                      f"{d['delivered_kg'] / 1e3:.2f} t delivered", refresh=False)

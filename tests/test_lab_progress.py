@@ -66,3 +66,13 @@ def test_close_shows_where_the_scene_ended():
     b = bar.bar
     bar.close({"simulated_time_s": 83.04})       # the drain ended early, at 3 s
     assert b.n == b.total == 83.0 and bar.bar is None
+
+
+def test_a_resumed_delivery_bar_starts_where_the_scene_resumes():
+    """tqdm's rate and ETA count from the first report, so a resumed scene's ETA is not the
+    rate of the seconds simulated before the stop."""
+    case = SimpleNamespace(scene=SimpleNamespace(name="d", kind="delivery"), delivery=SimpleNamespace(drain_s=8.0))
+    bar = LabProgress(case, enabled=True, file=io.StringIO())
+    bar(dict(time_s=30.04, charge_s=80.0, alive=10, inserted_kg=1.0, delivered_kg=0.0))
+    assert bar.bar.initial == 30.0 and bar.bar.n == 30.0 and bar.bar.total == 88.0
+    bar.close()

@@ -23,10 +23,11 @@ QUICK = ROOT / "tests" / "data" / "delivery-quick.toml"   # 0.3 t at 0.2 t/s: 1.
 
 
 def _same(a: dict, b: dict) -> None:
-    """The summaries of two runs agree in everything but the wall and CPU seconds."""
+    """The summaries of two runs agree in everything but the wall and CPU seconds and the
+    times they were resumed at."""
     a, b = dict(a), dict(b)
     for s in (a, b):
-        s.pop("wall_s"), s.pop("cpu_s")
+        s.pop("wall_s"), s.pop("cpu_s"), s.pop("resumed_at_s")
     assert json.dumps(a, sort_keys=True) == json.dumps(b, sort_keys=True)
 
 
@@ -50,6 +51,7 @@ def test_a_run_stopped_twice_and_resumed_is_the_run_in_one_go(plain, tmp_path):
         assert json.loads(f.attrs["scene"])["loop"]["phase"] == "drain"
     res = run_delivery(case, checkpoint_dir=ck, resume=True)
     _same(s0, delivery_summary(case, res))
+    assert res["resumed_at_s"] == [stop1.value.time_s, stop2.value.time_s] and s0["resumed_at_s"] == []
     for name, col in res0["records"].items():
         np.testing.assert_array_equal(res["records"][name], col, err_msg=name)
     assert res["delivered_kg"] == res0["delivered_kg"] and res["left_kg"] == res0["left_kg"]

@@ -154,7 +154,8 @@ def run_delivery(case, progress=None, checkpoint_dir=None, resume: bool = False,
     t_wall, t_cpu = time.perf_counter(), time.process_time()
     eng, chute, prog, ins, plane, T = build(case)
     q, dl, ch = case.charge, case.delivery, case.chute
-    state = dict(next_ins=0.0, next_chk=0.0, last_cross=0.0, peak=0, backlog=0, phase="stream", t_stream=None)
+    state = dict(next_ins=0.0, next_chk=0.0, last_cross=0.0, peak=0, backlog=0, phase="stream", t_stream=None,
+                 resumed_at_s=[])
     spent = dict(wall_s=0.0, cpu_s=0.0)
     t0_driver = 0.0
     if resume:
@@ -165,6 +166,7 @@ def run_delivery(case, progress=None, checkpoint_dir=None, resume: bool = False,
                             tuple(float(f) for f in parcels_of(case).mass_fraction))
         eng, state, spent, t0_driver = rs.restore(cp, case.text, eng, ins, plane,
                                                   StreamInsertion.template(sizes, case.material.density_kg_m3))
+        state["resumed_at_s"] = state.get("resumed_at_s", []) + [eng.time_s]
     drv = ChuteDriver(eng, chute, prog, ch.rpm, azimuth0_deg=ch.azimuth0_deg, first_wall=0,
                       max_wall_step_m=ch.max_wall_step_m or None)
     drv.t0_s = t0_driver
@@ -227,6 +229,7 @@ def run_delivery(case, progress=None, checkpoint_dir=None, resume: bool = False,
                 delivered_kg=plane.delivered_mass_kg(), left_kg=left, left_particles=len(p),
                 inserted_particles=int(eng.next_pid), delivered_particles=len(rec["mass_kg"]),
                 peak_alive=state["peak"], max_backlog=state["backlog"], charge_time_s=T, stream_end_s=t_stream,
+                resumed_at_s=list(state["resumed_at_s"]),
                 simulated_s=eng.time_s, steps=eng.steps_done, dt_s=eng.dt_s, rebuilds=eng.rebuilds,
                 max_overlap_ratio=float(eng.peak_overlap[0]), program=prog,
                 wall_s=spent["wall_s"] + time.perf_counter() - t_wall, cpu_s=spent["cpu_s"] + time.process_time() - t_cpu)
@@ -328,7 +331,8 @@ def delivery_summary(case, res: dict) -> dict:
                     "duration_s": prog.duration_s(), "charge_time_s": res["charge_time_s"]},
         "dt_s": res["dt_s"], "steps": res["steps"], "rebuilds": res["rebuilds"], "simulated_time_s": res["simulated_s"],
         "max_overlap_ratio": res["max_overlap_ratio"],
-        "stream_end_s": res["stream_end_s"], "wall_s": res["wall_s"], "cpu_s": res["cpu_s"], "case": _case_record(case),
+        "stream_end_s": res["stream_end_s"], "wall_s": res["wall_s"], "cpu_s": res["cpu_s"],
+        "resumed_at_s": res.get("resumed_at_s", []), "case": _case_record(case),
     }
 
 

@@ -162,10 +162,8 @@ def run_delivery(case, progress=None, checkpoint_dir=None, resume: bool = False,
         cp = rs.latest(checkpoint_dir)
         if cp is None:
             raise rs.CheckpointError(f"{checkpoint_dir}: no checkpoint to resume from")
-        sizes = SizeClasses(tuple(float(d) for d in parcels_of(case).parcel_diameter_m),
-                            tuple(float(f) for f in parcels_of(case).mass_fraction))
         eng, state, spent, t0_driver = rs.restore(cp, case.text, eng, ins, plane,
-                                                  StreamInsertion.template(sizes, case.material.density_kg_m3))
+                                                  StreamInsertion.template(ins.sizes, ins.density, ins.material))
         state["resumed_at_s"] = state.get("resumed_at_s", []) + [eng.time_s]
     drv = ChuteDriver(eng, chute, prog, ch.rpm, azimuth0_deg=ch.azimuth0_deg, first_wall=0,
                       max_wall_step_m=ch.max_wall_step_m or None)

@@ -334,14 +334,7 @@ def test_geometry_scenes_change_only_the_documented_chute_key(stem):
     case = load_lab_case(CASES_DIR / "tata" / "geom" / f"{stem}.toml")
     changes = GEOMETRY_SCENES[stem]
     assert base.chute.liner in ("hybrid", "rockbox") and case.chute.liner == base.chute.liner
-    for key, value in changes.items():
-        assert getattr(case.chute, key) == value != getattr(base.chute, key)
-    assert dataclasses.replace(case.chute, **{k: getattr(base.chute, k) for k in changes}) == base.chute
-    assert case.scene.name == stem and case.output.dir == f"results/tata-geom/{stem}"
-    assert case.scene.description != base.scene.description
-    assert dataclasses.replace(case.scene, name=base.scene.name, description=base.scene.description) == base.scene
-    for part in ("material", "wall", "contact", "charge", "delivery", "run"):
-        assert getattr(case, part) == getattr(base, part), part
+    _assert_study(base, case, "chute", changes, stem, "results/tata-geom")
 
 
 ROLL_CHANGES = {"rolling": "sds", "rolling_friction": 0.6, "k_roll_n_m": 3.1e4, "gamma_roll_n_s_m": 120.0}
@@ -370,18 +363,20 @@ def test_roll_piles_differ_in_the_rolling_model_only():
     assert ct.scene.seed == sds.scene.seed
 
 
-def _assert_contact_study(base, case, changes, stem, out_root):
-    """``case`` is the delivery scene ``base`` with the contact keys ``changes`` set (each
-    differing from base's), its own scene name ``stem``, description and output folder
-    ``out_root/stem``; nothing else differs."""
+def _assert_study(base, case, table, changes, stem, out_root):
+    """``case`` is the delivery scene ``base`` with the keys ``changes`` of its ``table``
+    ("chute", "contact") set (each differing from base's), its own scene name ``stem``,
+    description and output folder ``out_root/stem``; nothing else differs."""
+    new, old = getattr(case, table), getattr(base, table)
     for key, value in changes.items():
-        assert getattr(case.contact, key) == value != getattr(base.contact, key), key
-    assert dataclasses.replace(case.contact, **{k: getattr(base.contact, k) for k in changes}) == base.contact
+        assert getattr(new, key) == value != getattr(old, key), key
+    assert dataclasses.replace(new, **{k: getattr(old, k) for k in changes}) == old
     assert case.scene.name == stem and case.output.dir == f"{out_root}/{stem}"
     assert case.scene.description != base.scene.description
     assert dataclasses.replace(case.scene, name=base.scene.name, description=base.scene.description) == base.scene
-    for part in ("material", "wall", "chute", "charge", "delivery", "run"):
-        assert getattr(case, part) == getattr(base, part), part
+    for part in ("material", "wall", "contact", "chute", "charge", "delivery", "run"):
+        if part != table:
+            assert getattr(case, part) == getattr(base, part), part
 
 
 @pytest.mark.parametrize("stem", ROLL_SCENES)
@@ -393,7 +388,7 @@ def test_roll_scenes_change_only_the_rolling_model(stem):
     base = load_lab_case(CASES_DIR / "tata" / "cg2" / f"{name}.toml")
     case = load_lab_case(CASES_DIR / "tata" / "roll" / f"{stem}.toml")
     assert base.contact.rolling == "constant_torque" and base.contact.rolling_friction == 0.3
-    _assert_contact_study(base, case, ROLL_CHANGES, stem, "results/tata-roll")
+    _assert_study(base, case, "contact", ROLL_CHANGES, stem, "results/tata-roll")
 
 
 TWIST_CHANGES = {"twisting": "constant_torque", "twisting_friction": 0.3}
@@ -427,4 +422,4 @@ def test_twist_scenes_add_only_the_twisting_couple(stem):
     base = load_lab_case(CASES_DIR / "tata" / "cg2" / f"{name}.toml")
     case = load_lab_case(CASES_DIR / "tata" / "twist" / f"{stem}.toml")
     assert base.contact.twisting == "none"
-    _assert_contact_study(base, case, TWIST_CHANGES, stem, "results/tata-twist")
+    _assert_study(base, case, "contact", TWIST_CHANGES, stem, "results/tata-twist")

@@ -1,14 +1,15 @@
-"""The coke series at 2x with other rolling and twisting laws against the shipped constant torque
-(docs/cases.md, "Does the rolling dashpot matter?" and "Does twisting resistance matter?").
+"""The coke series at 2x with other rolling and twisting laws, and at another chute speed, against
+the shipped scenes (docs/cases.md, "Does the rolling dashpot matter?", "Does twisting resistance
+matter?" and "Do D1 and D5 need rings that do not close?").
 
     .venv/bin/python docs/tata_roll.py [DIR,DIR,... ...]
-        # default: results/tata-roll,results/tata-twist,results/tata-cg2, then the -s100 ... -s400
-        # folders of each (other seeds)
+        # default: results/tata-roll,results/tata-twist,results/tata-rpm,results/tata-cg2, then the
+        # -s100 ... -s400 folders of each (other seeds)
 
 Each argument is one seed's folders, comma-separated.  A scene is looked up in them by its
 folder name: `cases/tata/roll/` (tata-<series>-<chute>-sds/), `cases/tata/twist/`
-(tata-<series>-<chute>-twist/) and the 2x scenes they were made from (tata-<series>-<chute>/).
-It prints one row per series, contact law and chute: the measures of
+(tata-<series>-<chute>-twist/), `cases/tata/rpm/` (tata-<series>-<chute>-6rpm/) and the 2x scenes
+they were made from (tata-<series>-<chute>/).  It prints one row per series, variant and chute: the measures of
 `docs/tata_geometry.py` (mass-weighted ring CoV at 10 rings × 36 and × 12 sectors and at 20 × 36,
 excess CoV, radial spread, mass left on the chute, CPU), each as the range over the seeds that
 are there.  Per series and law it states seed 003's order on the mass-weighted CoV at
@@ -35,7 +36,8 @@ import tata_geometry  # noqa: E402  (docs/: the measures and the verdict)
 
 CHUTES = ("straight", "hybrid", "rockbox")
 MODELS = (("", "constant torque μ_r = 0.3 (as shipped)"), ("-sds", "SDS: μ_r = 0.6 at R*, k_r, dashpot 1.5"),
-          ("-twist", "constant torque μ_r = 0.3 + twisting μ_tw = 0.3"))
+          ("-twist", "constant torque μ_r = 0.3 + twisting μ_tw = 0.3"),
+          ("-6rpm", "constant torque, chute at 6 rpm (seed 003: 8)"))
 MEASURES = (("cov36", ".3f"), ("cov12", ".3f"), ("cov36_20", ".3f"), ("excess36", ".3f"), ("spread_m", ".3f"),
             ("left_kg", ".0f"), ("cpu_s", ".0f"))
 
@@ -90,7 +92,7 @@ def main(groups: list[tuple[Path, ...]]) -> str:
     used = tata_geometry.folders_used(groups)
     lines = [f"Crossings from {used} (`docs/tata_roll.py`, one group of folders per seed); each cell the range over "
              "the seeds.", "",
-             "| 2x coke | rolling, twisting | chute | seeds | mass-weighted CoV, 10 rings × 36 sectors | 10 × 12 | 20 × 36 "
+             "| 2x coke | contact law, chute speed | chute | seeds | mass-weighted CoV, 10 rings × 36 sectors | 10 × 12 | 20 × 36 "
              "| excess CoV, 10 × 36 | radial spread [m] | left on the chute [kg] | CPU [s] | seed 003's order (10 × 36) |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     words = dict(MODELS)
@@ -130,7 +132,7 @@ def default_pile_dirs() -> list[Path]:
 
 def default_groups() -> list[tuple[Path, ...]]:
     res = ROOT / "results"
-    return [tuple(res / f"{v}{s}" for v in ("tata-roll", "tata-twist", "tata-cg2"))
+    return [tuple(res / f"{v}{s}" for v in ("tata-roll", "tata-twist", "tata-rpm", "tata-cg2"))
             for s in ("", "-s100", "-s200", "-s300", "-s400")]
 
 

@@ -289,17 +289,19 @@ RPM_SCENES = sorted(f.stem for f in (CASES_DIR / "tata" / "rpm").glob("*.toml"))
 
 
 def test_rpm_scene_folder_holds_the_documented_scenes():
-    assert RPM_SCENES == sorted(f"tata-d2-{c}-{n}rpm" for c in ("straight", "hybrid", "rockbox") for n in (6, 10))
+    assert RPM_SCENES == sorted([f"tata-d2-{c}-{n}rpm" for c in ("straight", "hybrid", "rockbox") for n in (6, 10)]
+                                + [f"tata-{s}-{c}-6rpm" for s in ("d1", "d5") for c in ("straight", "hybrid", "rockbox")])
 
 
 @pytest.mark.parametrize("stem", RPM_SCENES)
 def test_rpm_scenes_change_only_the_chute_speed(stem):
-    """cases/tata/rpm/ (docs/cases.md, "Does D2 need rings that do not close?"): the 5x D2
-    scene of cases/tata/fine/ with the chute at another speed, so that D2's angles no longer
+    """cases/tata/rpm/ (docs/cases.md, "Does D2 need rings that do not close?" and "Do D1 and
+    D5 need rings that do not close?"): the 5x D2 scene of cases/tata/fine/, or the 2x D1 or D5
+    scene of cases/tata/cg2/, with the chute at another speed, so that the angles no longer
     get a whole revolution each; its own scene name, description and output folder, nothing else
     differs."""
     name, rpm = stem.rsplit("-", 1)
-    base = load_lab_case(CASES_DIR / "tata" / "fine" / f"{name}.toml")
+    base = load_lab_case(CASES_DIR / "tata" / ("fine" if name.startswith("tata-d2-") else "cg2") / f"{name}.toml")
     case = load_lab_case(CASES_DIR / "tata" / "rpm" / f"{stem}.toml")
     assert rpm.endswith("rpm") and case.chute.rpm == float(rpm[:-3]) != base.chute.rpm
     assert case.scene.name == stem and case.output.dir == f"results/tata-rpm/{stem}"

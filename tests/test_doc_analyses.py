@@ -234,7 +234,7 @@ def test_geometry_table_pairs_each_variant_with_its_rock_box(tmp_path):
 
 def test_roll_table_orders_the_chutes_per_rolling_model(tmp_path):
     """docs/tata_roll.py: the SDS scenes (tata-d1-<chute>-sds), the twisting scenes
-    (tata-d1-<chute>-twist) and the constant-torque scenes (tata-d1-<chute>) are collected per
+    (tata-d1-<chute>-twist), the 6 rpm scenes (tata-d1-<chute>-6rpm) and the constant-torque scenes (tata-d1-<chute>) are collected per
     law from every seed's group of folders that has them; the straight chute is "the least uniform" only where its lowest seed lies
     above every ribbed seed, and rock box against hybrid is tata_geometry's verdict."""
     tata_roll = _load("tata_roll")
@@ -252,9 +252,11 @@ def test_roll_table_orders_the_chutes_per_rolling_model(tmp_path):
         write(tmp_path / f"roll-{seed}" / "tata-d1-rockbox-sds", 40000)
     write(tmp_path / "roll-a" / "tata-d1-straight-sds", 40000)        # one seed, more uniform than the hybrid
     write(tmp_path / "twist-b" / "tata-d1-hybrid-twist", 20000)       # one seed only, in a third folder
+    write(tmp_path / "twist-a" / "tata-d1-rockbox-6rpm", 20000)       # another chute speed, any folder of the group
     pairs = [(tmp_path / f"roll-{s}", tmp_path / f"twist-{s}", tmp_path / f"base-{s}") for s in ("a", "b")]
     runs = tata_roll.collect(pairs)
-    assert sorted(runs) == [("d1", ""), ("d1", "-sds"), ("d1", "-twist")]
+    assert sorted(runs) == [("d1", ""), ("d1", "-6rpm"), ("d1", "-sds"), ("d1", "-twist")]
+    assert {c: len(v) for c, v in runs[("d1", "-6rpm")].items()} == {"rockbox": 1}
     assert {c: len(v) for c, v in runs[("d1", "-twist")].items()} == {"hybrid": 1}
     assert {c: len(v) for c, v in runs[("d1", "-sds")].items()} == {"straight": 1, "hybrid": 2, "rockbox": 2}
     assert tata_roll.order(runs[("d1", "")]).startswith("straight the least uniform; tied")
@@ -264,7 +266,8 @@ def test_roll_table_orders_the_chutes_per_rolling_model(tmp_path):
     assert d == pytest.approx(1.5) and se == pytest.approx((1.0 / 3 + 0.5 / 2) ** 0.5)
     assert tata_roll.mean_difference([1.0], [0.0, 1.0]) == (0.5, None)
     text = tata_roll.main(pairs)
-    assert text.count("| D1 |") == 7 and "SDS" in text and "twisting μ_tw = 0.3 | hybrid | 1 |" in text
+    assert text.count("| D1 |") == 8 and "SDS" in text and "twisting μ_tw = 0.3 | hybrid | 1 |" in text
+    assert "chute at 6 rpm (seed 003: 8) | rockbox | 1 |" in text
     assert "`" + str(tmp_path / "roll-a") + "` + `" + str(tmp_path / "twist-a") + "` + `" in text
 
 

@@ -1,13 +1,15 @@
-"""Does seed 003's D2 asymmetry need rings that do not close?  The D2 scenes at several chute speeds.
+"""Does seed 003's asymmetry need rings that do not close?  A series' scenes at several chute speeds.
 
-    .venv/bin/python docs/tata_rpm.py [RESULTS_DIR ...] [--out PNG]
+    .venv/bin/python docs/tata_rpm.py [RESULTS_DIR ...] [--series d2] [--out PNG]
         # default: results/tata-rpm results/tata-fine  ->  docs/figures/tata_d2_rpm.png
+    .venv/bin/python docs/tata_rpm.py --series d1     # results/tata-rpm results/tata-cg2 -> tata_d1_rpm.png
 
 D2 (seed 003 Table 4) puts 12 or 13 % of a 60 s charge at each of eight angles: 7.2–7.8 s,
 against one revolution of 7.5 s at seed 003's 8 rpm, so each angle's ring is laid about once
 round and closes.  cases/tata/rpm/ runs the same 5× scenes (cases/tata/fine/) at 6 and 10 rpm,
-where each angle gets 0.72–0.78 and 1.20–1.30 revolutions.  For every `<scene>/` under the
-folders whose name starts with `tata-d2-` (`summary.json`, `case.toml`, `delivery.h5`, as
+where each angle gets 0.72–0.78 and 1.20–1.30 revolutions; it also holds D1 and D5 at 2×
+(cases/tata/cg2/) at 6 rpm.  For every `<scene>/` under the folders whose name starts with
+`tata-<series>-` (`summary.json`, `case.toml`, `delivery.h5`, as
 `bfsim run` writes them) this prints the revolutions per angle (its share of the charge time
 × rpm / 60, the move to it included) and their distance from a whole number (the part of a
 ring laid twice or not at all), and the symmetry figure: mean ring CoV, its counting floor and
@@ -21,6 +23,7 @@ from __future__ import annotations
 import argparse
 import importlib.util
 import json
+import re
 import tomllib
 from pathlib import Path
 
@@ -64,12 +67,13 @@ def scene_row(d: Path, chute: str, case: dict) -> dict:
             "offset_m": dl["centroid_offset_m"], "cpu_s": s.get("cpu_s", float("nan"))}
 
 
-def collect(folders) -> list[dict]:
-    """One row per (chute, rpm), from the first folder that holds a D2 scene of it."""
+def collect(folders, series: str = "d2") -> list[dict]:
+    """One row per (chute, rpm), from the first folder that holds a scene of the series for it."""
     rows, seen = [], set()
     for folder in folders:
-        for d in sorted(Path(folder).glob("tata-d2-*")):
-            chute = next((c for c in CHUTES if d.name.startswith(f"tata-d2-{c}")), None)
+        for d in sorted(Path(folder).glob(f"tata-{series}-*")):
+            m = re.fullmatch(rf"tata-{series}-({'|'.join(CHUTES)})(-\d+rpm)?", d.name)  # not -sds, -twist, ...
+            chute = m.group(1) if m else None
             if chute is None or not (d / "delivery.h5").exists():
                 continue
             case = tomllib.loads((d / "case.toml").read_text())
@@ -92,7 +96,7 @@ def table(rows) -> str:
     return "\n".join(lines)
 
 
-def figure(rows, out: Path) -> None:
+def figure(rows, out: Path, series: str = "d2") -> None:
     speeds = sorted({r["rpm"] for r in rows})
     fig, axes = plt.subplots(3, len(speeds), figsize=(3.3 * len(speeds) + 1.0, 9.6), dpi=110, squeeze=False)
     fig.subplots_adjust(left=0.06, right=0.86, bottom=0.04, top=0.9, wspace=0.3, hspace=0.35)
@@ -103,34 +107,39 @@ def figure(rows, out: Path) -> None:
             r = next((x for x in rows if x["chute"] == chute and x["rpm"] == rpm), None)
             if r is None:
                 ax.set_axis_off()
-                ax.set_title(f"D2 {chute}, {rpm:g} rpm: not run", fontsize=8)
+                ax.set_title(f"{series.upper()} {chute}, {rpm:g} rpm: not run", fontsize=8)
                 continue
             im, _s = make_tata_figure.draw_map(ax, r["dir"])
             ax.plot([0.0], [0.0], "r+", ms=6)
-            ax.set_title(f"D2 {chute}, {rpm:g} rpm ({min(r['revs']):.2f}-{max(r['revs']):.2f} rev per angle)\n"
+            ax.set_title(f"{series.upper()} {chute}, {rpm:g} rpm ({min(r['revs']):.2f}-{max(r['revs']):.2f} rev per angle)\n"
                          f"mean CoV {r['mean_cov']:.2f}, mass-wtd {r['mw36']:.2f}, offset {r['offset_m']:.3f} m",
                          fontsize=7)
     if im is not None:
         cax = fig.add_axes([0.89, 0.2, 0.012, 0.6])
         fig.colorbar(im, cax=cax, label="delivered mass per area / the scene's mean over the throat")
-    fig.suptitle("seed 003 D2 pellets (5x parcels) at three chute speeds: mass through the sampling plane (x, y in m)",
-                 fontsize=9)
+    what = "pellets (5x parcels)" if series in ("d2", "d4") else "coke (2x parcels)"
+    fig.suptitle(f"seed 003 {series.upper()} {what} at {len(speeds)} chute speeds: mass through the sampling plane "
+                 "(x, y in m)", fontsize=9)
     out.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out)
 
 
-def main(folders, out: Path | None) -> str:
-    rows = collect(folders)
+def main(folders, out: Path | None, series: str = "d2") -> str:
+    rows = collect(folders, series)
     text = (f"Scenes from {', '.join(f'`{f}`' for f in folders)} (`docs/tata_rpm.py`; each (chute, rpm) from the "
             "first folder that holds it).\n\n" + table(rows))
     if out is not None and rows:
-        figure(rows, out)
+        figure(rows, out, series)
     return text
 
 
 if __name__ == "__main__":
-    ap = argparse.ArgumentParser(description="seed 003 D2 at several chute speeds")
-    ap.add_argument("folders", nargs="*", type=Path, help="results folders (default results/tata-rpm results/tata-fine)")
-    ap.add_argument("--out", type=Path, default=ROOT / "docs" / "figures" / "tata_d2_rpm.png")
+    ap = argparse.ArgumentParser(description="seed 003 at several chute speeds")
+    ap.add_argument("folders", nargs="*", type=Path,
+                    help="results folders (default results/tata-rpm and results/tata-fine for d2, results/tata-cg2 else)")
+    ap.add_argument("--series", default="d2", choices=("d1", "d5", "d2", "d4"))
+    ap.add_argument("--out", type=Path, help="figure (default docs/figures/tata_<series>_rpm.png)")
     a = ap.parse_args()
-    print(main(a.folders or [ROOT / "results" / "tata-rpm", ROOT / "results" / "tata-fine"], a.out))
+    base = "tata-fine" if a.series in ("d2", "d4") else "tata-cg2"
+    print(main(a.folders or [ROOT / "results" / "tata-rpm", ROOT / "results" / base],
+               a.out or ROOT / "docs" / "figures" / f"tata_{a.series}_rpm.png", a.series))

@@ -115,7 +115,8 @@ def test_resolution_tables_take_each_scene_from_the_first_folder_holding_it(tmp_
 
 def test_rpm_table_counts_revolutions_per_angle_and_takes_the_first_folder(tmp_path):
     """docs/tata_rpm.py: 60 s of charge at 12 % and 13 % (0 % left out) is 7.2 s and 7.8 s, at
-    6 rpm 0.72 and 0.78 revolutions; a (chute, rpm) found in two folders comes from the first."""
+    6 rpm 0.72 and 0.78 revolutions; a (chute, rpm) found in two folders comes from the first; another
+    series is collected only when asked for, and its other contact laws (-sds) not at all."""
     tata_rpm = _load("tata_rpm")
     case = {"charge": {"mass_t": 42.0, "rate_t_s": 0.7, "weight_percent": [12, 13, 0]}, "chute": {"rpm": 6.0}}
     assert tata_rpm.revolutions(case) == pytest.approx([0.72, 0.78])
@@ -143,6 +144,13 @@ def test_rpm_table_counts_revolutions_per_angle_and_takes_the_first_folder(tmp_p
                                                                      ("tata-d2-straight-8rpm", 8.0, 300)]
     assert rows[0]["gap"] == pytest.approx(0.28) and rows[1]["gap"] == pytest.approx(0.04)
     assert rows[0]["excess"] == pytest.approx(0.1)
+    write("c", "tata-d1-rockbox-6rpm", 6.0, 400)    # another series: only with --series d1
+    write("c", "tata-d1-rockbox", 8.0, 500)
+    write("c", "tata-d1-rockbox-sds", 8.0, 600)     # another contact law, not another speed: not used
+    assert [r["scene"] for r in tata_rpm.collect([tmp_path / "c"])] == []
+    assert [(r["scene"], r["rpm"]) for r in tata_rpm.collect([tmp_path / "c"], "d1")] == [
+        ("tata-d1-rockbox-6rpm", 6.0), ("tata-d1-rockbox", 8.0)]
+    assert "| tata-d1-rockbox-6rpm | 6 |" in tata_rpm.main([tmp_path / "c"], None, "d1")
 
 
 def test_narrow_rings_resolve_two_half_rings_that_a_wide_ring_sums(tmp_path):

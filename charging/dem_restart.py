@@ -15,6 +15,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 
+from . import stop_request
 from .dem.atomic import atomic_write, fault_point
 from .dem.particles import Particles
 
@@ -66,11 +67,12 @@ class Restartable:
 
     def _maybe_mid(self, pg: DumpProgress, wall0: float) -> None:
         """At a chunk boundary: write the in-dump checkpoint every mid_every_s of wall time,
-        and at the deadline write it and stop the dump (DumpInterrupted)."""
+        and at the deadline, or on a stop request (stop_request: SIGTERM, Ctrl-C), write it and
+        stop the dump (DumpInterrupted)."""
         if self.mid_stem is None:
             return
         now = time.perf_counter()
-        late = self.deadline is not None and now >= self.deadline
+        late = (self.deadline is not None and now >= self.deadline) or stop_request.requested()
         if not late and not (self.mid_every_s > 0.0 and now - self._last_mid >= self.mid_every_s):
             return
         pg.wall_before_s = now - wall0
@@ -79,7 +81,8 @@ class Restartable:
         self._last_mid = time.perf_counter()
         fault_point(f"after_mid_checkpoint_{pg.dump_no}")
         if late:
-            raise DumpInterrupted(f"dump {pg.dump_no} stopped at the wall-time limit at t = {pg.t:.3f} s "
+            why = f"on {stop_request.reason()}" if stop_request.requested() else "at the wall-time limit"
+            raise DumpInterrupted(f"dump {pg.dump_no} stopped {why} at t = {pg.t:.3f} s "
                                   f"of the dump, {pg.k} of {len(pg.order)} parcels released")
 
     def mid_paths(self):

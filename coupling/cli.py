@@ -11,12 +11,15 @@ Exit status: 0 done; 2 the case (or the output folder) was refused before any
 work, with the file, key, value and allowed range named and no traceback;
 3 the model stopped the run (e.g. a dump that overfills the throat): what was
 done up to the last complete dump is kept and can be resumed; 4 the run stopped
-at the --max-wall-min limit after a dump's checkpoint: continue it with --resume.
+at the --max-wall-min limit, or on SIGTERM or a first Ctrl-C (charging/stop_request.py),
+at a checkpoint: continue it with --resume.  A second SIGTERM or Ctrl-C stops at once
+(143, 130); the run resumes from its last checkpoint.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
 import shutil
 import sys
@@ -24,6 +27,7 @@ from pathlib import Path
 
 from cases import CaseError, load_case, loads_case
 from cases.lab_schema import is_lab_file, load_lab_case
+from charging import stop_request
 
 from . import __version__
 
@@ -130,8 +134,10 @@ def cmd_run(args) -> int:
     if args.max_wall_min is not None and not args.max_wall_min > 0:
         raise UsageError(f"--max-wall-min {args.max_wall_min}: must be > 0 (minutes)")
     try:
-        summary = run_case(case, out, resume=args.resume, force=args.force, quiet=args.quiet,
-                           max_wall_min=args.max_wall_min)
+        with stop_request.on_signals():        # SIGTERM / a first Ctrl-C: stop at the next checkpoint
+            summary = run_case(case, out, resume=args.resume, force=args.force, quiet=args.quiet,
+                               max_wall_min=args.max_wall_min)
+            why = "" if summary["complete"] else _stop_words(args)
     except RunStopped as exc:
         print(f"bfsim: {exc}", file=sys.stderr)
         return 3
@@ -140,13 +146,20 @@ def cmd_run(args) -> int:
         total = case.case.cycles * len(case.program.dumps)
         where = (f"inside dump {summary['interrupted_dump']} of {total} (after dump {len(summary['dumps'])})"
                  if summary.get("interrupted_dump") else f"after dump {len(summary['dumps'])} of {total}")
-        print(f"{case.case.name}: stopped at the wall-time limit ({args.max_wall_min:g} min) {where}; its "
+        print(f"{case.case.name}: stopped {why} {where}; its "
               f"checkpoint is in {out}/checkpoints; continue with: bfsim run {args.case} --out {out} --resume",
               file=sys.stderr)
         return 4
     print(f"{case.case.name}: {len(summary['dumps'])} dumps in {len(summary['cycles'])} cycles -> {out}/ "
           f"(mass balance {c['mass_rel_error']:.1e} relative)")
     return 0
+
+
+def _stop_words(args) -> str:
+    """Why a run stopped before its end: a stop request (a signal) or the --max-wall-min limit."""
+    if stop_request.requested():
+        return f"on {stop_request.reason()}"
+    return f"at the wall-time limit ({args.max_wall_min:g} min)"
 
 
 def _run_lab(args) -> int:
@@ -176,25 +189,28 @@ def _run_lab(args) -> int:
         shutil.rmtree(ckdir)
     from .lab_progress import LabProgress
     bar = LabProgress(case, enabled=False if args.quiet else None)
-    try:
-        s = run_lab_case(case, out, replace=args.force or args.resume, progress=bar, resume=args.resume,
-                         max_wall_min=args.max_wall_min)
-        bar.close(s)
-    except OverlapError as exc:
-        bar.close()                    # before the message, not after it
-        print(f"bfsim: {case.path}: the lab scene stopped, nothing written: {exc}", file=sys.stderr)
-        return 3
-    except CheckpointError as exc:
-        bar.close()
-        raise UsageError(str(exc)) from None
-    except DeliveryStopped as exc:
-        bar.close()
-        print(f"{case.scene.name}: stopped at the wall-time limit ({args.max_wall_min:g} min) at t = {exc.time_s:.2f} s "
-              f"simulated; its checkpoint is {exc.path}; continue with: bfsim run {args.case} --out {out} --resume",
-              file=sys.stderr)
-        return 4
-    finally:
-        bar.close()
+    # a delivery scene stops at its next checkpoint on SIGTERM or a first Ctrl-C; piles and beds
+    # have no checkpoint, so they keep Python's handling
+    with stop_request.on_signals() if delivery else contextlib.nullcontext():
+        try:
+            s = run_lab_case(case, out, replace=args.force or args.resume, progress=bar, resume=args.resume,
+                             max_wall_min=args.max_wall_min)
+            bar.close(s)
+        except OverlapError as exc:
+            bar.close()                    # before the message, not after it
+            print(f"bfsim: {case.path}: the lab scene stopped, nothing written: {exc}", file=sys.stderr)
+            return 3
+        except CheckpointError as exc:
+            bar.close()
+            raise UsageError(str(exc)) from None
+        except DeliveryStopped as exc:
+            bar.close()
+            print(f"{case.scene.name}: stopped {_stop_words(args)} at t = {exc.time_s:.2f} s simulated; its "
+                  f"checkpoint is {exc.path}; continue with: bfsim run {args.case} --out {out} --resume",
+                  file=sys.stderr)
+            return 4
+        finally:
+            bar.close()
     if s["scene"] == "delivery":
         d, m = s["delivery"], s["mass"]
         what = (f"mean ring CoV {d['mean_cov']:.3f}, centroid offset {d['centroid_offset_m']:.3f} m, "

@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from charging.burden import Burden
+from charging import stop_request
 from charging.dem_restart import DumpInterrupted
 from descent import descend, time_to_setpoint
 
@@ -78,6 +79,7 @@ class Simulation:
         self.radii = records.stations(self.state.burden, model.case.output.radial_stations)
         self.last_cells = None
         self.stopped_at_wall_limit = False
+        self.stop_reason = None        # "the wall-time limit", "SIGTERM", "Ctrl-C": why an incomplete run stopped
         self.interrupted_dump = None   # the dump a wall-time stop left inside (its in-dump checkpoint)
 
     def _fresh_state(self) -> RunState:
@@ -224,8 +226,10 @@ class Simulation:
 
     def run(self, max_wall_s: float | None = None) -> dict:
         """Run to the end, or (max_wall_s) stop at the first checkpoint past that much wall
-        time: after a dump, or inside a DEM dump (its in-dump checkpoint); `summary["complete"]`
-        is false and the run continues with --resume."""
+        time: after a dump, or inside a DEM dump (its in-dump checkpoint); the same at the first
+        checkpoint after a stop request (charging.stop_request: SIGTERM, Ctrl-C).
+        `summary["complete"]` is false then, `stop_reason` says why, and the run continues
+        with --resume."""
         t_start = time.perf_counter()
         for w in self.writers:
             w.start(self)
@@ -240,11 +244,16 @@ class Simulation:
             try:
                 self.step()
             except DumpInterrupted:
-                self.stopped_at_wall_limit = True
+                self.stopped_at_wall_limit = not stop_request.requested()
+                self.stop_reason = stop_request.reason() or "the wall-time limit"
                 self.interrupted_dump = self.state.dumps_done + 1
+                break
+            if not self.finished and stop_request.requested():
+                self.stop_reason = stop_request.reason()
                 break
             if max_wall_s is not None and not self.finished and time.perf_counter() - t_start >= max_wall_s:
                 self.stopped_at_wall_limit = True
+                self.stop_reason = "the wall-time limit"
                 break
         summary = self.summary()
         for w in self.writers:

@@ -122,6 +122,21 @@ def test_max_wall_min_stops_at_a_checkpoint_and_resumes(one_cycle, tmp_path):
     assert figures(json.loads((out / "summary.json").read_text())) == figures(s)
 
 
+def test_sigterm_inside_a_dump_stops_at_its_next_chunk_and_resumes(one_cycle, tmp_path):
+    """A SIGTERM just after dump 1's first in-dump checkpoint: the dump writes another at its next
+    chunk and stops (exit 4), naming the signal; --resume ends as the whole run."""
+    case, ref, s = one_cycle
+    out = tmp_path / "out"
+    stop = bfsim(["run", str(case), "--out", str(out), "--quiet"], {"BFSIM_KILL_AT": "after_mid_checkpoint_1:1:TERM"})
+    assert stop.returncode == 4, stop.stderr
+    assert "stopped on SIGTERM inside dump 1 of 2" in stop.stderr and "Traceback" not in stop.stderr
+    part = json.loads((out / "summary.json").read_text())
+    assert part["complete"] is False and part["interrupted_dump"] == 1
+    resumed = bfsim(["run", str(case), "--out", str(out), "--quiet", "--resume"])
+    assert resumed.returncode == 0, resumed.stderr
+    assert figures(json.loads((out / "summary.json").read_text())) == figures(s)
+
+
 def test_descending_parcels_follow_the_layers():
     """A parcel on the surface moves with the burden's surface node at its relative radius."""
     case = loads_case(ONE_CYCLE)

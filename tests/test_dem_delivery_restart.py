@@ -125,3 +125,52 @@ def test_no_scheduled_checkpoint_at_interval_zero_but_the_stop_still_writes_one(
     with pytest.raises(rs.DeliveryStopped):
         run_delivery(case, checkpoint_dir=ck, stop_at_s=1.0)
     assert len(list(ck.glob("ckpt-*"))) == 1
+
+
+def test_sigterm_stops_the_command_line_at_the_next_chunk_and_resumes(plain, tmp_path, capsys, monkeypatch):
+    """A SIGTERM (a batch scheduler's warning before it kills a job) during the stream: the scene
+    writes a checkpoint after the chunk it is in and stops with exit status 4, naming the signal;
+    the handler the test runner had is back afterwards; --resume ends as the run in one go."""
+    import signal
+    _case, _res, s0 = plain
+    out = tmp_path / "out"
+    args = ["run", str(QUICK), "--out", str(out), "--quiet"]
+    before = signal.getsignal(signal.SIGTERM)
+    monkeypatch.setenv("BFSIM_KILL_AT", "delivery_chunk:3:TERM")   # charging.dem.atomic.fault_point
+    monkeypatch.delenv("_BFSIM_KILL_SEEN", raising=False)
+    assert cli.main(args) == 4
+    err = capsys.readouterr().err
+    assert "SIGTERM: stopping at the next checkpoint" in err and "stopped on SIGTERM at t = " in err
+    assert "--resume" in err and not (out / "summary.json").exists()
+    assert signal.getsignal(signal.SIGTERM) is before
+    ck = rs.latest(checkpoint_dir(out))
+    with h5py.File(ck / "scene.h5", "r") as f:
+        assert json.loads(f.attrs["scene"])["loop"]["phase"] == "stream"
+    monkeypatch.delenv("BFSIM_KILL_AT")
+    assert cli.main(args + ["--resume"]) == 0
+    _same(s0, json.loads((out / "summary.json").read_text()))
+
+
+def test_a_second_signal_stops_at_once():
+    """charging.stop_request.on_signals: the first SIGTERM or Ctrl-C only asks for a stop; the
+    second SIGTERM exits with 143, the second Ctrl-C raises KeyboardInterrupt; outside the block
+    the flag is clear and the old handlers are back."""
+    import os
+    import signal
+
+    from charging import stop_request
+    before = {s: signal.getsignal(s) for s in (signal.SIGTERM, signal.SIGINT)}
+    with stop_request.on_signals():
+        os.kill(os.getpid(), signal.SIGTERM)
+        assert stop_request.requested() and stop_request.reason() == "SIGTERM"
+        with pytest.raises(SystemExit) as exc:
+            os.kill(os.getpid(), signal.SIGTERM)
+        assert exc.value.code == 143
+    assert not stop_request.requested()
+    with stop_request.on_signals():
+        os.kill(os.getpid(), signal.SIGINT)
+        assert stop_request.reason() == "Ctrl-C"
+        with pytest.raises(KeyboardInterrupt):
+            os.kill(os.getpid(), signal.SIGINT)
+    assert not stop_request.requested()
+    assert {s: signal.getsignal(s) for s in before} == before

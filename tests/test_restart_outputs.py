@@ -104,6 +104,24 @@ def test_killed_run_resumes_to_the_same_figures(reference, tmp_path, kill_at):
     assert not list(out.rglob(".*.tmp*")), "temporary files left behind"
 
 
+def test_sigterm_stops_after_the_dump_and_resumes_to_the_same_figures(reference, tmp_path):
+    """A SIGTERM while dump 2's checkpoint is written (a batch scheduler's warning): the run stops
+    after that dump with exit status 4, naming the signal; the summary says it is not complete;
+    --resume ends with the figures of the run in one go."""
+    case, ref_out = reference
+    out = tmp_path / "out"
+    stop = bfsim(["run", str(case), "--out", str(out), "--quiet"], {"BFSIM_KILL_AT": "after_checkpoint:2:TERM"})
+    assert stop.returncode == 4, stop.stderr
+    assert "stopped on SIGTERM after dump 2 of 6" in stop.stderr and "--resume" in stop.stderr
+    assert "Traceback" not in stop.stderr
+    part = json.loads((out / "summary.json").read_text())
+    assert part["complete"] is False and len(part["dumps"]) == 2
+    resumed = bfsim(["run", str(case), "--out", str(out), "--quiet", "--resume"])
+    assert resumed.returncode == 0, resumed.stderr
+    assert figures(json.loads((ref_out / "summary.json").read_text())) == figures(
+        json.loads((out / "summary.json").read_text()))
+
+
 def test_resume_refuses_a_different_case(reference, tmp_path):
     case, ref_out = reference
     other = tmp_path / "other.toml"

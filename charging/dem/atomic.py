@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import os
 import secrets
+import signal
 from collections.abc import Callable
 from pathlib import Path
 
@@ -34,17 +35,21 @@ def atomic_write(path: str | os.PathLike, write: Callable[[Path], None]) -> Path
 
 
 def fault_point(name: str) -> None:
-    """Test hook: BFSIM_KILL_AT=name[:count] kills the process here (restart tests)."""
+    """Test hook: BFSIM_KILL_AT=name[:count[:SIGNAL]] sends the process SIGNAL (default KILL;
+    e.g. TERM, INT) the count-th time it passes here (restart and stop-request tests)."""
     spec = os.environ.get("BFSIM_KILL_AT")
     if not spec:
         return
-    target, _, count = spec.partition(":")
+    target, _, rest = spec.partition(":")
     if target != name:
         return
+    count, _, sig = rest.partition(":")
     n = int(os.environ.get("_BFSIM_KILL_SEEN", "0")) + 1
     os.environ["_BFSIM_KILL_SEEN"] = str(n)
-    if n >= int(count or 1):
-        os.kill(os.getpid(), 9)
+    if not sig and n >= int(count or 1):
+        os.kill(os.getpid(), signal.SIGKILL)
+    elif sig and n == int(count or 1):          # once: a second one would be a second signal
+        os.kill(os.getpid(), getattr(signal, f"SIG{sig}"))
 
 
 def atomic_write_text(path: str | os.PathLike, text: str) -> Path:

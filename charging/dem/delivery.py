@@ -44,6 +44,7 @@ import numpy as np
 
 from cases.spec import CaseError
 
+from .atomic import fault_point
 from .chute import ChuteDriver, TiltProgram, UChute
 from .costs import coarse_grain
 from .engine import Engine
@@ -147,8 +148,10 @@ def run_delivery(case, progress=None, checkpoint_dir=None, resume: bool = False,
 
     ``checkpoint_dir``: write a restart checkpoint there every ``delivery.checkpoint_every_min``
     minutes of wall time (delivery_restart.py); ``resume``: continue from its newest one;
-    ``max_wall_min`` (or ``stop_at_s`` simulated seconds): stop at a checkpoint once past it
-    (raises delivery_restart.DeliveryStopped)."""
+    ``max_wall_min`` (or ``stop_at_s`` simulated seconds): stop at a checkpoint once past it,
+    or on a stop request (charging.stop_request: SIGTERM, Ctrl-C) at the next chunk (raises
+    delivery_restart.DeliveryStopped)."""
+    from .. import stop_request
     from . import delivery_restart as rs
 
     t_wall, t_cpu = time.perf_counter(), time.process_time()
@@ -189,12 +192,13 @@ def run_delivery(case, progress=None, checkpoint_dir=None, resume: bool = False,
                               delivered_kg=plane.delivered_mass_kg()))
 
     def between_chunks():
-        """A checkpoint on the schedule, and the stop at the limits (after a checkpoint)."""
+        """A checkpoint on the schedule, and the stop at the limits or on request (after a checkpoint)."""
         if checkpoint_dir is None:
             return
+        fault_point("delivery_chunk")
         now = time.perf_counter()
         stop = ((max_wall_min is not None and now - t_wall >= 60.0 * max_wall_min)
-                or (stop_at_s is not None and eng.time_s >= stop_at_s))
+                or (stop_at_s is not None and eng.time_s >= stop_at_s) or stop_request.requested())
         if stop or (every_s > 0.0 and now - last_ckpt[0] >= every_s):
             sp = dict(wall_s=spent["wall_s"] + now - t_wall, cpu_s=spent["cpu_s"] + time.process_time() - t_cpu)
             path = rs.save(checkpoint_dir, case.text, eng, ins, plane, dict(state), sp, drv.t0_s)

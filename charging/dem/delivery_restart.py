@@ -40,7 +40,8 @@ FORMAT_VERSION = 1
 
 
 class DeliveryStopped(Exception):
-    """The scene stopped at the wall-time limit after writing a checkpoint (``.path``)."""
+    """The scene stopped after writing a checkpoint (``.path``): at a limit, or on a stop request
+    (charging.stop_request: SIGTERM, Ctrl-C)."""
 
     def __init__(self, path: Path, time_s: float):
         super().__init__(f"stopped at a checkpoint at t = {time_s:.2f} s simulated: {path}")

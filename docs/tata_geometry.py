@@ -64,7 +64,8 @@ def scene_row(d: Path) -> dict:
     case = tomllib.loads((d / "case.toml").read_text())
     return {"smooth_m": smooth_run_m(case["chute"]), "cov36": m[(10, 36)][0], "cov12": m[(10, 12)][0], "excess36": m[(10, 36)][1],
             "cov36_20": m[(20, 36)][0], "spread_m": tata_spread.spread(d)["mean_sd_m"],
-            "left_kg": s["mass"]["left_kg"], "cpu_s": s.get("cpu_s", float("nan"))}
+            "left_kg": s["mass"]["left_kg"], "offset_m": s["delivery"]["centroid_offset_m"],
+            "cpu_s": s.get("cpu_s", float("nan"))}
 
 
 def collect(pairs: list[tuple[Path, Path]]) -> list[dict]:

@@ -44,7 +44,9 @@ def _write_scene(d, n, rng, chute_toml, left_kg=0.0, cpu_s=1.0):
         g = f.create_group("records")
         g["x_m"], g["y_m"], g["mass_kg"] = r * np.cos(phi), r * np.sin(phi), np.ones(n)
         g["time_s"] = rng.uniform(0.0, 10.0, n)
-    (d / "summary.json").write_text(json.dumps({"mass": {"left_kg": left_kg}, "cpu_s": cpu_s}))
+    offset_m = float(np.hypot((r * np.cos(phi)).mean(), (r * np.sin(phi)).mean()))   # unit masses
+    (d / "summary.json").write_text(json.dumps({"mass": {"left_kg": left_kg}, "cpu_s": cpu_s,
+                                                "delivery": {"centroid_offset_m": offset_m}}))
 
 
 def test_hold_windows_follow_the_charging_table():
@@ -276,7 +278,25 @@ def test_roll_table_orders_the_chutes_per_rolling_model(tmp_path):
     text = tata_roll.main(pairs)
     assert text.count("| D1 |") == 8 and "SDS" in text and "twisting μ_tw = 0.3 | hybrid | 1 |" in text
     assert "chute at 6 rpm (seed 003: 8) | rockbox | 1 |" in text
+    assert tata_roll.main(pairs, ("-6rpm",)).count("| D1 |") == 1          # --variants 6rpm
     assert "`" + str(tmp_path / "roll-a") + "` + `" + str(tmp_path / "twist-a") + "` + `" in text
+
+
+def test_roll_centroid_order_needs_non_overlapping_seed_ranges():
+    """docs/tata_roll.py centroid_order: the straight chute's offset is "the largest" only above
+    every ribbed seed; rock box against hybrid only with two seeds each, by their ranges."""
+    tata_roll = _load("tata_roll")
+
+    def runs(**offsets):
+        return {c: [{"offset_m": v} for v in vals] for c, vals in offsets.items()}
+
+    assert tata_roll.centroid_order(runs(straight=[0.07], hybrid=[0.036, 0.054], rockbox=[0.029, 0.034])) == (
+        "centroid offset: straight the largest, rock box the smaller")
+    assert tata_roll.centroid_order(runs(straight=[0.05], hybrid=[0.036, 0.054], rockbox=[0.03, 0.04])) == (
+        "centroid offset: straight not the largest, hybrid and rock box overlap")
+    assert tata_roll.centroid_order(runs(hybrid=[0.01, 0.02], rockbox=[0.03, 0.04])) == (
+        "centroid offset: hybrid the smaller")
+    assert tata_roll.centroid_order(runs(hybrid=[0.01], rockbox=[0.03, 0.04])) == ""
 
 
 def test_roll_piles_give_mean_and_sample_sd_per_rolling_model(tmp_path):

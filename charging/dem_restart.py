@@ -158,12 +158,13 @@ class Restartable:
 
     def restore(self, path, saved: dict) -> None:
         """Continue from a checkpoint written by `save` (bit for bit, see charging.dem.state)."""
+        from .dem import threads as dem_threads
         from .dem.state import restore_engine, rng_from_json
         sc = saved["dem_scalars"]
         if not sc.get("started"):
             return
         self.engine = restore_engine(path, self.registry, self._walls(), template=self._template(),
-                                     sector=self.sector)
+                                     sector=self.sector, parallel=dem_threads.parallel())
         self.case_material = np.asarray(saved["dem_case_material"], np.int64).copy()
         self.slow_s = np.asarray(saved["dem_slow_s"], float).copy()
         self.support = np.asarray(saved["dem_support"], np.uint8).astype(bool)

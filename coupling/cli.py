@@ -1,7 +1,7 @@
 """The `bfsim` command line.
 
-    bfsim run CASE.toml [--out DIR] [--resume | --force] [--quiet] [--max-wall-min MIN]
-    bfsim run cases/lab/SCENE.toml [--out DIR] [--force]     (a DEM lab scene: [scene] table)
+    bfsim run CASE.toml [--out DIR] [--resume | --force] [--quiet] [--max-wall-min MIN] [--threads N]
+    bfsim run cases/lab/SCENE.toml [--out DIR] [--force] [--threads N]     (a DEM lab scene: [scene] table)
     bfsim check CASE.toml
     bfsim sweep SWEEP.toml [--out DIR] [--workers N | --scheduler ADDRESS] [--retry-failed]
     bfsim tradeoff CASE.toml [--out DIR] [--ladder FILE] [--tolerance-m M] [--tolerance-lolc X] [--cost wall|cpu]
@@ -126,7 +126,17 @@ def run_case(case, out: Path, *, resume: bool = False, force: bool = False, quie
                          "with --force") from None
 
 
+def _use_threads(args) -> None:
+    """--threads N: the DEM kernels' thread count (charging.dem.threads), refused before any work."""
+    from charging.dem import threads as dem_threads
+    try:
+        dem_threads.configure(args.threads)
+    except ValueError as exc:
+        raise UsageError(f"--threads {args.threads}: {str(exc).split(': ', 1)[1]}") from None
+
+
 def cmd_run(args) -> int:
+    _use_threads(args)
     if is_lab_file(args.case):  # a lab scene of the DEM engine ([scene] table, cases/lab/)
         return _run_lab(args)
     case = load_case(args.case)
@@ -299,6 +309,9 @@ def main(argv=None) -> int:
     r.add_argument("--max-wall-min", type=float, metavar="MIN",
                    help="stop cleanly at the first dump checkpoint after MIN minutes of wall time (exit status 4); "
                         "continue with --resume")
+    r.add_argument("--threads", type=int, default=1, metavar="N",
+                   help="threads of the DEM kernels (default 1); the results are the same bits for any N, "
+                        "and a run may be resumed with another N")
     t = sub.add_parser("tradeoff", help="run a scene along a fidelity ladder: each rung's wall time and error")
     t.add_argument("case", help="case file (TOML) of the scene")
     t.add_argument("--out", help="output folder (default results/<case name>-tradeoff)")

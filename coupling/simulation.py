@@ -283,12 +283,15 @@ class Simulation:
         return out
 
     def summary(self) -> dict:
+        from charging.dem import threads as dem_threads
+
         from . import __version__
         case = self.model.case
         return {
             "case": case.case.name, "case_file": case.path, "seed": case.case.seed, "version": __version__,
             "complete": self.finished, "interrupted_dump": self.interrupted_dump,
             "charging_model": case.model.charging,
+            "threads": dem_threads.count(),   # of the DEM kernels (bfsim run --threads); results do not depend on it
             "radii_m": self.radii.tolist(), "dumps": self.state.dumps, "cycles": self.state.cycles,
             "conservation": self.conservation(), "time_s": self.state.time_s,
             "units": {"radii_m": "m", "mass_kg": "kg", "volume_m3": "m3", "wall_s": "s (wall clock)",

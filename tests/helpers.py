@@ -64,7 +64,8 @@ def pappus_volume(throat: Throat, xi, z_low, z_high, sub: int = 40) -> float:
 
 
 def figures(summary: dict) -> dict:
-    """A summary without its wall-clock times (which differ between runs)."""
+    """A summary without its wall-clock times (which differ between runs) and its thread count
+    (provenance: the figures do not depend on it)."""
     import json
     s = json.loads(json.dumps(summary))
     for d in s["dumps"]:
@@ -73,4 +74,5 @@ def figures(summary: dict) -> dict:
     for c in s["cycles"]:
         c.pop("wall_s")
     s.pop("case_file")
+    s.pop("threads", None)
     return s

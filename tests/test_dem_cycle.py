@@ -108,7 +108,9 @@ def test_a_run_killed_inside_a_dump_resumes_from_its_in_dump_checkpoint(one_cycl
 
 def test_max_wall_min_stops_at_a_checkpoint_and_resumes(one_cycle, tmp_path):
     """The limit is reached inside dump 1: it writes its in-dump checkpoint and stops (exit 4),
-    the summary says where, the parcel mass still balances; --resume ends as the whole run."""
+    the summary says where, the parcel mass still balances; --resume ends as the whole run, also
+    when it resumes on two threads (the prange kernels, charging/dem/threads.py: the same bits)."""
+    from charging.dem import threads as dem_threads
     case, ref, s = one_cycle
     out = tmp_path / "out"
     stop = bfsim(["run", str(case), "--out", str(out), "--quiet", "--max-wall-min", "1e-6"])
@@ -116,10 +118,12 @@ def test_max_wall_min_stops_at_a_checkpoint_and_resumes(one_cycle, tmp_path):
     assert "--resume" in stop.stderr and "inside dump 1 of 2" in stop.stderr
     part = json.loads((out / "summary.json").read_text())
     assert part["complete"] is False and len(part["dumps"]) == 0 and part["interrupted_dump"] == 1
-    assert part["conservation"]["parcel_mass_rel_error"] <= 1e-9
-    resumed = bfsim(["run", str(case), "--out", str(out), "--quiet", "--resume"])
+    assert part["conservation"]["parcel_mass_rel_error"] <= 1e-9 and part["threads"] == 1
+    n = min(2, dem_threads.available())
+    resumed = bfsim(["run", str(case), "--out", str(out), "--quiet", "--resume", "--threads", str(n)])
     assert resumed.returncode == 0, resumed.stderr
-    assert figures(json.loads((out / "summary.json").read_text())) == figures(s)
+    done = json.loads((out / "summary.json").read_text())
+    assert figures(done) == figures(s) and done["threads"] == n
 
 
 def test_sigterm_inside_a_dump_stops_at_its_next_chunk_and_resumes(one_cycle, tmp_path):

@@ -153,6 +153,7 @@ def run_delivery(case, progress=None, checkpoint_dir=None, resume: bool = False,
     delivery_restart.DeliveryStopped)."""
     from .. import stop_request
     from . import delivery_restart as rs
+    from . import threads as dem_threads
 
     t_wall, t_cpu = time.perf_counter(), time.process_time()
     eng, chute, prog, ins, plane, T = build(case)
@@ -231,7 +232,7 @@ def run_delivery(case, progress=None, checkpoint_dir=None, resume: bool = False,
                 delivered_kg=plane.delivered_mass_kg(), left_kg=left, left_particles=len(p),
                 inserted_particles=int(eng.next_pid), delivered_particles=len(rec["mass_kg"]),
                 peak_alive=state["peak"], max_backlog=state["backlog"], charge_time_s=T, stream_end_s=t_stream,
-                resumed_at_s=list(state["resumed_at_s"]),
+                resumed_at_s=list(state["resumed_at_s"]), threads=dem_threads.count(),
                 simulated_s=eng.time_s, steps=eng.steps_done, dt_s=eng.dt_s, rebuilds=eng.rebuilds,
                 max_overlap_ratio=float(eng.peak_overlap[0]), program=prog,
                 wall_s=spent["wall_s"] + time.perf_counter() - t_wall, cpu_s=spent["cpu_s"] + time.process_time() - t_cpu)
@@ -334,7 +335,7 @@ def delivery_summary(case, res: dict) -> dict:
         "dt_s": res["dt_s"], "steps": res["steps"], "rebuilds": res["rebuilds"], "simulated_time_s": res["simulated_s"],
         "max_overlap_ratio": res["max_overlap_ratio"],
         "stream_end_s": res["stream_end_s"], "wall_s": res["wall_s"], "cpu_s": res["cpu_s"],
-        "resumed_at_s": res.get("resumed_at_s", []), "case": _case_record(case),
+        "resumed_at_s": res.get("resumed_at_s", []), "threads": res.get("threads", 1), "case": _case_record(case),
     }
 
 

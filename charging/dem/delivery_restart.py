@@ -117,7 +117,8 @@ def restore(path: Path, case_text: str, eng, ins, plane, template) -> tuple:
         sizes = g["chunk_sizes"][()]
         cols = {name: g[name][()] for name in RECORD}
         armed = g["armed"][()].astype(bool)
-    new = restore_engine(path / "engine.h5", eng.registry, walls=eng.walls, template=template)
+    new = restore_engine(path / "engine.h5", eng.registry, walls=eng.walls, template=template,
+                         parallel=eng.parallel)       # this run's thread setting (same bits either way)
     new.peak_overlap[0] = s["peak_overlap"]
     ins.engine = new
     ins.rng = load_rng(path / "engine.h5")

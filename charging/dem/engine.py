@@ -24,6 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import neighbours as nbm
+from . import threads as dem_threads
 from .forces import forces_parallel, forces_serial
 from .particles import Particles
 from .registry import NORMAL_HERTZ, ContactRegistry, P_KN
@@ -60,7 +61,7 @@ class NeighbourList:
 class Engine:
     def __init__(self, particles: Particles, registry: ContactRegistry, walls=(), dt_s: float | None = None,
                  gravity_m_s2=(0.0, 0.0, -9.81), skin_m: float | None = None, overlap_guard: float = 0.1,
-                 parallel: bool = False, viscous_kg_s: float = 0.0, max_impact_speed_m_s: float = 5.0,
+                 parallel: bool | None = None, viscous_kg_s: float = 0.0, max_impact_speed_m_s: float = 5.0,
                  template: Particles | None = None, sector: Sector | None = None):
         n = len(particles)
         probe = particles if template is None else Particles.concat([particles, template])
@@ -88,7 +89,8 @@ class Engine:
         self.skin_m = 0.4 * float(probe.radius_m.max()) if skin_m is None else float(skin_m)
         if not self.skin_m > 0.0:
             raise ValueError(f"skin_m = {skin_m} must be > 0")
-        self._parallel = bool(parallel)
+        # None: the process's setting (charging.dem.threads, `bfsim run --threads N`)
+        self._parallel = dem_threads.parallel() if parallel is None else bool(parallel)
         self.viscous_kg_s = float(viscous_kg_s)
         nw = len(self.walls)
         self.wall_hist = np.zeros((n * nw, 6))

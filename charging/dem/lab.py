@@ -337,6 +337,8 @@ def run_lab_case(case, out: Path, replace: bool = False, progress=None, resume: 
     else:
         res = run_bed(case, progress=progress)
         summary = bed_summary(case, res)
+    from . import threads as dem_threads
+    summary.setdefault("threads", dem_threads.count())   # provenance: the results do not depend on it
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = out.with_name(f".{out.name}.tmp{secrets.token_hex(4)}")
     tmp.mkdir()

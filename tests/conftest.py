@@ -29,3 +29,12 @@ GAS_ON = "[gas]\nenabled = true"
 def no_gas(text: str) -> str:
     """The case without its gas solve (for tests of the other stages: faster)."""
     return text.replace(GAS_ON, "[gas]\nenabled = false", 1)
+
+
+@pytest.fixture(autouse=True)
+def _no_fault_point_counter_left():
+    """charging.dem.atomic.fault_point counts in the process environment (_BFSIM_KILL_SEEN); a test
+    that sets off a fault point in-process must not hand its count to the next test's runs (it made
+    a subprocess's kill happen at the wrong write)."""
+    yield
+    os.environ.pop("_BFSIM_KILL_SEEN", None)

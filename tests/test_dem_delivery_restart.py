@@ -137,7 +137,7 @@ def test_sigterm_stops_the_command_line_at_the_next_chunk_and_resumes(plain, tmp
     args = ["run", str(QUICK), "--out", str(out), "--quiet"]
     before = signal.getsignal(signal.SIGTERM)
     monkeypatch.setenv("BFSIM_KILL_AT", "delivery_chunk:3:TERM")   # charging.dem.atomic.fault_point
-    monkeypatch.delenv("_BFSIM_KILL_SEEN", raising=False)
+    monkeypatch.setenv("_BFSIM_KILL_SEEN", "0")   # setenv, not delenv: monkeypatch then removes the counter after the test
     assert cli.main(args) == 4
     err = capsys.readouterr().err
     assert "SIGTERM: stopping at the next checkpoint" in err and "stopped on SIGTERM at t = " in err

@@ -282,8 +282,7 @@ def test_walls_chute_refuses_a_spout_narrower_than_the_largest_parcel(radius_m, 
         assert rc == 2 and "dem.spout_radius_m" in err and "'coke'" in err and "0.21 m" in err, err
 
 
-YU_VARIANTS = {"yu-1to10-pellets-cg4": {"coarse_grain": 4.0}, "yu-1to10-mur02": {"rolling_friction": 0.2},
-               "yu-1to10-cg4-mur02": {"coarse_grain": 4.0, "rolling_friction": 0.2}}
+YU_VARIANTS = {"yu-1to10-pellets-cg4": {"coarse_grain": 4.0}, "yu-1to10-mur02": {"rolling_friction": 0.2}}
 
 
 def test_yu_variant_folder_holds_the_documented_suspects():
@@ -292,8 +291,8 @@ def test_yu_variant_folder_holds_the_documented_suspects():
 
 @pytest.mark.parametrize("stem", sorted(YU_VARIANTS))
 def test_yu_variants_change_one_pellet_key(stem):
-    """cases/yu/ (docs/cases.md, yu-1to10's suspects): the shipped scene with one or two keys of
-    the pellets changed (and, with the finer parcels, the overlap guard), its own name and output
+    """cases/yu/ (docs/cases.md, yu-1to10's suspects): the shipped scene with a key of the
+    pellets changed (and, with the finer parcels, the overlap guard), its own name and output
     folder; nothing else differs."""
     import dataclasses
     keys = YU_VARIANTS[stem]

@@ -1,6 +1,6 @@
 """The analysis scripts of docs/ on hand-made inputs: tata_spread.py (seed 003's radial-spread
-claim), tata_resolution.py, tata_rpm.py (seed 003 at several chute speeds), tata_rings.py (narrower rings), tata_geometry.py (rib dimensions), tata_roll.py (rolling models), tata_evenness.py (evenness over the plane), mio_variants.py and yu_rings.py
-(seed 001's ring coverage)."""
+claim), tata_resolution.py, tata_rpm.py (seed 003 at several chute speeds), tata_rings.py (narrower rings), tata_geometry.py (rib dimensions), tata_roll.py (rolling models), tata_evenness.py (evenness over the plane), mio_variants.py, yu_rings.py
+(seed 001's ring coverage) and yu_cover.py (its top view)."""
 
 import importlib.util
 import json
@@ -22,6 +22,7 @@ def _load(name):
 
 tata_spread = _load("tata_spread")
 yu_rings = _load("yu_rings")
+yu_cover = _load("yu_cover")
 
 CASE = """
 [charge]
@@ -385,3 +386,43 @@ def test_mio_variants_table_lists_each_run_per_division(tmp_path):
     assert "| d_norm, one | 1.100 | 0.900 |" in text and "| d_norm, two | 2.200 | 0.900 |" in text
     assert "| sinter in the division (kg), two | 2,000 | 2,000 |" in text and "| O/C, one | – | 3.00 |" in text
     assert "* two: seed 7, dumps' wall time 15 s, 2 M particle-steps, parcel mass balance 0.0e+00, largest overlap / R 0.80" in text
+
+
+def test_yu_top_view_sees_the_highest_sphere_against_a_brute_force_reference():
+    """docs/yu_cover.py top_view: on random overlapping spheres, the label seen on each sight
+    line is that of the sphere whose top above the line is the highest (every sphere tried)."""
+    rng = np.random.default_rng(7)
+    n = 60
+    pos = np.column_stack([rng.uniform(-0.1, 0.1, n), rng.uniform(-0.1, 0.1, n), rng.uniform(0, 0.05, n)])
+    rad = rng.uniform(0.005, 0.03, n)
+    x, y, seen = yu_cover.top_view(pos, rad, np.arange(n), 0.12, 0.003)
+    for xi, yi, s in zip(x, y, seen):
+        d2 = (pos[:, 0] - xi) ** 2 + (pos[:, 1] - yi) ** 2
+        h = np.where(d2 < rad ** 2, pos[:, 2] + np.sqrt(np.maximum(rad ** 2 - d2, 0.0)), -np.inf)
+        assert s == (int(np.argmax(h)) if np.isfinite(h.max()) else -1)
+    assert (seen == -1).any() and len(set(seen[seen >= 0])) > 20
+
+
+def test_yu_cover_of_a_ring_on_a_bed_is_its_width():
+    """A bed of label-0 spheres (r = 9 mm on a 12 mm lattice) over the whole disc with a ring of
+    label-3 spheres lying on it at r >= 0.30 m (R = 0.45 m): the divisions outside 0.30 m are
+    covered, those inside are not (the ring's edge spheres reach 9 mm into the 0.25-0.30 m
+    division), and the covered width is a third of the radius."""
+    d, R = 0.012, 0.45
+    ax = np.arange(-R, R + d, d)
+    gx, gy = [a.ravel() for a in np.meshgrid(ax, ax)]
+    keep = np.hypot(gx, gy) < R + d
+    bed = np.column_stack([gx[keep], gy[keep], np.zeros(keep.sum())])
+    ring = bed[np.hypot(bed[:, 0], bed[:, 1]) >= 0.30] + [0.0, 0.0, d]
+    pos = np.vstack([bed, ring])
+    lab = np.r_[np.zeros(len(bed), int), np.full(len(ring), 3)]
+    x, y, seen = yu_cover.top_view(pos, np.full(len(pos), 0.75 * d), lab, R, 0.003)
+    assert (seen >= 0).all()
+    edges = np.linspace(0.0, R, 10)
+    shares = yu_cover.covered_shares(x, y, seen >= 3, edges)
+    assert np.all(shares[:5] == 0.0) and 0.0 < shares[5] < 0.3 and np.all(shares[6:] > 0.99), shares
+    assert yu_cover.covered_width(shares, edges) == pytest.approx(1.0 / 3.0)
+    # the run from the wall stops at the first division under one half; an uncovered wall: 0
+    assert yu_cover.covered_width(np.array([1.0, 1.0, 0.2]), np.array([0.0, 0.1, 0.2, 0.3])) == 0.0
+    assert yu_cover.covered_width(np.array([0.2, 0.6, 0.5]), np.array([0.0, 0.1, 0.2, 0.3])) == pytest.approx(2 / 3)
+    assert yu_cover.covered_width(np.array([0.6, 0.4, 0.5]), np.array([0.0, 0.1, 0.2, 0.3])) == pytest.approx(1 / 3)

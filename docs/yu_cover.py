@@ -16,7 +16,8 @@ A sight line is *covered* when that parcel came with a pellet dump (dump_id ≥ 
 not the initial bed's thin pellet layer).  Per division (the run's `division_edges_m`): the
 covered share of its sight lines.  The covered region reaches in from the wall to the inner
 edge of the innermost division of the unbroken run of divisions, counted from the wall, whose
-covered share is at least one half; its width is given as a share of the radius.
+covered share is at least one half; its width is given as a share of the radius (and, to show
+how much the threshold matters, with shares of at least 0.25 and 0.75).
 """
 
 from __future__ import annotations
@@ -98,6 +99,7 @@ def cover(run: Path, spacing_m: float = 0.004) -> dict:
         shares = covered_shares(x, y, seen >= 3, edges)
         out[f"shares_after_{k}"] = shares
         out[f"width_after_{k}"] = covered_width(shares, edges)
+        out[f"widths_after_{k}"] = {t: covered_width(shares, edges, t) for t in (0.25, 0.5, 0.75)}
     return out
 
 
@@ -106,11 +108,14 @@ def main(dirs: list[Path]) -> None:
         c = cover(d)
         e = c["edges_m"]
         print(f"`{d}` (`docs/yu_cover.py`): share of the top view covered by the pellet rings\n")
-        print("| r (m) | " + " | ".join(f"{a:.2f}–{b:.2f}" for a, b in zip(e[:-1], e[1:])) + " | covered width / R |")
-        print("|---|" + "---|" * (len(e) - 1) + "---|")
+        print("| r (m) | " + " | ".join(f"{a:.2f}–{b:.2f}" for a, b in zip(e[:-1], e[1:]))
+              + " | covered width / R | at shares 0.25 / 0.75 |")
+        print("|---|" + "---|" * (len(e) - 1) + "---|---|")
         for k in (3, 4):
             row = " | ".join(f"{s:.2f}" for s in c[f"shares_after_{k}"])
-            print(f"| after dump {k} | {row} | {c[f'width_after_{k}']:.2f} (seed 001: {SEED_001[k]:.2f}) |")
+            w = c[f"widths_after_{k}"]
+            print(f"| after dump {k} | {row} | {c[f'width_after_{k}']:.2f} (seed 001: {SEED_001[k]:.2f}) "
+                  f"| {w[0.25]:.2f} / {w[0.75]:.2f} |")
         print()
 
 

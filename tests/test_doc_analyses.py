@@ -426,3 +426,29 @@ def test_yu_cover_of_a_ring_on_a_bed_is_its_width():
     assert yu_cover.covered_width(np.array([1.0, 1.0, 0.2]), np.array([0.0, 0.1, 0.2, 0.3])) == 0.0
     assert yu_cover.covered_width(np.array([0.2, 0.6, 0.5]), np.array([0.0, 0.1, 0.2, 0.3])) == pytest.approx(2 / 3)
     assert yu_cover.covered_width(np.array([0.6, 0.4, 0.5]), np.array([0.0, 0.1, 0.2, 0.3])) == pytest.approx(1 / 3)
+
+
+def test_yu_cover_reads_the_frames_after_dumps_3_and_4(tmp_path, capsys):
+    """docs/yu_cover.py on a run folder: summary.json's division edges and the particle frames
+    of dumps 3 and 4 (a wall ring of dump 3, then dump 4 widening it to 0.20 m)."""
+    import pyvista as pv
+    d, R = 0.012, 0.45
+    ax = np.arange(-R, R + d, d)
+    gx, gy = [a.ravel() for a in np.meshgrid(ax, ax)]
+    keep = np.hypot(gx, gy) < R + d
+    bed = np.column_stack([gx[keep], gy[keep], np.zeros(keep.sum())])
+    r = np.hypot(bed[:, 0], bed[:, 1])
+    (tmp_path / "vtk").mkdir()
+    edges = np.linspace(0.0, R, 10)
+    (tmp_path / "summary.json").write_text(json.dumps({"dumps": [{"division_edges_m": edges.tolist()}]}))
+    for k, r_in in ((3, 0.30), (4, 0.20)):
+        ring = bed[r >= r_in] + [0.0, 0.0, d]
+        m = pv.PolyData(np.vstack([bed, ring]))
+        m.point_data["radius_m"] = np.full(m.n_points, 0.75 * d)
+        m.point_data["dump_id"] = np.r_[np.zeros(len(bed), np.int32), np.full(len(ring), k, np.int32)]
+        m.save(tmp_path / "vtk" / f"particles_{k:05d}.vtp")
+    c = yu_cover.cover(tmp_path)
+    assert c["width_after_3"] == pytest.approx(1 / 3) and c["width_after_4"] == pytest.approx(0.25 / 0.45)
+    yu_cover.main([tmp_path])
+    out = capsys.readouterr().out
+    assert "| after dump 3 |" in out and "0.33 (seed 001: 0.33)" in out and "0.56 (seed 001: 0.50)" in out

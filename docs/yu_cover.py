@@ -61,14 +61,12 @@ def top_view(position_m: np.ndarray, radius_m: np.ndarray, label: np.ndarray,
 
 def covered_shares(x_m, y_m, covered, edges_m) -> np.ndarray:
     """The covered share of the sight lines in each division [edges_m[k], edges_m[k+1])."""
-    r = np.hypot(x_m, y_m)
-    k = np.searchsorted(edges_m, r, side="right") - 1
-    out = np.full(len(edges_m) - 1, np.nan)
-    for i in range(len(out)):
-        sel = k == i
-        if sel.any():
-            out[i] = covered[sel].mean()
-    return out
+    k = np.searchsorted(edges_m, np.hypot(x_m, y_m), side="right") - 1
+    m = len(edges_m) - 1
+    ok = (k >= 0) & (k < m)
+    lines = np.bincount(k[ok], minlength=m)
+    hits = np.bincount(k[ok], weights=np.asarray(covered, float)[ok], minlength=m)
+    return np.where(lines > 0, hits / np.maximum(lines, 1), np.nan)
 
 
 def covered_width(shares: np.ndarray, edges_m: np.ndarray, threshold: float = 0.5) -> float:
@@ -98,7 +96,6 @@ def cover(run: Path, spacing_m: float = 0.004) -> dict:
         x, y, seen = top_view(pos, rad, dump, float(edges[-1]), spacing_m)
         shares = covered_shares(x, y, seen >= 3, edges)
         out[f"shares_after_{k}"] = shares
-        out[f"width_after_{k}"] = covered_width(shares, edges)
         out[f"widths_after_{k}"] = {t: covered_width(shares, edges, t) for t in (0.25, 0.5, 0.75)}
     return out
 
@@ -114,7 +111,7 @@ def main(dirs: list[Path]) -> None:
         for k in (3, 4):
             row = " | ".join(f"{s:.2f}" for s in c[f"shares_after_{k}"])
             w = c[f"widths_after_{k}"]
-            print(f"| after dump {k} | {row} | {c[f'width_after_{k}']:.2f} (seed 001: {SEED_001[k]:.2f}) "
+            print(f"| after dump {k} | {row} | {w[0.5]:.2f} (seed 001: {SEED_001[k]:.2f}) "
                   f"| {w[0.25]:.2f} / {w[0.75]:.2f} |")
         print()
 

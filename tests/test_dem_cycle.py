@@ -26,7 +26,6 @@ ONE_CYCLE = edit_case(edit_case(edit_case(QUICK, "cycles = 2", "cycles = 1"), "t
 def bfsim(args, env_extra=None):
     env = dict(os.environ, FIPY_SOLVERS="scipy", PYTHONPATH=str(ROOT))
     env.pop("BFSIM_KILL_AT", None)
-    env.pop("_BFSIM_KILL_SEEN", None)     # fault_point's counter, if an in-process test left one
     env.update(env_extra or {})
     return subprocess.run([sys.executable, "-m", "coupling.cli", *args], capture_output=True, text=True, env=env,
                           cwd=ROOT, timeout=600)

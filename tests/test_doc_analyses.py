@@ -448,7 +448,7 @@ def test_yu_cover_reads_the_frames_after_dumps_3_and_4(tmp_path, capsys):
         m.point_data["dump_id"] = np.r_[np.zeros(len(bed), np.int32), np.full(len(ring), k, np.int32)]
         m.save(tmp_path / "vtk" / f"particles_{k:05d}.vtp")
     c = yu_cover.cover(tmp_path)
-    assert c["width_after_3"] == pytest.approx(1 / 3) and c["width_after_4"] == pytest.approx(0.25 / 0.45)
+    assert c["widths_after_3"][0.5] == pytest.approx(1 / 3) and c["widths_after_4"][0.5] == pytest.approx(0.25 / 0.45)
     yu_cover.main([tmp_path])
     out = capsys.readouterr().out
     assert "| after dump 3 |" in out and "0.33 (seed 001: 0.33)" in out and "0.56 (seed 001: 0.50)" in out

@@ -282,7 +282,7 @@ def test_walls_chute_refuses_a_spout_narrower_than_the_largest_parcel(radius_m, 
         assert rc == 2 and "dem.spout_radius_m" in err and "'coke'" in err and "0.21 m" in err, err
 
 
-YU_VARIANTS = {"yu-1to10-pellets-cg4": {"coarse_grain": 4.0}, "yu-1to10-mur02": {"rolling_friction": 0.2}}
+YU_VARIANTS = {"yu-1to10-pellets-cg4": ("coarse_grain", 4.0), "yu-1to10-mur02": ("rolling_friction", 0.2)}
 
 
 def test_yu_variant_folder_holds_the_documented_suspects():
@@ -291,22 +291,21 @@ def test_yu_variant_folder_holds_the_documented_suspects():
 
 @pytest.mark.parametrize("stem", sorted(YU_VARIANTS))
 def test_yu_variants_change_one_pellet_key(stem):
-    """cases/yu/ (docs/cases.md, yu-1to10's suspects): the shipped scene with a key of the
+    """cases/yu/ (docs/cases.md, yu-1to10's suspects): the shipped scene with one key of the
     pellets changed (and, with the finer parcels, the overlap guard), its own name and output
     folder; nothing else differs."""
     import dataclasses
-    keys = YU_VARIANTS[stem]
+    key, value = YU_VARIANTS[stem]
     base = loads_case(YU.read_text(), str(YU))
     path = ROOT / "cases" / "yu" / f"{stem}.toml"
     var = loads_case(path.read_text(), str(path))
-    for key, value in keys.items():
-        assert getattr(var.materials["pellets"], key) == value != getattr(base.materials["pellets"], key)
+    assert getattr(var.materials["pellets"], key) == value != getattr(base.materials["pellets"], key)
     assert var.case.name == stem and var.output.dir == f"results/yu/{stem}"
     assert var.materials["coke"] == base.materials["coke"]
-    assert dataclasses.replace(var.materials["pellets"], **{k: getattr(base.materials["pellets"], k) for k in keys}) \
+    assert dataclasses.replace(var.materials["pellets"], **{key: getattr(base.materials["pellets"], key)}) \
         == base.materials["pellets"]
     dem = base.dem
-    if "coarse_grain" in keys:   # finer parcels: the guard raised (cases/yu/yu-1to10-pellets-cg4.toml says why)
+    if stem == "yu-1to10-pellets-cg4":   # finer parcels: the guard raised (the file says why)
         assert var.dem.overlap_guard == 0.9 > base.dem.overlap_guard
         dem = dataclasses.replace(var.dem, overlap_guard=base.dem.overlap_guard)
     assert dataclasses.replace(var, case=dataclasses.replace(var.case, name=base.case.name),

@@ -19,7 +19,6 @@ SHORT = DEMO.read_text().replace("cycles = 10", "cycles = 3")  # with its gas so
 def bfsim(args, env_extra=None, cwd=None):
     env = dict(os.environ, FIPY_SOLVERS="scipy", PYTHONPATH=str(ROOT))
     env.pop("BFSIM_KILL_AT", None)
-    env.pop("_BFSIM_KILL_SEEN", None)     # fault_point's counter, if an in-process test left one
     env.update(env_extra or {})
     return subprocess.run([sys.executable, "-m", "coupling.cli", *args], capture_output=True, text=True,
                           env=env, cwd=cwd or ROOT, timeout=300)

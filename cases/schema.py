@@ -202,6 +202,7 @@ class Dem:
     freeze_time_s: float = key(Num(0.0, 100.0, unit="s", doc="... for this long ..."), 0.2)
     freeze_depth_m: float | None = key(Num(0.0, 100.0, unit="m", doc="... and this far below the local surface is frozen (default: 2 x the largest parcel diameter)"), None)
     settle_time_s: float = key(Num(0.0, 600.0, unit="s", doc="simulated time after the stream ends before the surface is taken"), 2.0)
+    support_diameter_ratio: float | None = key(Num(0.5, 4.0, unit="-", doc="diameter of the initial bed's frozen support parcels / the smallest parcel diameter (default: 2.2, at most the smallest of the materials' largest parcels); at 4 the seal's openings are 0.24 of the smallest parcel's radius"), None)
     initial_bed_depth_m: float | None = key(Num(0.01, 100.0, unit="m", doc="depth of the initial bed (below its surface) turned into frozen parcels (default: the freeze depth + 3 support parcels)"), None)
     time_step_fraction: float = key(Num(0.01, 1.0, unit="-", doc="time step as a fraction of the recommended one (0.1 Rayleigh time)"), 1.0)
     overlap_guard: float = key(Num(0.01, 0.9, unit="-", doc="stop when a contact overlaps more than this fraction of the smaller radius"), 0.3)

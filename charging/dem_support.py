@@ -11,9 +11,11 @@ empty shaft down to the domain bottom.  So it must hold every parcel, and it has
   seal's spheres overlap one another; they never move, and frozen–frozen pairs exert no
   force (charging.dem.neighbours).  The largest opening of one layer, a square of side L,
   lets through a sphere of radius L/√2 − d/2 = 0.03·d, an eighth of the smallest parcel's
-  radius (d is at most 2.2 × the smallest parcel diameter): a parcel would have to be
+  radius (d is at most 2.2 × the smallest parcel diameter by default): a parcel would have to be
   squeezed by 87 % of its radius to pass one layer, and the second layer's openings lie
-  offset from the first layer's (turned by half a spacing).
+  offset from the first layer's (turned by half a spacing).  A chosen d
+  (dem.support_diameter_ratio) may be up to 4 × the smallest parcel diameter: an opening of
+  0.24 of the smallest parcel's radius, a squeeze of 76 %.
 * **Above the seal**: the lattice of earlier versions, spheres 1.001·d apart (no two touch:
   they may thaw and move), on m shells Δr = (R − d/2)/m ≥ 1.001·d apart from the wall
   inward, in horizontal layers 0.866·1.001·d apart with every other layer turned by half
@@ -43,9 +45,12 @@ SEAL_SPACING = 0.75
 SEAL_LAYER_GAP = 0.5
 
 
-def support_diameter_m(classes) -> float:
-    """d = 2.2 × the smallest parcel diameter, at most the smallest of the materials' largest."""
+def support_diameter_m(classes, ratio: float | None = None) -> float:
+    """d = `ratio` (dem.support_diameter_ratio) × the smallest parcel diameter if given, else
+    2.2 × the smallest parcel diameter, at most the smallest of the materials' largest."""
     d_min = min(c.diameter_m for cl in classes.values() for c in cl)
+    if ratio is not None:
+        return float(ratio) * d_min
     return min(2.2 * d_min, min(max(c.diameter_m for c in cl) for cl in classes.values()))
 
 
@@ -76,16 +81,17 @@ def _images(pos: np.ndarray, sector_deg: float) -> np.ndarray:
 
 
 def lattice_bed(burden, classes: dict, depth_m: float, sector_deg: float,
-                r_axis_m: float = 0.0) -> tuple[Particles, np.ndarray, np.ndarray]:
+                r_axis_m: float = 0.0, ratio: float | None = None) -> tuple[Particles, np.ndarray, np.ndarray]:
     """Frozen parcels filling the top `depth_m` of the bed (below its surface): the seal and
     the lattice above it (module docstring).  Each site takes the density and DEM material
     of the layer it lies in.  Returns (particles, material per parcel (case index), held
     mask: the seal and the spheres on the axis, which never thaw, are never banked and are
-    left out of the surface estimates).  The packing is regular: no random draw."""
+    left out of the surface estimates).  The packing is regular: no random draw.
+    `ratio`: the support diameter d in smallest parcel diameters (default: `support_diameter_m`'s rule)."""
     t = burden.throat
     surf = burden.surface()
     r_nodes = burden.radii(surf)
-    dia = support_diameter_m(classes)
+    dia = support_diameter_m(classes, ratio)
     a = 0.5 * dia
     gap = 1.001 * dia     # spacing above the seal: those spheres do not touch (no δ = 0 contacts)
     dz = 0.866 * gap

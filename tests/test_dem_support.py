@@ -94,18 +94,30 @@ def test_the_flood_fill_finds_a_square_lattices_opening(spacing):
     assert not _passes(centres, 0.5, 1.07 * opening, x0, x0, spacing, 1e9)
 
 
-@pytest.mark.parametrize("case, sector_deg", [("demo-dem-quick.toml", 360.0), ("mio-1to3.toml", 360.0),
-                                              ("mio-1to3.toml", 90.0)])
-def test_no_squeezed_parcel_passes_the_support(case, sector_deg):
-    model = build_model(loads_case((ROOT / "cases" / case).read_text()))
+@pytest.mark.parametrize("case, sector_deg, support_x", [("demo-dem-quick.toml", 360.0, None),
+                                                         ("mio-1to3.toml", 360.0, None), ("mio-1to3.toml", 90.0, None),
+                                                         ("demo-dem-quick.toml", 360.0, 4.0),
+                                                         ("mio-1to3.toml", 90.0, 4.0)])
+def test_no_squeezed_parcel_passes_the_support(case, sector_deg, support_x):
+    """support_x: dem.support_diameter_ratio (its largest allowed value, 4) in place of the
+    default rule (2.2, at most the smallest of the materials' largest parcels)."""
+    text = (ROOT / "cases" / case).read_text()
+    model = build_model(loads_case(text))
+    d_min = min(c.diameter_m for cl in model.charger.classes.values() for c in cl)
+    if support_x is not None:
+        text = text.replace("[dem]\n", f"[dem]\nsupport_diameter_ratio = {support_x!r}\n", 1)
+        model = build_model(loads_case(text))
     ch = model.charger
     burden = Simulation(model).state.burden
     R = model.throat.radius_m
     d_big = max(c.diameter_m for cl in ch.classes.values() for c in cl)
     pole = Sector(sector_deg).r_min_m(1.2 * d_big) + 0.5 * d_big if sector_deg < 360.0 else 0.0
-    bed, _mats, _seal = lattice_bed(burden, ch.classes, ch.initial_bed_depth_m, sector_deg, r_axis_m=pole)
+    bed, _mats, _seal = lattice_bed(burden, ch.classes, ch.initial_bed_depth_m, sector_deg, r_axis_m=pole,
+                                    ratio=ch.case.dem.support_diameter_ratio)
     a = float(bed.radius_m.max())
-    rho = 0.5 * 0.5 * min(c.diameter_m for cl in ch.classes.values() for c in cl)
+    if support_x is not None:
+        assert a == pytest.approx(0.5 * support_x * d_min, rel=1e-6)
+    rho = 0.5 * 0.5 * d_min
     half = 3.0 * a
     th = math.radians(min(sector_deg, 180.0))
     windows = {"axis or pole": (pole + half, 0.0),

@@ -114,9 +114,9 @@ class DemCharger(FrozenBed, Restartable, ProfileCharger):
             if min(tips) <= self.r_axis_m:
                 raise ValueError(f"dem.sector_deg = {d.sector_deg:g}: a notch puts the chute tip at r = {min(tips):.2f} m, "
                                  f"inside the axis region the sector leaves out (r < {self.r_axis_m:.2f} m)")
-        d_bed = support_diameter_m(self.classes, d.support_diameter_ratio)
+        self.support_diameter_m = support_diameter_m(self.classes, d.support_diameter_ratio)
         self.initial_bed_depth_m = (d.initial_bed_depth_m if d.initial_bed_depth_m is not None
-                                    else self.freeze_depth_m + 3.0 * d_bed)
+                                    else self.freeze_depth_m + 3.0 * self.support_diameter_m)
         #: called about once a second of wall time during a dump with a dict: simulated_s,
         #: stream_s (the dump's flowing time), parcels, frozen, inserted, to_insert, wall_s
         self.progress = None
@@ -153,7 +153,7 @@ class DemCharger(FrozenBed, Restartable, ProfileCharger):
     def _start(self, burden: Burden) -> None:
         d = self.case.dem
         bed, mats, held = lattice_bed(burden, self.classes, self.initial_bed_depth_m, d.sector_deg,
-                                      r_axis_m=self.r_axis_m, ratio=d.support_diameter_ratio)
+                                      r_axis_m=self.r_axis_m, diameter_m=self.support_diameter_m)
         bed.rolling_coef[:] = rolling_alphas(self.case, mats, self.rng)   # seed 002's α_i (area_torque only)
         # the support's held parcels (seal, axis spheres) never thaw: nothing is under the seal but
         # the shaft (charging.dem_support); by pid, taken before the engine sorts the parcels

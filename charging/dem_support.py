@@ -81,17 +81,17 @@ def _images(pos: np.ndarray, sector_deg: float) -> np.ndarray:
 
 
 def lattice_bed(burden, classes: dict, depth_m: float, sector_deg: float,
-                r_axis_m: float = 0.0, ratio: float | None = None) -> tuple[Particles, np.ndarray, np.ndarray]:
+                r_axis_m: float = 0.0, diameter_m: float | None = None) -> tuple[Particles, np.ndarray, np.ndarray]:
     """Frozen parcels filling the top `depth_m` of the bed (below its surface): the seal and
     the lattice above it (module docstring).  Each site takes the density and DEM material
     of the layer it lies in.  Returns (particles, material per parcel (case index), held
     mask: the seal and the spheres on the axis, which never thaw, are never banked and are
     left out of the surface estimates).  The packing is regular: no random draw.
-    `ratio`: the support diameter d in smallest parcel diameters (default: `support_diameter_m`'s rule)."""
+    `diameter_m`: the support diameter d (default: `support_diameter_m(classes)`, the 2.2 rule)."""
     t = burden.throat
     surf = burden.surface()
     r_nodes = burden.radii(surf)
-    dia = support_diameter_m(classes, ratio)
+    dia = diameter_m if diameter_m is not None else support_diameter_m(classes)
     a = 0.5 * dia
     gap = 1.001 * dia     # spacing above the seal: those spheres do not touch (no δ = 0 contacts)
     dz = 0.866 * gap

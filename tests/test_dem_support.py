@@ -102,21 +102,23 @@ def test_no_squeezed_parcel_passes_the_support(case, sector_deg, support_x):
     """support_x: dem.support_diameter_ratio (its largest allowed value, 4) in place of the
     default rule (2.2, at most the smallest of the materials' largest parcels)."""
     text = (ROOT / "cases" / case).read_text()
-    model = build_model(loads_case(text))
-    d_min = min(c.diameter_m for cl in model.charger.classes.values() for c in cl)
     if support_x is not None:
         text = text.replace("[dem]\n", f"[dem]\nsupport_diameter_ratio = {support_x!r}\n", 1)
-        model = build_model(loads_case(text))
+    model = build_model(loads_case(text))
     ch = model.charger
+    d_min = min(c.diameter_m for cl in ch.classes.values() for c in cl)
     burden = Simulation(model).state.burden
     R = model.throat.radius_m
     d_big = max(c.diameter_m for cl in ch.classes.values() for c in cl)
     pole = Sector(sector_deg).r_min_m(1.2 * d_big) + 0.5 * d_big if sector_deg < 360.0 else 0.0
     bed, _mats, _seal = lattice_bed(burden, ch.classes, ch.initial_bed_depth_m, sector_deg, r_axis_m=pole,
-                                    ratio=ch.case.dem.support_diameter_ratio)
+                                    diameter_m=ch.support_diameter_m)
     a = float(bed.radius_m.max())
-    if support_x is not None:
-        assert a == pytest.approx(0.5 * support_x * d_min, rel=1e-6)
+    if support_x is not None:   # the charger's own bed (its _start) gets the chosen diameter too
+        assert a == pytest.approx(0.5 * support_x * d_min, rel=1e-12)
+        if sector_deg >= 360.0:
+            ch._start(burden)
+            np.testing.assert_allclose(ch.all_particles().radius_m, a, rtol=1e-12)
     rho = 0.5 * 0.5 * d_min
     half = 3.0 * a
     th = math.radians(min(sector_deg, 180.0))

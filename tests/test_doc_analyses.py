@@ -1,5 +1,5 @@
 """The analysis scripts of docs/ on hand-made inputs: tata_spread.py (seed 003's radial-spread
-claim), tata_resolution.py, tata_rpm.py (seed 003 at several chute speeds), tata_rings.py (narrower rings), tata_geometry.py (rib dimensions), tata_roll.py (rolling models), tata_evenness.py (evenness over the plane), mio_variants.py, yu_rings.py
+claim), tata_resolution.py, tata_rpm.py (seed 003 at several chute speeds), tata_rings.py (narrower rings), tata_geometry.py (rib dimensions), tata_roll.py (rolling models), tata_evenness.py (evenness over the plane), mio_variants.py, yu_rings.py, tata_seed_pairs.py (single scenes, seed by seed)
 (seed 001's ring coverage) and yu_cover.py (its top view)."""
 
 import importlib.util
@@ -452,3 +452,31 @@ def test_yu_cover_reads_the_frames_after_dumps_3_and_4(tmp_path, capsys):
     yu_cover.main([tmp_path])
     out = capsys.readouterr().out
     assert "| after dump 3 |" in out and "0.33 (seed 001: 0.33)" in out and "0.56 (seed 001: 0.50)" in out
+
+
+def test_seed_pair_rows_give_each_scene_its_own_figures(tmp_path):
+    """docs/tata_seed_pairs.py: a single scene folder gives one row.  Unit masses evenly round a
+    full ring at r = 2.1 m have CoV 0 at every sector count and no radial spread; the same number
+    evenly round half the ring fills half the sectors equally, so CoV = std/mean = 1 (population
+    std) at 36, 12 and 6 sectors.  Seed and name come from the scene's summary.json."""
+    tata_seed_pairs = _load("tata_seed_pairs")
+
+    def write(name, seed, span):
+        d = tmp_path / name
+        d.mkdir()
+        (d / "case.toml").write_text(CASE)
+        phi = (np.arange(3600) + 0.5) * span / 3600
+        with h5py.File(d / "delivery.h5", "w") as f:
+            g = f.create_group("records")
+            g["x_m"], g["y_m"], g["mass_kg"] = 2.1 * np.cos(phi), 2.1 * np.sin(phi), np.ones(3600)
+            g["time_s"] = np.linspace(0.0, 10.0, 3600)
+        (d / "summary.json").write_text(json.dumps({"name": name, "seed": seed,
+                                                    "delivery": {"centroid_offset_m": 0.25}}))
+        return d
+
+    full, half = write("tata-d1-rockbox", 7, 2.0 * np.pi), write("tata-d1-hybrid", 8, np.pi)
+    rows = tata_seed_pairs.main([full, half]).splitlines()[2:]
+    cells = [[c.strip() for c in r.strip("|").split("|")] for r in rows]
+    assert cells[0][:5] == ["tata-d1-rockbox", "7", "0.0000 (0.0000)", "0.0000 (0.0000)", "0.0000 (0.0000)"]
+    assert cells[0][7:] == ["0.000", "0.2500"]             # radial spread at one radius; the recorded offset
+    assert cells[1][:5] == ["tata-d1-hybrid", "8", "1.0000 (1.0000)", "1.0000 (1.0000)", "1.0000 (1.0000)"]

@@ -480,3 +480,22 @@ def test_seed_pair_rows_give_each_scene_its_own_figures(tmp_path):
     assert cells[0][:5] == ["tata-d1-rockbox", "7", "0.0000 (0.0000)", "0.0000 (0.0000)", "0.0000 (0.0000)"]
     assert cells[0][7:] == ["0.000", "0.2500"]             # radial spread at one radius; the recorded offset
     assert cells[1][:5] == ["tata-d1-hybrid", "8", "1.0000 (1.0000)", "1.0000 (1.0000)", "1.0000 (1.0000)"]
+
+    # two rings of unequal mass tell the columns apart: 3600 parcels round r = 1.0 m (CoV 0) and
+    # 360 round half of r = 3.0 m (CoV 1): mean ring CoV 0.5, mass-weighted 360/3960; excess CoV
+    # takes off the counting floor sqrt((36 - 1)/360) of the half ring (tata_rings docstring)
+    d = tmp_path / "mixed"
+    d.mkdir()
+    (d / "case.toml").write_text(CASE)
+    phi = np.concatenate([(np.arange(3600) + 0.5) * 2.0 * np.pi / 3600, (np.arange(360) + 0.5) * np.pi / 360])
+    r = np.concatenate([np.full(3600, 1.0), np.full(360, 3.0)])
+    with h5py.File(d / "delivery.h5", "w") as f:
+        g = f.create_group("records")
+        g["x_m"], g["y_m"], g["mass_kg"] = r * np.cos(phi), r * np.sin(phi), np.ones(r.size)
+        g["time_s"] = np.linspace(0.0, 10.0, r.size)
+    (d / "summary.json").write_text(json.dumps({"name": "mixed", "seed": 9, "delivery": {"centroid_offset_m": 0.0}}))
+    mixed = [c.strip() for c in tata_seed_pairs.main([d]).splitlines()[2].strip("|").split("|")]
+    w = 360 / 3960
+    assert mixed[2:5] == [f"{w:.4f} (0.5000)"] * 3
+    assert mixed[5] == f"{w:.4f}"                                   # 20 rings × 36
+    assert mixed[6] == f"{w * np.sqrt(1.0 - 35 / 360):.4f}"         # excess CoV, 10 × 36

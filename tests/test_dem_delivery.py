@@ -261,7 +261,7 @@ FINER_SCENES = sorted(f"{d.name}/{f.stem}" for d in (CASES_DIR / "tata" / "cg2",
 def test_finer_scene_folders_hold_the_documented_scenes():
     assert FINER_SCENES == sorted([f"cg2/tata-{d}-{c}" for d in ("d1", "d5") for c in ("straight", "hybrid", "rockbox")]
                                   + [f"cg15/tata-d1-{c}" for c in ("hybrid", "rockbox")]
-                                  + [f"cg1/tata-{d}-{c}" for d in ("d1", "d5") for c in ("hybrid", "rockbox")]
+                                  + [f"cg1/tata-{d}-{c}" for d in ("d1", "d5") for c in ("straight", "hybrid", "rockbox")]
                                   + [f"fine/tata-{d}-{c}" for d in ("d2", "d4") for c in ("straight", "hybrid", "rockbox")]
                                   + [f"fine/tata-ledge-{k}" for k in (1, 2, 3)])
 

@@ -1,6 +1,7 @@
 """The `bfsim` command line.
 
     bfsim run CASE.toml [--out DIR] [--resume | --force] [--quiet] [--max-wall-min MIN] [--threads N]
+                        [--log-every-min MIN]
     bfsim run cases/lab/SCENE.toml [--out DIR] [--force] [--threads N]     (a DEM lab scene: [scene] table)
     bfsim check CASE.toml
     bfsim sweep SWEEP.toml [--out DIR] [--workers N | --scheduler ADDRESS] [--retry-failed]
@@ -67,7 +68,7 @@ class RunStopped(Exception):
 
 
 def run_case(case, out: Path, *, resume: bool = False, force: bool = False, quiet: bool = True,
-             max_wall_min: float | None = None, light: bool = False) -> dict:
+             max_wall_min: float | None = None, light: bool = False, log_every_min: float = 1.0) -> dict:
     """Run a loaded case into `out` with every writer; the summary.  Raises CaseError or
     UsageError before any work for user errors, RunStopped when the model stops the run."""
     from .model import build_model
@@ -107,7 +108,7 @@ def run_case(case, out: Path, *, resume: bool = False, force: bool = False, quie
     out.mkdir(parents=True, exist_ok=True)
     if hasattr(model.charger, "mid_stem"):    # in-dump checkpoints of the DEM (dem.checkpoint_every_min)
         model.charger.mid_stem = mid_checkpoint_stem(out)
-    writers = [ProgressWriter(False if quiet else None), WarningWriter()]
+    writers = [ProgressWriter(False if quiet else None, every_s=60.0 * log_every_min), WarningWriter()]
     if case.output.vtk:
         writers.append(VtkWriter(out, case.output.vtk_revolve_segments))
     # light (sweep points): the summary at the end only, and a checkpoint per cycle for a DEM
@@ -135,8 +136,15 @@ def _use_threads(args) -> None:
         raise UsageError(f"--threads {args.threads}: {str(exc).split(': ', 1)[1]}") from None
 
 
+def _check_log_every(args) -> None:
+    if not 0.0 <= args.log_every_min <= 1440.0:
+        raise UsageError(f"--log-every-min {args.log_every_min:g}: must be in [0, 1440] (minutes of wall time "
+                         "between progress lines in a log)")
+
+
 def cmd_run(args) -> int:
     _use_threads(args)
+    _check_log_every(args)
     if is_lab_file(args.case):  # a lab scene of the DEM engine ([scene] table, cases/lab/)
         return _run_lab(args)
     case = load_case(args.case)
@@ -146,7 +154,7 @@ def cmd_run(args) -> int:
     try:
         with stop_request.on_signals():        # SIGTERM / a first Ctrl-C: stop at the next checkpoint
             summary = run_case(case, out, resume=args.resume, force=args.force, quiet=args.quiet,
-                               max_wall_min=args.max_wall_min)
+                               max_wall_min=args.max_wall_min, log_every_min=args.log_every_min)
             why = "" if summary["complete"] else _stop_words(args)
     except RunStopped as exc:
         print(f"bfsim: {exc}", file=sys.stderr)
@@ -198,7 +206,7 @@ def _run_lab(args) -> int:
                              f"with --resume, or start over with --force")
         shutil.rmtree(ckdir)
     from .lab_progress import LabProgress
-    bar = LabProgress(case, enabled=False if args.quiet else None)
+    bar = LabProgress(case, enabled=False if args.quiet else None, every_s=60.0 * args.log_every_min)
     # a delivery scene stops at its next checkpoint on SIGTERM or a first Ctrl-C; piles and beds
     # have no checkpoint, so they keep Python's handling
     with stop_request.on_signals() if delivery else contextlib.nullcontext():
@@ -305,7 +313,10 @@ def main(argv=None) -> int:
     g = r.add_mutually_exclusive_group()
     g.add_argument("--resume", action="store_true", help="continue the run in the output folder from its last dump")
     g.add_argument("--force", action="store_true", help="replace what the output folder holds")
-    r.add_argument("--quiet", action="store_true", help="no progress bar")
+    r.add_argument("--quiet", action="store_true", help="no progress bar (nor progress lines)")
+    r.add_argument("--log-every-min", type=float, default=1.0, metavar="MIN",
+                   help="when stderr is not a terminal (a log file): a plain progress line at most every MIN "
+                        "minutes of wall time, and one at the end (default 1; 0: every report)")
     r.add_argument("--max-wall-min", type=float, metavar="MIN",
                    help="stop cleanly at the first dump checkpoint after MIN minutes of wall time (exit status 4); "
                         "continue with --resume")

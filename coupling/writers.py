@@ -140,34 +140,66 @@ class VtkWriter(Writer):
 
 
 class ProgressWriter(Writer):
-    """A progress bar per dump on stderr; quiet when stderr is not a terminal."""
+    """A progress bar per dump on stderr; plain lines when stderr is not a terminal.
 
-    def __init__(self, enabled: bool | None = None):
-        self.enabled = sys.stderr.isatty() if enabled is None else enabled
+    enabled: True a bar, False nothing, None (the default) a bar on a terminal and otherwise
+    a line at most every ``every_s`` of wall time, within a DEM dump (simulated seconds) and at
+    the dumps' ends, and one at the last dump's end (coupling/progress_lines.py), so that a run
+    logged to a file shows where it is.
+    """
+
+    def __init__(self, enabled: bool | None = None, every_s: float = 60.0, file=None):
+        self.file = sys.stderr if file is None else file
+        self.enabled = self.file.isatty() if enabled is None else enabled
+        self.plain = enabled is None and not self.enabled
+        self.every_s = every_s
         self.bar = None
+        self.inner = None
+        self.lines = None
 
     def start(self, sim):
+        if self.plain:
+            self._start_lines(sim)
+            return
         if not self.enabled:
             return
         from tqdm import tqdm
-        self.bar = tqdm(total=sim.total_dumps, initial=sim.state.dumps_done, unit="dump", file=sys.stderr,
+        self.bar = tqdm(total=sim.total_dumps, initial=sim.state.dumps_done, unit="dump", file=self.file,
                         desc=sim.model.case.case.name, dynamic_ncols=True)
         if hasattr(sim.model.charger, "progress"):   # the DEM: simulated time within the dump
             self.inner = None
 
             def report(info):
                 if self.inner is None:
-                    self.inner = tqdm(total=round(info["dump_s"], 1), unit="s", file=sys.stderr, position=1,
+                    self.inner = tqdm(total=round(info["dump_s"], 1), unit="s", file=self.file, position=1,
                                       desc="  dump (simulated s)", dynamic_ncols=True, leave=False)
                 self.inner.n = min(round(info["simulated_s"], 1), self.inner.total)
-                self.inner.set_postfix_str(f"{info['parcels']:,} parcels ({info['frozen']:,} frozen), "
-                                           f"{info['inserted']:,}/{info['to_insert']:,} in")
+                self.inner.set_postfix_str(_dem_postfix(info))
                 self.inner.refresh()
 
             sim.model.charger.progress = report
 
+    def _start_lines(self, sim):
+        from .progress_lines import ProgressLines
+        self.lines = ProgressLines(sim.model.case.case.name, every_s=self.every_s, file=self.file)
+        self.dumps = ProgressLines(sim.model.case.case.name, every_s=self.every_s, file=self.file)
+        self.dumps.begin(sim.state.dumps_done)
+        self.total = sim.total_dumps
+        if hasattr(sim.model.charger, "progress"):
+            def report(info):
+                self.lines.report(info["simulated_s"], info["dump_s"], "s",
+                                  f"dump {sim.state.dumps_done + 1}/{self.total}, {_dem_postfix(info)}")
+
+            sim.model.charger.progress = report
+
     def after_dump(self, sim, record, cells, cycle_record):
-        if getattr(self, "inner", None) is not None:
+        if self.lines is not None:
+            self.lines.restart()            # the next dump's simulated seconds: a rate of their own
+            self.dumps.report(sim.state.dumps_done, self.total, "dumps",
+                              f"cycle {record['cycle']}/{sim.model.case.case.cycles} dump {record['dump_in_cycle']} "
+                              f"{record['material']} done", fmt="d", final=sim.state.dumps_done == self.total)
+            return
+        if self.inner is not None:
             self.inner.close()
             self.inner = None
         if self.bar is not None:
@@ -178,6 +210,11 @@ class ProgressWriter(Writer):
     def finish(self, sim, summary):
         if self.bar is not None:
             self.bar.close()
+
+
+def _dem_postfix(info: dict) -> str:
+    return (f"{info['parcels']:,} parcels ({info['frozen']:,} frozen), "
+            f"{info['inserted']:,}/{info['to_insert']:,} in")
 
 
 class WarningWriter(Writer):

@@ -48,7 +48,7 @@ def test_pile_bar_counts_steps_and_quiet_writes_nothing():
     q("collapse", eng)
     q.close()
     assert quiet.getvalue() == "" and q.bar is None
-    assert LabProgress(case, file=io.StringIO()).enabled is False     # not a terminal: quiet
+    assert LabProgress(case, file=io.StringIO()).enabled is False     # not a terminal: no bar (lines instead)
     bed = SimpleNamespace(scene=SimpleNamespace(name="bed-x", kind="bed"),
                           bed=SimpleNamespace(damped_steps=200, free_steps=50))
     bb = LabProgress(bed, enabled=True, file=io.StringIO())

@@ -1,6 +1,7 @@
 """Every symmetry and spread measure of single delivery scenes, for comparing seeds run one by one.
 
     .venv/bin/python docs/tata_seed_pairs.py SCENE_DIR [SCENE_DIR ...]
+    .venv/bin/python docs/tata_seed_pairs.py --rings SCENE_DIR [SCENE_DIR ...]
 
 The series tables of `docs/tata_resolution.py`, `docs/tata_rings.py` and `docs/tata_spread.py`
 need all three chutes of a series in one results folder.  The 1× runs of D1
@@ -16,6 +17,11 @@ functions:
 * the radial spread, the mass-weighted standard deviation of r over the holds
   (`tata_spread.spread`);
 * the centroid offset from the axis and the seed, as the run recorded them in `summary.json`.
+
+With ``--rings`` it prints instead the ring-by-ring table behind the mass-weighted and the
+mean ring CoV: on 10 rings to 4.1 m × 36 sectors, each ring's CoV and its share of the
+scene's mass in the rings, a column per scene (the mass-weighted CoV is Σ CoV_k·share_k, the
+mean ring CoV the plain mean of the CoV_k over the rings that hold mass).
 """
 
 from __future__ import annotations
@@ -26,8 +32,10 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+import h5py  # noqa: E402
+import numpy as np  # noqa: E402
 from tata_resolution import figures  # noqa: E402
-from tata_rings import scene_measures  # noqa: E402
+from tata_rings import OUTER_M, delivery_map, ring_cov, scene_measures  # noqa: E402
 from tata_spread import spread  # noqa: E402
 
 
@@ -48,7 +56,35 @@ def main(dirs: list[Path]) -> str:
     return "\n".join(lines + [row(d) for d in dirs])
 
 
+def ring_profile(scene_dir: Path, rings: int = 10, sectors: int = 36) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(ring edges [m], CoV per ring (NaN where empty), share of the rings' mass per ring)."""
+    with h5py.File(scene_dir / "delivery.h5", "r") as f:
+        r = f["records"]
+        x, y, m = r["x_m"][()], r["y_m"][()], r["mass_kg"][()]
+    edges = np.linspace(0.0, OUTER_M, rings + 1)
+    grid = delivery_map(x, y, m, edges, sectors)
+    ring_mass = grid.sum(axis=1)
+    return edges, ring_cov(grid), ring_mass / ring_mass.sum()
+
+
+def rings_table(dirs: list[Path]) -> str:
+    profiles = [ring_profile(d) for d in dirs]
+    summaries = [json.loads((d / "summary.json").read_text()) for d in dirs]
+    names = [f"{s['name']} {s['seed']}" for s in summaries]
+    lines = ["| ring [m] | " + " | ".join(f"{n}: CoV (mass share)" for n in names) + " |",
+             "|---|" + "---|" * len(dirs)]
+    edges = profiles[0][0]
+    for k in range(edges.size - 1):
+        cells = [f"{cov[k]:.3f} ({100.0 * share[k]:.1f} %)" if np.isfinite(cov[k]) else "— (0 %)"
+                 for _e, cov, share in profiles]
+        lines.append(f"| {edges[k]:.2f}–{edges[k + 1]:.2f} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
 if __name__ == "__main__":
-    if len(sys.argv) < 2:
+    args = sys.argv[1:]
+    rings = "--rings" in args
+    args = [a for a in args if a != "--rings"]
+    if not args:
         sys.exit(__doc__)
-    print(main([Path(a) for a in sys.argv[1:]]))
+    print((rings_table if rings else main)([Path(a) for a in args]))

@@ -1,6 +1,6 @@
 """The analysis scripts of docs/ on hand-made inputs: tata_spread.py (seed 003's radial-spread
 claim), tata_resolution.py, tata_rpm.py (seed 003 at several chute speeds), tata_rings.py (narrower rings), tata_geometry.py (rib dimensions), tata_roll.py (rolling models), tata_evenness.py (evenness over the plane), mio_variants.py, yu_rings.py
-(seed 001's ring coverage), yu_cover.py (its top view) and tata_seed_pairs.py (single scenes, seed by seed)."""
+(seed 001's ring coverage), yu_cover.py (its top view) and tata_seed_pairs.py (single scenes, seed by seed and ring by ring)."""
 
 import importlib.util
 import json
@@ -499,3 +499,25 @@ def test_seed_pair_rows_give_each_scene_its_own_figures(tmp_path):
     assert mixed[2:5] == [f"{w:.4f} (0.5000)"] * 3
     assert mixed[5] == f"{w:.4f}"                                   # 20 rings × 36
     assert mixed[6] == f"{w * np.sqrt(1.0 - 35 / 360):.4f}"         # excess CoV, 10 × 36
+
+
+def test_seed_pair_ring_table_gives_each_rings_cov_and_mass_share(tmp_path):
+    """docs/tata_seed_pairs.py --rings: 3600 unit masses round r = 2.1 m (ring 2.05–2.46 m of
+    10 to 4.1 m) and 1200 round half of r = 3.0 m (ring 2.87–3.28 m): CoV 0 and 1, mass shares
+    75 % and 25 %; the rings without mass show a dash."""
+    tata_seed_pairs = _load("tata_seed_pairs")
+    d = tmp_path / "two-rings"
+    d.mkdir()
+    phi = np.concatenate([(np.arange(3600) + 0.5) * 2.0 * np.pi / 3600, (np.arange(1200) + 0.5) * np.pi / 1200])
+    r = np.concatenate([np.full(3600, 2.1), np.full(1200, 3.0)])
+    with h5py.File(d / "delivery.h5", "w") as f:
+        g = f.create_group("records")
+        g["x_m"], g["y_m"], g["mass_kg"] = r * np.cos(phi), r * np.sin(phi), np.ones(r.size)
+    (d / "summary.json").write_text(json.dumps({"name": "two-rings", "seed": 5}))
+    lines = tata_seed_pairs.rings_table([d, d]).splitlines()
+    assert lines[0].startswith("| ring [m] | two-rings 5: CoV (mass share) | two-rings 5:")
+    rows = {ln.split("|")[1].strip(): [c.strip() for c in ln.strip("|").split("|")[1:]] for ln in lines[2:]}
+    assert len(rows) == 10
+    assert rows["2.05–2.46"] == ["0.000 (75.0 %)"] * 2
+    assert rows["2.87–3.28"] == ["1.000 (25.0 %)"] * 2
+    assert rows["0.00–0.41"] == ["— (0 %)"] * 2

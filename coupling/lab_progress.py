@@ -27,7 +27,7 @@ class LabProgress:
         self.lines = (ProgressLines(case.scene.name, every_s=every_s, file=self.file)
                       if enabled is None and not self.enabled else None)
         self.bar = None
-        self._last = None                  # the last report's (done, total, unit, postfix, fmt)
+        self._last = None                  # the last report's (done, total, unit, postfix), for the last line
 
     def _open(self, total: float, unit: str, initial: float = 0) -> None:
         """``initial``: where a resumed scene starts (tqdm's rate and ETA count from there)."""
@@ -35,84 +35,70 @@ class LabProgress:
         self.bar = tqdm(total=total, unit=unit, file=self.file, desc=self.case.scene.name, dynamic_ncols=True,
                         initial=initial)
 
-    def __call__(self, *args) -> None:
-        if self.lines is not None:
-            self._line(*args)
-            return
-        if not self.enabled:
-            return
-        if len(args) == 1:                 # delivery: a dict of the stream's state
-            d = args[0]
-            if self.bar is None:              # a resumed scene's first report is past 0 s
-                total = round(d["charge_s"] + self.case.delivery.drain_s, 1)
-                self._open(total, "s", initial=min(round(d["time_s"], 1), total))
-            self.bar.n = min(round(d["time_s"], 1), self.bar.total)
-            self.bar.set_postfix_str(f"{d['alive']:,} parcels alive, {d['inserted_kg'] / 1e3:.2f} t in, "
-                                     f"{d['delivered_kg'] / 1e3:.2f} t delivered", refresh=False)
-        else:                              # pile or bed: (stage, engine)
-            stage, eng = args
-            if self.bar is None:
-                if self.case.scene.kind == "pile":
-                    steps = self.case.pile.settle_steps + self.case.pile.collapse_steps
-                else:
-                    steps = self.case.bed.damped_steps + self.case.bed.free_steps
-                self._open(steps, "step")
-            self.bar.n = min(eng.steps_done, self.bar.total)
-            self.bar.set_postfix_str(f"{stage}, {len(eng.particles):,} particles", refresh=False)
-        self.bar.refresh()
-
-    def _line(self, *args) -> None:
+    def _figures(self, *args) -> tuple[float, float, str, str]:
+        """(done, total, unit, postfix) of a report: a delivery's dict of the stream's state, or a
+        pile's or bed's (stage, engine).  The bar and the lines show the same figures."""
         if len(args) == 1:
             d = args[0]
-            rep = (d["time_s"], d["charge_s"] + self.case.delivery.drain_s, "s",
-                   f"{d['alive']:,} parcels alive, {d['inserted_kg'] / 1e3:.2f} t in, "
-                   f"{d['delivered_kg'] / 1e3:.2f} t delivered", ".1f")
+            return (d["time_s"], d["charge_s"] + self.case.delivery.drain_s, "s",
+                    f"{d['alive']:,} parcels alive, {d['inserted_kg'] / 1e3:.2f} t in, "
+                    f"{d['delivered_kg'] / 1e3:.2f} t delivered")
+        stage, eng = args
+        if self.case.scene.kind == "pile":
+            steps = self.case.pile.settle_steps + self.case.pile.collapse_steps
         else:
-            stage, eng = args
-            if self.case.scene.kind == "pile":
-                steps = self.case.pile.settle_steps + self.case.pile.collapse_steps
-            else:
-                steps = self.case.bed.damped_steps + self.case.bed.free_steps
-            rep = (eng.steps_done, steps, "steps", f"{stage}, {len(eng.particles):,} particles", ",d")
-        self._last = rep
-        done, total, unit, post, fmt = rep
-        self.lines.report(done, total, unit, post, fmt=fmt)
+            steps = self.case.bed.damped_steps + self.case.bed.free_steps
+        return eng.steps_done, steps, "step", f"{stage}, {len(eng.particles):,} particles"
 
-    def _close_line(self, summary: dict | None) -> None:
-        """The final line: where the scene ended (or the last report, if it stopped early)."""
-        if self._last is None:
-            if summary is None or self.case.scene.kind != "delivery":
-                return
-            self._last = (0.0, 0.0, "s", "", ".1f")   # a scene that ended before its first report
-        done, total, unit, post, fmt = self._last
-        if summary is not None:
-            if self.case.scene.kind == "delivery":
-                done = total = summary["simulated_time_s"]
-                m = summary.get("mass", {})
-                if "inserted_kg" in m and "delivered_kg" in m:
-                    post = f"{m['inserted_kg'] / 1e3:.2f} t in, {m['delivered_kg'] / 1e3:.2f} t delivered, done"
-            else:
-                done = min(summary["steps"], total)
-                post += ", done"
-        self.lines.report(done, total, unit, post, final=True, fmt=fmt)
-        self._last = None
+    def _final(self, summary: dict, total: float, postfix: str) -> tuple[float, float, str | None]:
+        """(done, total, postfix or None to keep the last) where the scene ended, from its summary."""
+        if self.case.scene.kind == "delivery":
+            m = summary.get("mass", {})
+            post = (f"{m['inserted_kg'] / 1e3:.2f} t in, {m['delivered_kg'] / 1e3:.2f} t delivered"
+                    if "inserted_kg" in m and "delivered_kg" in m else None)
+            return summary["simulated_time_s"], summary["simulated_time_s"], post
+        return min(summary["steps"], total), total, None
+
+    def __call__(self, *args) -> None:
+        if self.lines is None and not self.enabled:
+            return
+        done, total, unit, post = self._figures(*args)
+        if self.lines is not None:
+            self._last = (done, total, unit, post)
+            self.lines.report(done, total, unit, post, fmt=".1f" if unit == "s" else ",d")
+            return
+        if unit == "s":
+            done, total = round(done, 1), round(total, 1)
+        if self.bar is None:                  # a resumed scene's first report is past 0 s
+            self._open(total, unit, initial=min(done, total) if unit == "s" else 0)
+        self.bar.n = min(done, self.bar.total)
+        self.bar.set_postfix_str(post, refresh=False)
+        self.bar.refresh()
 
     def close(self, summary: dict | None = None) -> None:
-        """Close the bar; with the scene's summary, first show where it ended (the last report
-        can be up to a second of wall time old, and a drain may end before its limit)."""
+        """Close the bar, or write the last line; with the scene's summary, first show where it
+        ended (the last report can be up to a second of wall time old, and a drain may end
+        before its limit)."""
         if self.lines is not None:
-            self._close_line(summary)
+            last = self._last
+            if last is None and summary is not None and self.case.scene.kind == "delivery":
+                last = (0.0, 0.0, "s", "")    # a scene that ended before its first report
+            if last is not None:
+                done, total, unit, post = last
+                if summary is not None:
+                    done, total, new = self._final(summary, total, post)
+                    post = (new if new is not None else post) + ", done"
+                self.lines.report(done, total, unit, post, final=True, fmt=".1f" if unit == "s" else ",d")
+            self._last = None
             return
         if self.bar is not None:
             if summary is not None:
+                done, total, post = self._final(summary, self.bar.total, "")
                 if self.case.scene.kind == "delivery":
-                    self.bar.total = self.bar.n = round(summary["simulated_time_s"], 1)
-                    m = summary.get("mass", {})
-                    if "inserted_kg" in m and "delivered_kg" in m:
-                        self.bar.set_postfix_str(f"{m['inserted_kg'] / 1e3:.2f} t in, "
-                                                 f"{m['delivered_kg'] / 1e3:.2f} t delivered", refresh=False)
-                else:
-                    self.bar.n = min(summary["steps"], self.bar.total)
+                    self.bar.total = round(total, 1)
+                self.bar.n = round(done, 1) if self.case.scene.kind == "delivery" else done
+                if post is not None:
+                    self.bar.set_postfix_str(post, refresh=False)
                 self.bar.refresh()
             self.bar.close()
             self.bar = None

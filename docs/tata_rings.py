@@ -55,10 +55,15 @@ def measures(x, y, m, rings: int, sectors: int) -> tuple[float, float]:
     return float(np.sum(cov[ok] * w)), float(np.sum(excess * w))
 
 
-def scene_measures(path: Path) -> dict:
+def records(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(x_m, y_m, mass_kg) of a scene's plane crossings (`delivery.h5`)."""
     with h5py.File(path, "r") as f:
         r = f["records"]
-        x, y, m = r["x_m"][()], r["y_m"][()], r["mass_kg"][()]
+        return r["x_m"][()], r["y_m"][()], r["mass_kg"][()]
+
+
+def scene_measures(path: Path) -> dict:
+    x, y, m = records(path)
     return {(nr, ns): measures(x, y, m, nr, ns) for nr in RINGS for ns in SECTORS}
 
 

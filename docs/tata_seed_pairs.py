@@ -32,10 +32,9 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-import h5py  # noqa: E402
 import numpy as np  # noqa: E402
 from tata_resolution import figures  # noqa: E402
-from tata_rings import OUTER_M, delivery_map, ring_cov, scene_measures  # noqa: E402
+from tata_rings import OUTER_M, delivery_map, records, ring_cov, scene_measures  # noqa: E402
 from tata_spread import spread  # noqa: E402
 
 
@@ -58,9 +57,7 @@ def main(dirs: list[Path]) -> str:
 
 def ring_profile(scene_dir: Path, rings: int = 10, sectors: int = 36) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(ring edges [m], CoV per ring (NaN where empty), share of the rings' mass per ring)."""
-    with h5py.File(scene_dir / "delivery.h5", "r") as f:
-        r = f["records"]
-        x, y, m = r["x_m"][()], r["y_m"][()], r["mass_kg"][()]
+    x, y, m = records(scene_dir / "delivery.h5")
     edges = np.linspace(0.0, OUTER_M, rings + 1)
     grid = delivery_map(x, y, m, edges, sectors)
     ring_mass = grid.sum(axis=1)

@@ -85,6 +85,15 @@ def test_lab_progress_writes_lines_to_a_log_and_a_bar_only_to_a_terminal():
     LabProgress(case, file=short, every_s=60.0).close({"simulated_time_s": 0.5,
                                                        "mass": {"inserted_kg": 10.0, "delivered_kg": 10.0}})
     assert short.getvalue().rstrip().endswith("d: 0.5/0.5 s (100 %), 0.01 t in, 0.01 t delivered, done")
+    pile = SimpleNamespace(scene=SimpleNamespace(name="p", kind="pile"),
+                           pile=SimpleNamespace(settle_steps=300, collapse_steps=700))
+    pbuf = io.StringIO()
+    pb = LabProgress(pile, file=pbuf, every_s=0.0)   # a pile's steps, and its end from the summary
+    pb("collapse", SimpleNamespace(steps_done=450, particles=[0] * 12))
+    pb.close({"steps": 1000})
+    first, last = pbuf.getvalue().splitlines()
+    assert first.endswith("p: 450/1,000 step (45 %), collapse, 12 particles")
+    assert last.endswith("p: 1,000/1,000 step (100 %), collapse, 12 particles, done")
     quiet = io.StringIO()
     q = LabProgress(case, enabled=False, file=quiet)  # --quiet: nothing at all
     q(dict(time_s=10.0, charge_s=80.0, alive=5, inserted_kg=1e3, delivered_kg=5e2))

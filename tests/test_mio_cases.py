@@ -282,7 +282,13 @@ def test_walls_chute_refuses_a_spout_narrower_than_the_largest_parcel(radius_m, 
         assert rc == 2 and "dem.spout_radius_m" in err and "'coke'" in err and "0.21 m" in err, err
 
 
-YU_VARIANTS = {"yu-1to10-pellets-cg4": ("coarse_grain", 4.0), "yu-1to10-mur02": ("rolling_friction", 0.2)}
+#: cases/yu/ (docs/cases.md, yu-1to10): each variant is the shipped scene with these keys of the
+#: pellets and of [dem] changed, and nothing else
+YU_VARIANTS = {
+    "yu-1to10-pellets-cg7": ({"coarse_grain": 7.0}, {"support_diameter_ratio": None}),
+    "yu-1to10-mur02": ({"coarse_grain": 7.0, "rolling_friction": 0.2}, {"support_diameter_ratio": None}),
+    "yu-1to10-pellets-cg4": ({}, {"support_diameter_ratio": None, "overlap_guard": 0.9}),
+}
 
 
 def test_yu_variant_folder_holds_the_documented_suspects():
@@ -290,24 +296,42 @@ def test_yu_variant_folder_holds_the_documented_suspects():
 
 
 @pytest.mark.parametrize("stem", sorted(YU_VARIANTS))
-def test_yu_variants_change_one_pellet_key(stem):
-    """cases/yu/ (docs/cases.md, yu-1to10's suspects): the shipped scene with one key of the
-    pellets changed (and, with the finer parcels, the overlap guard), its own name and output
-    folder; nothing else differs."""
+def test_yu_variants_change_only_their_keys(stem):
+    """A variant is the shipped scene with its listed pellet and [dem] keys changed (each to a
+    value other than the shipped one), its own name and output folder; nothing else differs."""
     import dataclasses
-    key, value = YU_VARIANTS[stem]
+    pellet_keys, dem_keys = YU_VARIANTS[stem]
     base = loads_case(YU.read_text(), str(YU))
     path = ROOT / "cases" / "yu" / f"{stem}.toml"
     var = loads_case(path.read_text(), str(path))
-    assert getattr(var.materials["pellets"], key) == value != getattr(base.materials["pellets"], key)
     assert var.case.name == stem and var.output.dir == f"results/yu/{stem}"
-    assert var.materials["coke"] == base.materials["coke"]
-    assert dataclasses.replace(var.materials["pellets"], **{key: getattr(base.materials["pellets"], key)}) \
-        == base.materials["pellets"]
-    dem = base.dem
-    if stem == "yu-1to10-pellets-cg4":   # finer parcels: the guard raised (the file says why)
-        assert var.dem.overlap_guard == 0.9 > base.dem.overlap_guard
-        dem = dataclasses.replace(var.dem, overlap_guard=base.dem.overlap_guard)
-    assert dataclasses.replace(var, case=dataclasses.replace(var.case, name=base.case.name),
-                               output=dataclasses.replace(var.output, dir=base.output.dir),
-                               materials=base.materials, dem=dem, path=base.path, text=base.text) == base
+    for key, value in pellet_keys.items():
+        assert getattr(var.materials["pellets"], key) == value != getattr(base.materials["pellets"], key)
+    for key, value in dem_keys.items():
+        assert getattr(var.dem, key) == value != getattr(base.dem, key)
+    expected = dataclasses.replace(
+        base, case=dataclasses.replace(base.case, name=stem),
+        output=dataclasses.replace(base.output, dir=f"results/yu/{stem}"),
+        materials={**base.materials, "pellets": dataclasses.replace(base.materials["pellets"], **pellet_keys)},
+        dem=dataclasses.replace(base.dem, **dem_keys), path=var.path, text=var.text)
+    assert var == expected
+
+
+def test_yu_support_is_the_7x_scenes():
+    """The shipped yu-1to10 (4x pellets) holds the 7x scene's 23.8 mm support
+    (dem.support_diameter_ratio); yu-1to10-pellets-cg4's support follows the finer parcels
+    (13.6 mm) and yu-1to10-pellets-cg7's is its default, 23.8 mm again."""
+    from types import SimpleNamespace
+    from charging.dem_support import support_diameter_m
+
+    def support_mm(path):
+        case = loads_case(path.read_text(), str(path))
+        classes = {name: [SimpleNamespace(diameter_m=(m.coarse_grain or case.dem.coarse_grain) * d * 1e-3)
+                          for d, f in zip(m.sizes_mm, m.mass_fractions) if f > 0]
+                   for name, m in case.materials.items()}
+        return 1e3 * support_diameter_m(classes, case.dem.support_diameter_ratio)
+
+    yu = ROOT / "cases" / "yu"
+    assert support_mm(yu / "yu-1to10-pellets-cg7.toml") == pytest.approx(7 * 3.4)
+    assert support_mm(YU) == pytest.approx(7 * 3.4, rel=1e-6)
+    assert support_mm(yu / "yu-1to10-pellets-cg4.toml") == pytest.approx(4 * 3.4)

@@ -288,6 +288,7 @@ YU_VARIANTS = {
     "yu-1to10-pellets-cg7": ({"coarse_grain": 7.0}, {"support_diameter_ratio": None}),
     "yu-1to10-mur02": ({"coarse_grain": 7.0, "rolling_friction": 0.2}, {"support_diameter_ratio": None}),
     "yu-1to10-pellets-cg4": ({}, {"support_diameter_ratio": None, "overlap_guard": 0.9}),
+    "yu-1to10-mur02-cg4": ({"rolling_friction": 0.2}, {}),
 }
 
 

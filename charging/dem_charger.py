@@ -114,6 +114,8 @@ class DemCharger(FrozenBed, Restartable, ProfileCharger):
             if min(tips) <= self.r_axis_m:
                 raise ValueError(f"dem.sector_deg = {d.sector_deg:g}: a notch puts the chute tip at r = {min(tips):.2f} m, "
                                  f"inside the axis region the sector leaves out (r < {self.r_axis_m:.2f} m)")
+        #: the surface estimate leaves out the bins within the pole's radius + the largest parcel radius (dem_surface)
+        self.surface_r_min_m = self.r_axis_m + 0.5 * d_big if self.sector is not None else 0.0
         self.support_diameter_m = support_diameter_m(self.classes, d.support_diameter_ratio)
         self.initial_bed_depth_m = (d.initial_bed_depth_m if d.initial_bed_depth_m is not None
                                     else self.freeze_depth_m + 3.0 * self.support_diameter_m)
@@ -433,7 +435,7 @@ class DemCharger(FrozenBed, Restartable, ProfileCharger):
         z_old = burden.surface()
         r_nodes = burden.radii(z_old)
         z = surface_at_nodes(p.position_m, p.radius_m, r_nodes, self.throat.radius_m, self.case.dem.surface_bins,
-                             self.case.dem.sector_deg)
+                             self.case.dem.sector_deg, r_min_m=self.surface_r_min_m)
         z = np.minimum(z, self.throat.top_m)
         if np.any(z >= self.throat.top_m):
             raise OverfillError(f"the parcels reach the throat top (z = {self.throat.top_m:g} m)")

@@ -5,7 +5,8 @@ point.  Per cell of a polar grid (radial bin × azimuthal sector) the surface he
 max(z_i + R_i) over the particles whose centres lie in the cell; z(r) is the mean of the
 sectors' heights (sectors without particles are left out), and bins without any
 particle are filled by linear interpolation from their neighbours (at the ends: the
-nearest).  Bins narrower than a parcel give a noisy surface; the default is 24 bins
+nearest); with a periodic sector, so are the bins inside its pole's reach
+(`surface_at_nodes`, r_min_m).  Bins narrower than a parcel give a noisy surface; the default is 24 bins
 over the throat radius.
 """
 
@@ -50,9 +51,19 @@ def fill_gaps(z: np.ndarray) -> np.ndarray:
 
 
 def surface_at_nodes(position_m, radius_m, node_r_m: np.ndarray, r_max_m: float, n_bins: int,
-                     sector_deg: float = 360.0) -> np.ndarray:
-    """z(r) of the particles at the given radii (linear between bin centres, flat beyond)."""
+                     sector_deg: float = 360.0, r_min_m: float = 0.0) -> np.ndarray:
+    """z(r) of the particles at the given radii (linear between bin centres, flat beyond).
+
+    Bins whose outer edge is at most `r_min_m` are treated as empty and filled like any
+    empty bin (from the nearest bin outside).  A periodic sector passes its pole's radius
+    plus the largest parcel radius: a bin cut by the pole holds only the centres of parcels
+    small enough to sit in the sliver next to it, often low ones down the pole's side, and
+    its mean top lies far under the surface beside it (in demo-dem's 180° sector, 0.3-0.85 m
+    under the next bin in cycles 2-3 before 2026-12-23)."""
     centres, zr, _ = polar_surface(position_m, radius_m, r_max_m, n_bins, sector_deg=sector_deg)
+    if r_min_m > 0.0:
+        outer = np.linspace(0.0, r_max_m, n_bins + 1)[1:]
+        zr = fill_gaps(np.where(outer <= r_min_m, np.nan, zr))
     if not np.isfinite(zr).any():
         return np.full(len(node_r_m), -np.inf)
     return np.interp(node_r_m, centres, zr)

@@ -37,6 +37,31 @@ def test_surface_of_a_cone_of_spheres():
     assert zmap.shape == (30, 12) and np.isfinite(zmap).all()
 
 
+def test_a_sectors_pole_sliver_does_not_set_the_axis_surface():
+    """A 180° sector with its pole at r = 0.61 m: a flat bed of 0.3 m spheres whose tops are
+    at z = 0 for r ≥ 0.76 m (they touch the pole), and three 0.12 m spheres low down the pole's
+    side (centres at r = 0.64 m, z = -0.8 m), in the bin 0.45-0.675 m of 24 bins over 5.4 m.
+    Without r_min_m that sliver bin sets the stock line at the axis 0.74 m under the bed;
+    with the pole's radius + the largest parcel radius it is left out and the axis takes the
+    bed's height, z = 0 (every bed sphere's top)."""
+    from charging.dem_surface import surface_at_nodes
+    rng = np.random.default_rng(7)
+    n, R = 40_000, 0.15
+    r = np.sqrt(rng.uniform(0.76**2, 5.25**2, n))
+    th = rng.uniform(0.0, math.pi, n)
+    bed = np.column_stack([r * np.cos(th), r * np.sin(th), np.full(n, -R)])
+    th_s = np.array([0.5, 1.5, 2.5])
+    sliver = np.column_stack([0.64 * np.cos(th_s), 0.64 * np.sin(th_s), np.full(3, -0.8)])
+    pos = np.vstack([bed, sliver])
+    rad = np.concatenate([np.full(n, R), np.full(3, 0.06)])
+    nodes = np.array([0.0, 0.54, 1.08, 2.7])
+    raw = surface_at_nodes(pos, rad, nodes, 5.4, 24, sector_deg=180.0)
+    fixed = surface_at_nodes(pos, rad, nodes, 5.4, 24, sector_deg=180.0, r_min_m=0.61 + R)
+    assert raw[0] == pytest.approx(-0.74, abs=1e-9)          # the sliver's mean top: the defect
+    np.testing.assert_allclose(fixed, 0.0, atol=1e-12)
+    np.testing.assert_array_equal(fixed[2:], raw[2:])          # bins outside the pole's reach: unchanged
+
+
 def test_cubic_lattice_has_the_exact_porosity():
     """Spheres of diameter a on a simple cubic lattice of spacing a: ε = 1 − π/6 in the interior."""
     a = 0.05
@@ -123,3 +148,34 @@ def test_bed_floor_ignores_a_parcel_fallen_below_the_bed():
     assert np.isinf(floor2[5])
     # a parcel beyond the grid's outer edge is clipped into the last column, as before
     assert bed_floor(np.array([[5.0, 0.0, 0.1]]), np.array([0.05]), np.linspace(0.0, 1.0, 3))[1] == pytest.approx(0.05)
+
+
+def test_the_charger_leaves_out_its_poles_reach(monkeypatch):
+    """DemCharger.surface hands the surface estimate its pole's radius + the largest parcel
+    radius in a sector (cases/demo-dem.toml: 180°, pole 0.61 m, parcels up to 0.36 m), and
+    nothing without one."""
+    import dataclasses
+    from pathlib import Path
+    import charging.dem_charger as dc
+    from cases import load_case
+    from charging.dem.particles import Particles
+    from coupling.model import build_model
+    root = Path(__file__).resolve().parents[1]
+    seen = []
+
+    def fake(pos, rad, nodes, r_max, n_bins, sector_deg=360.0, r_min_m=0.0):
+        seen.append((sector_deg, r_min_m))
+        return np.full(len(nodes), -5.0)
+
+    monkeypatch.setattr(dc, "surface_at_nodes", fake)
+    case = load_case(str(root / "cases" / "demo-dem.toml"))
+    for sector_deg in (180.0, 360.0):
+        model = build_model(dataclasses.replace(case, dem=dataclasses.replace(case.dem, sector_deg=sector_deg)))
+        ch = model.charger
+        monkeypatch.setattr(ch, "in_bed", lambda: Particles.empty())
+        ch.support = np.zeros(0, bool)
+        from coupling.simulation import Simulation
+        ch.surface(Simulation(model).state.burden)
+    d_big = max(c.diameter_m for cl in ch.classes.values() for c in cl)
+    assert seen[0][0] == 180.0 and seen[0][1] == pytest.approx(0.612 + 0.5 * d_big, abs=1e-3)
+    assert seen[1] == (360.0, 0.0)

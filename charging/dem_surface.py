@@ -6,8 +6,8 @@ max(z_i + R_i) over the particles whose centres lie in the cell; z(r) is the mea
 sectors' heights (sectors without particles are left out), and bins without any
 particle are filled by linear interpolation from their neighbours (at the ends: the
 nearest); with a periodic sector, so are the bins inside its pole's reach
-(`surface_at_nodes`, r_min_m).  Bins narrower than a parcel give a noisy surface; the default is 24 bins
-over the throat radius.
+(`surface_at_nodes`, r_min_m).  Bins narrower than a parcel give a noisy surface; the
+default is 24 bins over the throat radius.
 """
 
 from __future__ import annotations

@@ -160,6 +160,7 @@ def test_the_charger_leaves_out_its_poles_reach(monkeypatch):
     from cases import load_case
     from charging.dem.particles import Particles
     from coupling.model import build_model
+    from coupling.simulation import Simulation
     root = Path(__file__).resolve().parents[1]
     seen = []
 
@@ -174,7 +175,6 @@ def test_the_charger_leaves_out_its_poles_reach(monkeypatch):
         ch = model.charger
         monkeypatch.setattr(ch, "in_bed", lambda: Particles.empty())
         ch.support = np.zeros(0, bool)
-        from coupling.simulation import Simulation
         ch.surface(Simulation(model).state.burden)
     d_big = max(c.diameter_m for cl in ch.classes.values() for c in cl)
     assert seen[0][0] == 180.0 and seen[0][1] == pytest.approx(0.612 + 0.5 * d_big, abs=1e-3)

@@ -321,16 +321,12 @@ def test_yu_variants_change_only_their_keys(stem):
 def test_yu_support_is_the_7x_scenes():
     """The shipped yu-1to10 (4x pellets) holds the 7x scene's 23.8 mm support
     (dem.support_diameter_ratio); yu-1to10-pellets-cg4's support follows the finer parcels
-    (13.6 mm) and yu-1to10-pellets-cg7's is its default, 23.8 mm again."""
-    from types import SimpleNamespace
-    from charging.dem_support import support_diameter_m
+    (13.6 mm) and yu-1to10-pellets-cg7's is its default, 23.8 mm again.  The diameters are the
+    charger's own (DemCharger.support_diameter_m), as a run builds them."""
+    from coupling.model import build_model
 
     def support_mm(path):
-        case = loads_case(path.read_text(), str(path))
-        classes = {name: [SimpleNamespace(diameter_m=(m.coarse_grain or case.dem.coarse_grain) * d * 1e-3)
-                          for d, f in zip(m.sizes_mm, m.mass_fractions) if f > 0]
-                   for name, m in case.materials.items()}
-        return 1e3 * support_diameter_m(classes, case.dem.support_diameter_ratio)
+        return 1e3 * build_model(loads_case(path.read_text(), str(path))).charger.support_diameter_m
 
     yu = ROOT / "cases" / "yu"
     assert support_mm(yu / "yu-1to10-pellets-cg7.toml") == pytest.approx(7 * 3.4)

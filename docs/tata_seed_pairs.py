@@ -2,6 +2,7 @@
 
     .venv/bin/python docs/tata_seed_pairs.py SCENE_DIR [SCENE_DIR ...]
     .venv/bin/python docs/tata_seed_pairs.py --rings SCENE_DIR [SCENE_DIR ...]
+    .venv/bin/python docs/tata_seed_pairs.py --by-scene SCENE_DIR [SCENE_DIR ...]
 
 The series tables of `docs/tata_resolution.py`, `docs/tata_rings.py` and `docs/tata_spread.py`
 need all three chutes of a series in one results folder.  The 1× runs of D1
@@ -22,6 +23,10 @@ With ``--rings`` it prints instead the ring-by-ring table behind the mass-weight
 mean ring CoV: on 10 rings to 4.1 m × 36 sectors, each ring's CoV and its share of the
 scene's mass in the rings, a column per scene (the mass-weighted CoV is Σ CoV_k·share_k, the
 mean ring CoV the plain mean of the CoV_k over the rings that hold mass).
+
+With ``--by-scene`` it pools the seeds of each scene name (`summary.json`'s `name`): per
+measure the mean and range over the seeds, and with two names their difference and its
+standard error (`by_scene`).
 """
 
 from __future__ import annotations
@@ -38,13 +43,29 @@ from tata_rings import OUTER_M, delivery_map, records, ring_cov, scene_measures 
 from tata_spread import spread  # noqa: E402
 
 
-def row(scene_dir: Path) -> str:
+#: the columns of a row after name and seed, in order: (label, format)
+COLUMNS = [("mass-weighted CoV, 10 × 36", ".4f"), ("mean ring CoV, 10 × 36", ".4f"),
+           ("mass-weighted CoV, 10 × 12", ".4f"), ("mean ring CoV, 10 × 12", ".4f"),
+           ("mass-weighted CoV, 10 × 6", ".4f"), ("mean ring CoV, 10 × 6", ".4f"),
+           ("mass-weighted CoV, 20 × 36", ".4f"), ("excess CoV, 10 × 36", ".4f"),
+           ("radial spread [m]", ".3f"), ("centroid offset [m]", ".4f")]
+
+
+def measures(scene_dir: Path) -> tuple[dict, list[float]]:
+    """(the scene's summary.json, its figures in the order of COLUMNS)."""
     res = figures(scene_dir / "delivery.h5")
     rings = scene_measures(scene_dir / "delivery.h5")
     summary = json.loads((scene_dir / "summary.json").read_text())
-    cells = [f"{res[ns][1]:.4f} ({res[ns][0]:.4f})" for ns in (36, 12, 6)]
-    cells += [f"{rings[(20, 36)][0]:.4f}", f"{rings[(10, 36)][1]:.4f}",
-              f"{spread(scene_dir)['mean_sd_m']:.3f}", f"{summary['delivery']['centroid_offset_m']:.4f}"]
+    values = [v for ns in (36, 12, 6) for v in (res[ns][1], res[ns][0])]
+    values += [rings[(20, 36)][0], rings[(10, 36)][1], spread(scene_dir)["mean_sd_m"],
+               summary["delivery"]["centroid_offset_m"]]
+    return summary, values
+
+
+def row(scene_dir: Path) -> str:
+    summary, v = measures(scene_dir)
+    cells = [f"{v[2 * k]:.4f} ({v[2 * k + 1]:.4f})" for k in range(3)]
+    cells += [f"{x:{fmt}}" for x, (_label, fmt) in zip(v[6:], COLUMNS[6:])]
     return f"| {summary['name']} | {summary['seed']} | " + " | ".join(cells) + " |"
 
 
@@ -53,6 +74,33 @@ def main(dirs: list[Path]) -> str:
              "| mass-weighted CoV, 20 × 36 | excess CoV, 10 × 36 | radial spread [m] | centroid offset [m] |",
              "|---|---|---|---|---|---|---|---|---|"]
     return "\n".join(lines + [row(d) for d in dirs])
+
+
+def by_scene(dirs: list[Path]) -> str:
+    """The seeds of each scene name pooled, per measure: mean and range (n seeds); with exactly two
+    names, the first minus the second and its standard error sqrt(s1²/n1 + s2²/n2) (sample
+    variances, Welch; the seeds of one chute are independent of the other's, not paired)."""
+    groups: dict[str, list[list[float]]] = {}
+    for d in dirs:
+        summary, values = measures(d)
+        groups.setdefault(summary["name"], []).append(values)
+    names = list(groups)
+    head = [f"{n} (n = {len(groups[n])}): mean (range)" for n in names]
+    two = len(names) == 2
+    if two:
+        head.append(f"{names[0]} − {names[1]} ± standard error")
+    lines = ["| measure | " + " | ".join(head) + " |", "|---|" + "---|" * len(head)]
+    for k, (label, fmt) in enumerate(COLUMNS):
+        cols = [np.array([v[k] for v in groups[n]]) for n in names]
+        cells = [f"{c.mean():{fmt}} ({c.min():{fmt}}–{c.max():{fmt}})" for c in cols]
+        if two:
+            a, b = cols
+            diff = f"{a.mean() - b.mean():+{fmt}}"
+            if a.size > 1 and b.size > 1:
+                diff += f" ± {np.sqrt(a.var(ddof=1) / a.size + b.var(ddof=1) / b.size):{fmt}}"
+            cells.append(diff)
+        lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
 
 
 def ring_profile(scene_dir: Path, rings: int = 10, sectors: int = 36) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -80,8 +128,8 @@ def rings_table(dirs: list[Path]) -> str:
 
 if __name__ == "__main__":
     args = sys.argv[1:]
-    rings = "--rings" in args
-    args = [a for a in args if a != "--rings"]
+    mode = next((a for a in args if a in ("--rings", "--by-scene")), None)
+    args = [a for a in args if a != mode]
     if not args:
         sys.exit(__doc__)
-    print((rings_table if rings else main)([Path(a) for a in args]))
+    print({"--rings": rings_table, "--by-scene": by_scene, None: main}[mode]([Path(a) for a in args]))

@@ -521,3 +521,41 @@ def test_seed_pair_ring_table_gives_each_rings_cov_and_mass_share(tmp_path):
     assert rows["2.05–2.46"] == ["0.000 (75.0 %)"] * 2
     assert rows["2.87–3.28"] == ["1.000 (25.0 %)"] * 2
     assert rows["0.00–0.41"] == ["— (0 %)"] * 2
+
+
+def test_seed_pairs_by_scene_pools_the_seeds_of_each_name(tmp_path):
+    """docs/tata_seed_pairs.py --by-scene: two seeds of a full ring at r = 2.1 m (CoV 0) with
+    recorded centroid offsets 0.25 and 0.35 m, two seeds of a half ring (CoV 1) with 0.10 m each.
+    By hand: CoV means 0 and 1, difference −1 ± 0; offsets 0.30 (0.25–0.35) and 0.10, difference
+    +0.20 ± sqrt(0.005/2 + 0/2) = 0.05 (sample variance of 0.25, 0.35 is 0.005)."""
+    tata_seed_pairs = _load("tata_seed_pairs")
+
+    def write(name, seed, span, offset_m):
+        d = tmp_path / f"{name}-{seed}"
+        d.mkdir()
+        (d / "case.toml").write_text(CASE)
+        phi = (np.arange(3600) + 0.5) * span / 3600
+        with h5py.File(d / "delivery.h5", "w") as f:
+            g = f.create_group("records")
+            g["x_m"], g["y_m"], g["mass_kg"] = 2.1 * np.cos(phi), 2.1 * np.sin(phi), np.ones(3600)
+            g["time_s"] = np.linspace(0.0, 10.0, 3600)
+        (d / "summary.json").write_text(json.dumps({"name": name, "seed": seed,
+                                                    "delivery": {"centroid_offset_m": offset_m}}))
+        return d
+
+    dirs = [write("hybrid", 1, 2 * np.pi, 0.25), write("rockbox", 2, np.pi, 0.10),
+            write("hybrid", 3, 2 * np.pi, 0.35), write("rockbox", 4, np.pi, 0.10)]
+    lines = tata_seed_pairs.by_scene(dirs).splitlines()
+    assert lines[0] == ("| measure | hybrid (n = 2): mean (range) | rockbox (n = 2): mean (range) "
+                        "| hybrid − rockbox ± standard error |")
+    rows = {ln.split("|")[1].strip(): [c.strip() for c in ln.strip("|").split("|")[1:]] for ln in lines[2:]}
+    assert len(rows) == len(tata_seed_pairs.COLUMNS)
+    assert rows["mass-weighted CoV, 10 × 36"] == ["0.0000 (0.0000–0.0000)", "1.0000 (1.0000–1.0000)",
+                                                  "-1.0000 ± 0.0000"]
+    assert rows["centroid offset [m]"] == ["0.3000 (0.2500–0.3500)", "0.1000 (0.1000–0.1000)",
+                                           "+0.2000 ± 0.0500"]
+    # one seed of a name: no standard error, and with three names no difference column
+    assert tata_seed_pairs.by_scene(dirs[:3]).splitlines()[-1].endswith("| +0.2000 |")
+    assert not any("±" in ln for ln in tata_seed_pairs.by_scene(dirs[:3]).splitlines()[2:])
+    three = write("straight", 5, np.pi, 0.5)
+    assert "−" not in tata_seed_pairs.by_scene(dirs + [three]).splitlines()[0]

@@ -1,6 +1,6 @@
 """The analysis scripts of docs/ on hand-made inputs: tata_spread.py (seed 003's radial-spread
 claim), tata_resolution.py, tata_rpm.py (seed 003 at several chute speeds), tata_rings.py (narrower rings), tata_geometry.py (rib dimensions), tata_roll.py (rolling models), tata_evenness.py (evenness over the plane), mio_variants.py, yu_rings.py
-(seed 001's ring coverage), yu_cover.py (its top view) and tata_seed_pairs.py (single scenes, seed by seed and ring by ring)."""
+(seed 001's ring coverage), yu_cover.py (its top view) and tata_seed_pairs.py (single scenes, seed by seed, ring by ring and pooled by scene)."""
 
 import importlib.util
 import json

@@ -454,27 +454,29 @@ def test_yu_cover_reads_the_frames_after_dumps_3_and_4(tmp_path, capsys):
     assert "| after dump 3 |" in out and "0.33 (seed 001: 0.33)" in out and "0.56 (seed 001: 0.50)" in out
 
 
+def _write_ring_scene(d, name, seed, span, offset_m):
+    """A single delivery scene in folder d: 3600 unit masses evenly over an arc of `span` rad at
+    r = 2.1 m, and a summary.json with its name, seed and recorded centroid offset."""
+    d.mkdir()
+    (d / "case.toml").write_text(CASE)
+    phi = (np.arange(3600) + 0.5) * span / 3600
+    with h5py.File(d / "delivery.h5", "w") as f:
+        g = f.create_group("records")
+        g["x_m"], g["y_m"], g["mass_kg"] = 2.1 * np.cos(phi), 2.1 * np.sin(phi), np.ones(3600)
+        g["time_s"] = np.linspace(0.0, 10.0, 3600)
+    (d / "summary.json").write_text(json.dumps({"name": name, "seed": seed,
+                                                "delivery": {"centroid_offset_m": offset_m}}))
+    return d
+
+
 def test_seed_pair_rows_give_each_scene_its_own_figures(tmp_path):
     """docs/tata_seed_pairs.py: a single scene folder gives one row.  Unit masses evenly round a
     full ring at r = 2.1 m have CoV 0 at every sector count and no radial spread; the same number
     evenly round half the ring fills half the sectors equally, so CoV = std/mean = 1 (population
     std) at 36, 12 and 6 sectors.  Seed and name come from the scene's summary.json."""
     tata_seed_pairs = _load("tata_seed_pairs")
-
-    def write(name, seed, span):
-        d = tmp_path / name
-        d.mkdir()
-        (d / "case.toml").write_text(CASE)
-        phi = (np.arange(3600) + 0.5) * span / 3600
-        with h5py.File(d / "delivery.h5", "w") as f:
-            g = f.create_group("records")
-            g["x_m"], g["y_m"], g["mass_kg"] = 2.1 * np.cos(phi), 2.1 * np.sin(phi), np.ones(3600)
-            g["time_s"] = np.linspace(0.0, 10.0, 3600)
-        (d / "summary.json").write_text(json.dumps({"name": name, "seed": seed,
-                                                    "delivery": {"centroid_offset_m": 0.25}}))
-        return d
-
-    full, half = write("tata-d1-rockbox", 7, 2.0 * np.pi), write("tata-d1-hybrid", 8, np.pi)
+    full = _write_ring_scene(tmp_path / "full", "tata-d1-rockbox", 7, 2.0 * np.pi, 0.25)
+    half = _write_ring_scene(tmp_path / "half", "tata-d1-hybrid", 8, np.pi, 0.25)
     rows = tata_seed_pairs.main([full, half]).splitlines()[2:]
     cells = [[c.strip() for c in r.strip("|").split("|")] for r in rows]
     assert cells[0][:5] == ["tata-d1-rockbox", "7", "0.0000 (0.0000)", "0.0000 (0.0000)", "0.0000 (0.0000)"]
@@ -531,17 +533,7 @@ def test_seed_pairs_by_scene_pools_the_seeds_of_each_name(tmp_path):
     tata_seed_pairs = _load("tata_seed_pairs")
 
     def write(name, seed, span, offset_m):
-        d = tmp_path / f"{name}-{seed}"
-        d.mkdir()
-        (d / "case.toml").write_text(CASE)
-        phi = (np.arange(3600) + 0.5) * span / 3600
-        with h5py.File(d / "delivery.h5", "w") as f:
-            g = f.create_group("records")
-            g["x_m"], g["y_m"], g["mass_kg"] = 2.1 * np.cos(phi), 2.1 * np.sin(phi), np.ones(3600)
-            g["time_s"] = np.linspace(0.0, 10.0, 3600)
-        (d / "summary.json").write_text(json.dumps({"name": name, "seed": seed,
-                                                    "delivery": {"centroid_offset_m": offset_m}}))
-        return d
+        return _write_ring_scene(tmp_path / f"{name}-{seed}", name, seed, span, offset_m)
 
     dirs = [write("hybrid", 1, 2 * np.pi, 0.25), write("rockbox", 2, np.pi, 0.10),
             write("hybrid", 3, 2 * np.pi, 0.35), write("rockbox", 4, np.pi, 0.10)]

@@ -45,7 +45,7 @@ from .dem_setup import (build_registry, dump_parcels, lightest_densities, parcel
 from .dem_support import lattice_bed, support_diameter_m
 from .dem_bed import FrozenBed
 from .dem_restart import DemDumpStats, DumpProgress, Restartable
-from .dem_surface import surface_at_nodes
+from .dem_surface import filled_below_m, surface_at_nodes
 from .profile import DumpResult, OverfillError, ProfileCharger
 from .program import dump_schedule
 from .trajectory import chute_exit
@@ -116,6 +116,8 @@ class DemCharger(FrozenBed, Restartable, ProfileCharger):
                                  f"inside the axis region the sector leaves out (r < {self.r_axis_m:.2f} m)")
         #: the surface estimate leaves out the bins within the pole's radius + the largest parcel radius (dem_surface)
         self.surface_r_min_m = self.r_axis_m + 0.5 * d_big if self.sector is not None else 0.0
+        #: inside this radius z(r) is a flat copy of the first bin kept (summary: surface.filled_below_m)
+        self.surface_filled_below_m = filled_below_m(throat.radius_m, d.surface_bins, self.surface_r_min_m)
         self.support_diameter_m = support_diameter_m(self.classes, d.support_diameter_ratio)
         self.initial_bed_depth_m = (d.initial_bed_depth_m if d.initial_bed_depth_m is not None
                                     else self.freeze_depth_m + 3.0 * self.support_diameter_m)

@@ -50,6 +50,19 @@ def fill_gaps(z: np.ndarray) -> np.ndarray:
     return np.interp(k, k[ok], z[ok])
 
 
+def filled_below_m(r_max_m: float, n_bins: int, r_min_m: float) -> float:
+    """The radius inside which `surface_at_nodes` returns no measured height [m].
+
+    With `r_min_m` > 0 the bins whose outer edge is at most `r_min_m` are left out, so every
+    radius inside the centre of the first bin kept gets that bin's height (flat): there z(r)
+    is a copy, not the parcels' surface.  0 when nothing is left out (360°, the profile path)."""
+    if r_min_m <= 0.0:
+        return 0.0
+    edges = np.linspace(0.0, r_max_m, n_bins + 1)
+    kept = np.nonzero(edges[1:] > r_min_m)[0]
+    return float(0.5 * (edges[kept[0]] + edges[kept[0] + 1])) if len(kept) else float(r_max_m)
+
+
 def surface_at_nodes(position_m, radius_m, node_r_m: np.ndarray, r_max_m: float, n_bins: int,
                      sector_deg: float = 360.0, r_min_m: float = 0.0) -> np.ndarray:
     """z(r) of the particles at the given radii (linear between bin centres, flat beyond).

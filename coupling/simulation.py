@@ -179,7 +179,9 @@ class Simulation:
             "sub_rings": res.sub_rings, "landing_r_m": res.landing_r_m, "mixed_layer": res.mixed,
             "removed_during_wait_kg": float(removed.sum()), "warnings": warnings,
             "surface": {"radii_m": self.radii.tolist(),
-                        "z_m": records.surface_at(st.burden, st.burden.surface(), self.radii).tolist()},
+                        "z_m": records.surface_at(st.burden, st.burden.surface(), self.radii).tolist(),
+                        # a DEM sector's pole: inside this radius z_m is a copy of the bin outside it
+                        "filled_below_m": float(getattr(self.model.charger, "surface_filled_below_m", 0.0))},
         }
         record.update(self.divisions(dump_no - st.next_dump))
         if gas_fig is not None:

@@ -11,7 +11,10 @@ rerun).
 
 Errors of a rung against the reference, from the last cycle of `summary.json`:
 
-* stock line: max and RMS over the radial stations of the final surface height [m];
+* stock line: max and RMS over the radial stations of the final surface height [m], and
+  the max over the stations outside a DEM sector's filled axis region
+  (``stockline_outside_max_m``; the same as the max where neither run has one; shown, not
+  used by the recommendation);
 * Lo/Lc(r): RMS over the stations where both have a value [-];
 * centre flow index [-] and pressure drop [Pa] (when the case solves the gas);
 * the ore mass fraction M_ore/(M_ore + M_coke) in the radial divisions of the last dump
@@ -109,11 +112,25 @@ def _surface(summary: dict) -> np.ndarray:
     return np.asarray(summary["dumps"][-1]["surface"]["z_m"], float)
 
 
+def _measured(summary: dict, ref: dict) -> np.ndarray:
+    """The stations where both surfaces are the parcels' own: outside a DEM sector's pole,
+    inside which z(r) is a copy of the bin outside it (`surface.filled_below_m`; runs before
+    that key, and the profile path, have none)."""
+    r = np.asarray(ref["dumps"][-1]["surface"].get("radii_m", []), float)
+    filled = max(s["dumps"][-1]["surface"].get("filled_below_m", 0.0) for s in (summary, ref))
+    return r >= filled if len(r) == len(_surface(ref)) else np.ones(len(_surface(ref)), bool)
+
+
 def errors(summary: dict, ref: dict) -> dict:
+    """A rung's errors against the reference.  ``stockline_outside_max_m`` is the stock-line
+    error over the stations outside either run's filled axis region (`_measured`): a sector
+    cannot see a funnel narrower than its pole (docs/tradeoff.md, "The sector rungs again")."""
     dz = _surface(summary) - _surface(ref)
     a, b = _last(summary).get("lo_lc", []), _last(ref).get("lo_lc", [])
     both = [(x, y) for x, y in zip(a, b) if x is not None and y is not None]
+    seen = _measured(summary, ref)
     out = {"stockline_max_m": float(np.max(np.abs(dz))), "stockline_rms_m": float(np.sqrt(np.mean(dz**2))),
+           "stockline_outside_max_m": float(np.max(np.abs(dz[seen]))) if seen.any() else math.nan,
            "lo_lc_rms": float(np.sqrt(np.mean([(x - y) ** 2 for x, y in both]))) if both else math.nan}
     for k in ("centre_flow_index", "pressure_drop_pa"):
         x, y = _last(summary).get(k), _last(ref).get(k)
@@ -187,7 +204,7 @@ def recommend(rows: list[dict], tol_m: float, tol_lolc: float, key: str = "wall_
     return min(ok, key=lambda row: row[key]) if ok else None
 
 
-COLUMNS = ("rung", "status", "wall_s", "cpu_s", "stockline_max_m", "stockline_rms_m", "lo_lc_rms",
+COLUMNS = ("rung", "status", "wall_s", "cpu_s", "stockline_max_m", "stockline_rms_m", "stockline_outside_max_m", "lo_lc_rms",
            "centre_flow_index_abs", "pressure_drop_pa_abs", "ore_fraction_divisions_rms", "error")
 
 

@@ -62,6 +62,29 @@ def test_a_sectors_pole_sliver_does_not_set_the_axis_surface():
     np.testing.assert_array_equal(fixed[2:], raw[2:])          # bins outside the pole's reach: unchanged
 
 
+def test_filled_below_is_where_the_surface_is_a_copy():
+    """On a cone of spheres (z rising with r, so every bin differs) with the pole's reach at
+    0.61 + 0.15 m: inside filled_below_m the surface is flat at its value there, just outside
+    it rises, and the radius is the centre of the first bin kept (0.675-0.9 m of 24 bins over
+    5.4 m: 0.7875 m).  Without a pole nothing is filled."""
+    from charging.dem_surface import filled_below_m, surface_at_nodes
+    rng = np.random.default_rng(3)
+    n, R = 60_000, 0.05
+    r = np.sqrt(rng.uniform(0.0, 5.4**2, n))
+    th = rng.uniform(0.0, math.pi, n)
+    pos = np.column_stack([r * np.cos(th), r * np.sin(th), 0.3 * r])
+    rad = np.full(n, R)
+    r_min = 0.61 + 0.15
+    edge = filled_below_m(5.4, 24, r_min)
+    assert edge == pytest.approx(0.7875)
+    nodes = np.array([0.0, 0.3, edge - 1e-9, edge, edge + 0.05, 2.0])
+    z = surface_at_nodes(pos, rad, nodes, 5.4, 24, sector_deg=180.0, r_min_m=r_min)
+    np.testing.assert_allclose(z[:3], z[3], atol=1e-12)      # a copy inside
+    assert z[4] > z[3] + 0.01 and z[5] > z[4]                 # measured outside: the cone rises
+    assert filled_below_m(5.4, 24, 0.0) == 0.0
+    assert filled_below_m(5.4, 24, 9.0) == 5.4                # every bin left out: nothing measured
+
+
 def test_cubic_lattice_has_the_exact_porosity():
     """Spheres of diameter a on a simple cubic lattice of spacing a: ε = 1 − π/6 in the interior."""
     a = 0.05
@@ -162,7 +185,8 @@ def test_the_charger_leaves_out_its_poles_reach(monkeypatch):
     from coupling.model import build_model
     from coupling.simulation import Simulation
     root = Path(__file__).resolve().parents[1]
-    seen = []
+    from charging.dem_surface import filled_below_m
+    seen, filled = [], []
 
     def fake(pos, rad, nodes, r_max, n_bins, sector_deg=360.0, r_min_m=0.0):
         seen.append((sector_deg, r_min_m))
@@ -176,6 +200,9 @@ def test_the_charger_leaves_out_its_poles_reach(monkeypatch):
         monkeypatch.setattr(ch, "in_bed", lambda: Particles.empty())
         ch.support = np.zeros(0, bool)
         ch.surface(Simulation(model).state.burden)
+        filled.append(ch.surface_filled_below_m)
     d_big = max(c.diameter_m for cl in ch.classes.values() for c in cl)
     assert seen[0][0] == 180.0 and seen[0][1] == pytest.approx(0.612 + 0.5 * d_big, abs=1e-3)
     assert seen[1] == (360.0, 0.0)
+    assert filled[0] == pytest.approx(filled_below_m(5.4, case.dem.surface_bins, seen[0][1])) and filled[0] > 0.0
+    assert filled[1] == 0.0

@@ -88,6 +88,7 @@ def test_tradeoff_runs_the_ladder(tmp_path):
     ref = rows[2]
     assert float(ref["stockline_max_m"]) == 0.0 and float(ref["stockline_rms_m"]) == 0.0
     assert float(rows[0]["stockline_max_m"]) > 0.0
+    assert all(r["stockline_outside_max_m"] == r["stockline_max_m"] for r in rows)   # 360°: nothing filled
     md = (out / "tradeoff.md").read_text()
     assert "Recommendation" in md and "`profile`" in md      # with wide tolerances the cheapest rung wins
     assert (out / "pareto.png").stat().st_size > 1000
@@ -153,3 +154,20 @@ def test_shipped_ladders_give_valid_rungs_of_their_case(ladder, case):
     base = ROOT / "cases" / case
     for r in rungs:
         rung_text(base.read_text(), str(base), r["set"])
+
+
+def test_the_stock_line_outside_a_sectors_filled_axis_region():
+    """A rung whose axis stations are a copy (filled_below_m) is judged there apart: the
+    full max sees the axis, the outside max only the stations both runs measured."""
+    ref = {"dumps": [{"surface": {"radii_m": [0.0, 0.5, 1.0, 1.5], "z_m": [-0.4, -0.2, 0.0, 0.1]}}], "cycles": []}
+    rung = {"dumps": [{"surface": {"radii_m": [0.0, 0.5, 1.0, 1.5], "z_m": [-0.1, -0.1, 0.05, 0.08],
+                                   "filled_below_m": 0.6}}], "cycles": []}
+    e = errors(rung, ref)
+    assert e["stockline_max_m"] == pytest.approx(0.3)
+    assert e["stockline_outside_max_m"] == pytest.approx(0.05)        # r = 1.0 and 1.5 m only
+    assert errors(ref, rung)["stockline_outside_max_m"] == pytest.approx(0.05)   # either run's region counts
+    old = {"dumps": [{"surface": {"z_m": [-0.1, -0.1, 0.05, 0.08]}}], "cycles": []}   # no radii, no key: all stations
+    assert errors(old, ref)["stockline_outside_max_m"] == pytest.approx(0.3)
+    full = json.loads(json.dumps(rung))
+    full["dumps"][0]["surface"]["filled_below_m"] = 0.0
+    assert errors(full, ref)["stockline_outside_max_m"] == e["stockline_max_m"]

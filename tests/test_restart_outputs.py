@@ -46,7 +46,7 @@ def test_outputs_are_complete_and_readable(reference):
     d = s["dumps"][0]
     for key in ("cycle", "dump", "material", "mass_kg", "volume_m3", "layer_volume_m3", "wall_s", "surface"):
         assert key in d
-    assert set(d["surface"]) == {"radii_m", "z_m"}
+    assert set(d["surface"]) == {"radii_m", "z_m", "filled_below_m"} and d["surface"]["filled_below_m"] == 0.0
     for key in ("cycle", "lo_lc", "o_c", "wall_s"):
         assert key in s["cycles"][0]
     assert s["conservation"]["mass_rel_error"] < 1e-12

@@ -50,17 +50,22 @@ def fill_gaps(z: np.ndarray) -> np.ndarray:
     return np.interp(k, k[ok], z[ok])
 
 
+def _left_out(r_max_m: float, n_bins: int, r_min_m: float) -> np.ndarray:
+    """The radial bins `surface_at_nodes` treats as empty: those whose outer edge is at most
+    `r_min_m` (none when `r_min_m` is 0)."""
+    return np.linspace(0.0, r_max_m, n_bins + 1)[1:] <= r_min_m if r_min_m > 0.0 else np.zeros(n_bins, bool)
+
+
 def filled_below_m(r_max_m: float, n_bins: int, r_min_m: float) -> float:
     """The radius inside which `surface_at_nodes` returns no measured height [m].
 
-    With `r_min_m` > 0 the bins whose outer edge is at most `r_min_m` are left out, so every
-    radius inside the centre of the first bin kept gets that bin's height (flat): there z(r)
-    is a copy, not the parcels' surface.  0 when nothing is left out (360°, the profile path)."""
-    if r_min_m <= 0.0:
-        return 0.0
-    edges = np.linspace(0.0, r_max_m, n_bins + 1)
-    kept = np.nonzero(edges[1:] > r_min_m)[0]
-    return float(0.5 * (edges[kept[0]] + edges[kept[0] + 1])) if len(kept) else float(r_max_m)
+    The bins left out (`_left_out`) take the height of the first bin kept, so every radius
+    inside that bin's centre gets it (flat): there z(r) is a copy, not the parcels' surface.
+    0 when nothing is left out (360°, the profile path)."""
+    kept = np.nonzero(~_left_out(r_max_m, n_bins, r_min_m))[0]
+    if len(kept) == 0:
+        return float(r_max_m)
+    return 0.0 if kept[0] == 0 else float((kept[0] + 0.5) * r_max_m / n_bins)
 
 
 def surface_at_nodes(position_m, radius_m, node_r_m: np.ndarray, r_max_m: float, n_bins: int,
@@ -74,9 +79,9 @@ def surface_at_nodes(position_m, radius_m, node_r_m: np.ndarray, r_max_m: float,
     its mean top lies far under the surface beside it (in demo-dem's 180° sector, 0.3-0.85 m
     under the next bin in cycles 2-3 before 2026-12-23)."""
     centres, zr, _ = polar_surface(position_m, radius_m, r_max_m, n_bins, sector_deg=sector_deg)
-    if r_min_m > 0.0:
-        outer = np.linspace(0.0, r_max_m, n_bins + 1)[1:]
-        zr = fill_gaps(np.where(outer <= r_min_m, np.nan, zr))
+    gone = _left_out(r_max_m, n_bins, r_min_m)
+    if gone.any():
+        zr = fill_gaps(np.where(gone, np.nan, zr))
     if not np.isfinite(zr).any():
         return np.full(len(node_r_m), -np.inf)
     return np.interp(node_r_m, centres, zr)

@@ -53,6 +53,9 @@ class DumpResult:
 class ProfileCharger:
     """Charges dumps onto a `Burden` with the stock-line model."""
 
+    #: the stock line is measured at every radius (a DEM sector's charger sets its pole's reach)
+    surface_filled_below_m = 0.0
+
     def __init__(self, case, throat, materials, material_index: dict[str, int]):
         self.case = case
         self.throat = throat

@@ -181,7 +181,7 @@ class Simulation:
             "surface": {"radii_m": self.radii.tolist(),
                         "z_m": records.surface_at(st.burden, st.burden.surface(), self.radii).tolist(),
                         # a DEM sector's pole: inside this radius z_m is a copy of the bin outside it
-                        "filled_below_m": float(getattr(self.model.charger, "surface_filled_below_m", 0.0))},
+                        "filled_below_m": float(self.model.charger.surface_filled_below_m)},
         }
         record.update(self.divisions(dump_no - st.next_dump))
         if gas_fig is not None:

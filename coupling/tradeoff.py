@@ -116,9 +116,10 @@ def _measured(summary: dict, ref: dict) -> np.ndarray:
     """The stations where both surfaces are the parcels' own: outside a DEM sector's pole,
     inside which z(r) is a copy of the bin outside it (`surface.filled_below_m`; runs before
     that key, and the profile path, have none)."""
-    r = np.asarray(ref["dumps"][-1]["surface"].get("radii_m", []), float)
-    filled = max(s["dumps"][-1]["surface"].get("filled_below_m", 0.0) for s in (summary, ref))
-    return r >= filled if len(r) == len(_surface(ref)) else np.ones(len(_surface(ref)), bool)
+    r = ref["dumps"][-1]["surface"].get("radii_m")
+    if r is None:
+        return np.ones(len(_surface(ref)), bool)
+    return np.asarray(r, float) >= max(s["dumps"][-1]["surface"].get("filled_below_m", 0.0) for s in (summary, ref))
 
 
 def errors(summary: dict, ref: dict) -> dict:

@@ -71,7 +71,7 @@ def test_dem_writes_the_fast_path_fields(one_cycle, tmp_path):
     assert set(p["dumps"][0]) <= set(s["dumps"][0])
     assert set(p) == set(s)
     # the full furnace measures its stock line everywhere, as the profile path does
-    assert [d["surface"]["filled_below_m"] for d in s["dumps"] + p["dumps"]] == [0.0] * (len(s["dumps"]) + len(p["dumps"]))
+    assert all(d["surface"]["filled_below_m"] == 0.0 for d in s["dumps"] + p["dumps"])
     for f in ("cells.pvd", "stocklines.pvd", "particles.pvd", "run.h5"):
         assert (out / f).exists(), f
     import pyvista as pv

@@ -166,8 +166,9 @@ def test_the_stock_line_outside_a_sectors_filled_axis_region():
     assert e["stockline_max_m"] == pytest.approx(0.3)
     assert e["stockline_outside_max_m"] == pytest.approx(0.05)        # r = 1.0 and 1.5 m only
     assert errors(ref, rung)["stockline_outside_max_m"] == pytest.approx(0.05)   # either run's region counts
-    old = {"dumps": [{"surface": {"z_m": [-0.1, -0.1, 0.05, 0.08]}}], "cycles": []}   # no radii, no key: all stations
+    old = {"dumps": [{"surface": {"z_m": [-0.1, -0.1, 0.05, 0.08]}}], "cycles": []}   # a run before the key: all stations
     assert errors(old, ref)["stockline_outside_max_m"] == pytest.approx(0.3)
+    assert errors(ref, old)["stockline_outside_max_m"] == pytest.approx(0.3)     # a reference without radii too
     full = json.loads(json.dumps(rung))
     full["dumps"][0]["surface"]["filled_below_m"] = 0.0
     assert errors(full, ref)["stockline_outside_max_m"] == e["stockline_max_m"]

@@ -162,6 +162,8 @@ def consolidate(path: Path, case, version: str, checkpoints: list[Path], cycles:
                     g.attrs[name] = rec[name]
                 put(g, "surface_radii_m", rec["surface"]["radii_m"])
                 put(g, "surface_z_m", rec["surface"]["z_m"])
+                if "filled_below_m" in rec["surface"]:  # checkpoints written before 76ffd83 lack it
+                    put(g, "surface_filled_below_m", rec["surface"]["filled_below_m"])
                 for k in ("tops_z_m", "layer_material", "layer_dump", "layer_cycle"):
                     f.copy(f["state"][k], g, name=k)
                 if "cells" in f:

@@ -74,6 +74,12 @@ def test_dem_writes_the_fast_path_fields(one_cycle, tmp_path):
     assert all(d["surface"]["filled_below_m"] == 0.0 for d in s["dumps"] + p["dumps"])
     for f in ("cells.pvd", "stocklines.pvd", "particles.pvd", "run.h5"):
         assert (out / f).exists(), f
+    import h5py
+    for run, summ in ((out, s), (tmp_path / "p", p)):
+        with h5py.File(run / "run.h5") as f:
+            ds = [f["dumps"][k]["surface_filled_below_m"] for k in sorted(f["dumps"])]
+            assert [d[()] for d in ds] == [d["surface"]["filled_below_m"] for d in summ["dumps"]]
+            assert all(d.attrs["units"] == "m" for d in ds)
     import pyvista as pv
     mesh = pv.read(sorted((out / "vtk").glob("particles_*.vtp"))[-1])
     assert mesh.n_points == s["conservation"]["parcels"]

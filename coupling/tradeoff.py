@@ -217,6 +217,19 @@ def _fmt(v):
     return str(v)
 
 
+def label_offsets(points, near_decades: float = 0.12) -> list[tuple[int, int]]:
+    """Label offsets (points) on a log-log plot: above right, or below right when the point is
+    within `near_decades` (in both log10 x and log10 y) of a point labelled above before it."""
+    placed, out = [], []
+    for x, y in points:
+        lx, ly = math.log10(x), math.log10(y)
+        clash = any(abs(lx - px) < near_decades and abs(ly - py) < near_decades for px, py in placed)
+        out.append((4, -10) if clash else (4, 3))
+        if not clash:
+            placed.append((lx, ly))
+    return out
+
+
 def _write(out, rows, reference, best, tol_m, tol_lolc, case_path, key="wall_s") -> None:
     what = "wall time" if key == "wall_s" else "CPU time"
     floors = [row for row in rows if row.get("noise") and row["status"] == "ok" and row.get("stockline_max_m") is not None]
@@ -248,12 +261,18 @@ def _write(out, rows, reference, best, tol_m, tol_lolc, case_path, key="wall_s")
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     fig, ax = plt.subplots(figsize=(6.5, 4.2))
-    for row in rows:
-        if row.get("stockline_max_m") is None or row["status"] != "ok" or row.get(key) is None:
-            continue
-        ax.scatter(row[key], max(row["stockline_max_m"], 1e-4), color="C3" if row is best else "C0")
-        ax.annotate(row["rung"], (row[key], max(row["stockline_max_m"], 1e-4)), fontsize=8,
-                    xytext=(4, 3), textcoords="offset points")
+    shown = [row for row in rows
+             if row.get("stockline_max_m") is not None and row["status"] == "ok" and row.get(key) is not None]
+    points = [(row[key], max(row["stockline_max_m"], 1e-4)) for row in shown]
+    outside_label = "outside the filled region (a DEM sector's axis)"
+    for row, xy, offset in zip(shown, points, label_offsets(points)):
+        ax.scatter(*xy, color="C3" if row is best else "C0")
+        ax.annotate(row["rung"], xy, fontsize=8, xytext=offset, textcoords="offset points")
+        outside = row.get("stockline_outside_max_m")
+        if outside is not None and not math.isnan(outside) and outside < row["stockline_max_m"]:
+            ax.plot([xy[0]] * 2, [xy[1], max(outside, 1e-4)], color="0.6", lw=0.8)
+            ax.scatter(xy[0], max(outside, 1e-4), facecolors="none", edgecolors="C0", label=outside_label)
+            outside_label = None
     ax.axhline(tol_m, color="0.5", ls="--", lw=0.8, label=f"tolerance {tol_m:g} m")
     for row in floors:
         ax.axhline(row["stockline_max_m"], color="C2", ls=":", lw=1.0, label=f"noise floor ({row['rung']}: another seed)")

@@ -9,7 +9,7 @@ import sys
 
 import pytest
 
-from coupling.tradeoff import default_ladder, errors, rung_text
+from coupling.tradeoff import default_ladder, errors, label_offsets, rung_text
 
 from .conftest import ROOT, edit_case
 
@@ -172,3 +172,34 @@ def test_the_stock_line_outside_a_sectors_filled_axis_region():
     full = json.loads(json.dumps(rung))
     full["dumps"][0]["surface"]["filled_below_m"] = 0.0
     assert errors(full, ref)["stockline_outside_max_m"] == e["stockline_max_m"]
+
+
+def test_labels_of_nearby_points_do_not_sit_on_each_other():
+    """The two 180-degree sector rungs of docs/figures/tradeoff_mio-1to3_sectors.png (CPU s, max error m)
+    lie 0.016 decades apart: the second one's label goes below its point; distant points keep theirs above."""
+    pts = [(1114.0, 0.363), (1154.0, 0.378), (486.0, 0.457), (2.96, 0.242), (1852.0, 1e-4)]
+    assert label_offsets(pts) == [(4, 3), (4, -10), (4, 3), (4, 3), (4, 3)]
+    # a third point near the first is tested against the labels placed above only
+    assert label_offsets([(10.0, 1.0), (10.5, 1.0), (11.0, 1.02)]) == [(4, 3), (4, -10), (4, -10)]
+
+
+def test_plot_marks_the_error_outside_a_sectors_filled_region(tmp_path, monkeypatch):
+    """A rung whose outside error is below its max gets a second, hollow marker joined to the first."""
+    import matplotlib.axes
+    from pathlib import Path
+    from coupling.tradeoff import _write
+    hollow = []
+    real = matplotlib.axes.Axes.scatter
+    def spy(self, x, y, *a, **kw):
+        if kw.get("facecolors") == "none":
+            hollow.append((x, y))
+        return real(self, x, y, *a, **kw)
+    monkeypatch.setattr(matplotlib.axes.Axes, "scatter", spy)
+    base = dict(status="ok", stockline_rms_m=0.1, lo_lc_rms=0.1, centre_flow_index_abs=0.0,
+                pressure_drop_pa_abs=0.0, ore_fraction_divisions_rms=0.0, error="")
+    rows = [dict(base, rung="ref", wall_s=100.0, cpu_s=100.0, stockline_max_m=0.0, stockline_outside_max_m=0.0),
+            dict(base, rung="sector", wall_s=50.0, cpu_s=50.0, stockline_max_m=0.36, stockline_outside_max_m=0.05),
+            dict(base, rung="full", wall_s=20.0, cpu_s=20.0, stockline_max_m=0.2, stockline_outside_max_m=0.2)]
+    _write(tmp_path, rows, "ref", None, 0.05, 0.1, Path("c.toml"), key="cpu_s")
+    assert hollow == [(50.0, 0.05)]
+    assert (tmp_path / "pareto.png").stat().st_size > 1000

@@ -37,9 +37,28 @@ class UsageError(Exception):
     pass
 
 
+def _check_resumable(a, b, out: Path) -> None:
+    """Refuse (UsageError) to continue in `out` a run made from case `a` with case `b`."""
+    if b.dem.overlap_guard < a.dem.overlap_guard:
+        raise UsageError(f"{out}: the run there used dem.overlap_guard = {a.dem.overlap_guard:g}; --resume may "
+                         f"raise it but not lower it (the case gives {b.dem.overlap_guard:g}): the part already "
+                         "run may hold overlaps above the lower guard.  Use --force to start over")
+    if not _same_scene(a, b):
+        raise UsageError(f"{out}: the run there was made from a different case; "
+                         "use --force to start over or --out for another folder")
+
+
 def _same_scene(a, b) -> bool:
-    """True when two cases differ at most in the number of cycles (a run may be extended)."""
-    strip = lambda c: dataclasses.replace(c, case=dataclasses.replace(c.case, cycles=1), path="", text="")  # noqa: E731
+    """True when case `b` may continue a run made from case `a`: they differ at most in the number
+    of cycles (a run may be extended), the description, and a raised dem.overlap_guard.  The guard
+    only stops a run: one that came this far under the old guard came this far under a higher
+    one, step for step, so the resumed run is the run made with the higher guard from the start.
+    A lowered guard is refused: the part already run may hold overlaps above it."""
+    if b.dem.overlap_guard < a.dem.overlap_guard:
+        return False
+    strip = lambda c: dataclasses.replace(  # noqa: E731
+        c, case=dataclasses.replace(c.case, cycles=1, description=""),
+        dem=dataclasses.replace(c.dem, overlap_guard=0.5), path="", text="")
     return strip(a) == strip(b)
 
 
@@ -85,18 +104,14 @@ def run_case(case, out: Path, *, resume: bool = False, force: bool = False, quie
                 stale.unlink()
             cp = latest_checkpoint(out)
             if cp is not None:
-                if not _same_scene(loads_case(_case_text(cp), case.path), case):
-                    raise UsageError(f"{out}: the run there was made from a different case; "
-                                     "use --force to start over or --out for another folder")
+                _check_resumable(loads_case(_case_text(cp), case.path), case, out)
                 state = restored_state(model, out, cp)
                 print(f"resuming {case.case.name} after dump {state.dumps_done} ({cp.name})", file=sys.stderr)
             mid = mid_checkpoint_stem(out)
             if hasattr(model.charger, "load_mid"):
                 model.charger.mid_stem = mid
-                if cp is None and model.charger.mid_paths()[1].exists() and not _same_scene(
-                        loads_case(_case_text(model.charger.mid_paths()[1]), case.path), case):
-                    raise UsageError(f"{out}: the run there was made from a different case; "
-                                     "use --force to start over or --out for another folder")
+                if cp is None and model.charger.mid_paths()[1].exists():
+                    _check_resumable(loads_case(_case_text(model.charger.mid_paths()[1]), case.path), case, out)
                 nxt = (state.dumps_done if state is not None else 0) + 1
                 if model.charger.load_mid(nxt):
                     print(f"resuming {case.case.name} inside dump {nxt} (its in-dump checkpoint)", file=sys.stderr)
@@ -122,9 +137,13 @@ def run_case(case, out: Path, *, resume: bool = False, force: bool = False, quie
     try:
         return sim.run(None if max_wall_min is None else 60.0 * max_wall_min)
     except (RuntimeError, ValueError) as exc:
+        what = "fix the case and start over with --force"
+        engine = sys.modules.get("charging.dem.engine")   # loaded if the run used the DEM; not imported for this
+        if engine is not None and isinstance(exc, engine.OverlapGuardError):
+            what = (f"either raise dem.overlap_guard (now {case.dem.overlap_guard:g}, at most 0.9) and continue with "
+                    "--resume (the run is then the one made with the higher guard from the start), or " + what)
         raise RunStopped(f"{case.path}: the run stopped at dump {sim.state.dumps_done + 1}: {exc}\n"
-                         f"  dumps 1..{sim.state.dumps_done} are saved in {out}; fix the case and start over "
-                         "with --force") from None
+                         f"  dumps 1..{sim.state.dumps_done} are saved in {out}; {what}") from None
 
 
 def _use_threads(args) -> None:

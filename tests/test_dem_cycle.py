@@ -410,3 +410,44 @@ def test_twisting_in_the_cycle_is_off_unless_asked_and_mixes_the_materials():
     assert reg.params[coke, coke, P_MUT] == pytest.approx(0.3)
     assert reg.params[sinter, steel, P_MUT] == pytest.approx(0.1)
     assert reg.codes[coke, pole, 4] == TWIST_NONE and reg.params[coke, pole, P_MUT] == 0.0
+
+
+def test_the_full_furnace_demo_is_demo_dem_with_only_the_sector_changed():
+    """cases/demo-dem-360.toml (docs/validation.md, "Is the centre the sector's pole?") differs from
+    cases/demo-dem.toml in its name, description and dem.sector_deg only, and has no pole to fill."""
+    import tomllib
+    from cases import load_case
+    half = tomllib.loads((ROOT / "cases" / "demo-dem.toml").read_text())
+    full = tomllib.loads((ROOT / "cases" / "demo-dem-360.toml").read_text())
+    assert (half["dem"].pop("sector_deg"), full["dem"].pop("sector_deg")) == (180, 360)
+    for raw in (half, full):
+        raw["case"].pop("name"), raw["case"].pop("description")
+    assert half == full
+    case = load_case(str(ROOT / "cases" / "demo-dem-360.toml"))
+    assert build_model(case).charger.surface_filled_below_m == 0.0
+
+
+def test_a_run_stopped_by_the_overlap_guard_resumes_with_a_raised_guard(one_cycle, tmp_path):
+    """The guard only stops a run: stopped at 0.15 R inside dump 2 (dump 1's largest overlap is 0.13 R,
+    dump 2's 0.18 R), the run continues with --resume from a case whose guard is raised back to 0.5
+    (and whose description differs) and ends with the figures of the run made at 0.5 throughout.
+    A lowered guard is refused before any work, naming the key and both values."""
+    case, ref, s = one_cycle
+    worst = [d["dem"]["max_overlap_ratio"] for d in s["dumps"]]
+    assert worst[0] < 0.15 < worst[1]
+    text = case.read_text()
+    low, lower, raised = (tmp_path / f"{n}.toml" for n in ("low", "lower", "raised"))
+    low.write_text(edit_case(text, "overlap_guard = 0.5 ", "overlap_guard = 0.15 "))
+    lower.write_text(edit_case(text, "overlap_guard = 0.5 ", "overlap_guard = 0.12 "))
+    raised.write_text(edit_case(text, 'description = "', 'description = "resumed: '))
+    out = tmp_path / "out"
+    stop = bfsim(["run", str(low), "--out", str(out), "--quiet"])
+    assert stop.returncode == 3, stop.stderr
+    assert "exceeds the guard 0.15" in stop.stderr and "raise dem.overlap_guard (now 0.15" in stop.stderr
+    assert "Traceback" not in stop.stderr
+    refused = bfsim(["run", str(lower), "--out", str(out), "--quiet", "--resume"])
+    assert refused.returncode == 2 and "dem.overlap_guard = 0.15" in refused.stderr and "0.12" in refused.stderr
+    assert "Traceback" not in refused.stderr
+    resumed = bfsim(["run", str(raised), "--out", str(out), "--quiet", "--resume"])
+    assert resumed.returncode == 0, resumed.stderr
+    assert figures(json.loads((out / "summary.json").read_text())) == figures(s)

@@ -35,7 +35,14 @@ from .walls import pack_walls
 
 
 class OverlapError(RuntimeError):
-    """A contact overlapped more than the guard allows; the message names the particle."""
+    """A contact overlapped more than the guard allows, or a particle left the finite numbers;
+    the message names the particle."""
+
+
+class OverlapGuardError(OverlapError):
+    """A contact overlapped more than `overlap_guard` × the smaller radius.  The guard only stops
+    the run, so a run resumed from a checkpoint before the stop with a higher guard is the run
+    made with that guard from the start (coupling/cli.py, `_same_scene`)."""
 
 
 @dataclass
@@ -329,7 +336,7 @@ class Engine:
         k = int(np.argmax(self.worst))
         if self.worst[k] > self.overlap_guard:
             p = self.particles
-            raise OverlapError(
+            raise OverlapGuardError(
                 f"overlap {self.worst[k]:.3g} × radius exceeds the guard {self.overlap_guard} at step "
                 f"{self.steps_done} (t = {self.time_s:.6g} s): particle pid {int(p.pid[k])} "
                 f"(material {self.registry.materials[p.material[k]].name!r}, radius {p.radius_m[k]:.4g} m, "

@@ -165,7 +165,7 @@ class Restartable:
             return
         self.engine = restore_engine(path, self.registry, self._walls(), template=self._template(),
                                      sector=self.sector, parallel=dem_threads.parallel())
-        # the case's guard, not the saved one: --resume may raise it (coupling/cli.py, _same_scene)
+        # the case's guard, not the saved one: --resume may raise it (coupling/cli.py, _check_resumable)
         self.engine.overlap_guard = self.case.dem.overlap_guard
         self.case_material = np.asarray(saved["dem_case_material"], np.int64).copy()
         self.slow_s = np.asarray(saved["dem_slow_s"], float).copy()

@@ -49,13 +49,10 @@ def _check_resumable(a, b, out: Path) -> None:
 
 
 def _same_scene(a, b) -> bool:
-    """True when case `b` may continue a run made from case `a`: they differ at most in the number
-    of cycles (a run may be extended), the description, and a raised dem.overlap_guard.  The guard
-    only stops a run: one that came this far under the old guard came this far under a higher
-    one, step for step, so the resumed run is the run made with the higher guard from the start.
-    A lowered guard is refused: the part already run may hold overlaps above it."""
-    if b.dem.overlap_guard < a.dem.overlap_guard:
-        return False
+    """True when two cases differ at most in the number of cycles (a run may be extended), the
+    description, and dem.overlap_guard.  The guard only stops a run: one that came this far under
+    the old guard came this far under a higher one, step for step, so a run resumed with a higher
+    guard is the run made with it from the start (`_check_resumable` refuses a lower one)."""
     strip = lambda c: dataclasses.replace(  # noqa: E731
         c, case=dataclasses.replace(c.case, cycles=1, description=""),
         dem=dataclasses.replace(c.dem, overlap_guard=0.5), path="", text="")

@@ -30,6 +30,16 @@ def run(text: str, out: Path, name: str) -> dict:
     return run_case(case, out / name, force=True, quiet=True)
 
 
+def profile_for_dumps(text: str, n_dumps: int, work: Path) -> dict:
+    """The profile model's run of a DEM case (its text) for the cycles that hold `n_dumps` dumps,
+    into `work`/profile; its summary."""
+    import re
+    from cases import loads_case
+    cycles = max(1, -(-n_dumps // len(loads_case(text).program.dumps)))
+    text = re.sub(r"(?m)^cycles\s*=.*$", f"cycles = {cycles}", text, count=1)
+    return run(text.replace('charging = "dem"', 'charging = "profile"'), work, "profile")
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--case", default=str(ROOT / "cases" / "demo-dem-quick.toml"))
@@ -46,13 +56,10 @@ def main(argv=None) -> int:
     work = ROOT / "results" / f"{name}-vs"
     if a.dem_run:
         dem = json.loads((Path(a.dem_run) / "summary.json").read_text())
-        n = len(dem["dumps"])
-        per_cycle = len(loads_case(text).program.dumps)
-        import re
-        text = re.sub(r"(?m)^cycles\s*=.*$", f"cycles = {max(1, -(-n // per_cycle))}", text, count=1)
+        prof = profile_for_dumps(text, len(dem["dumps"]), work)
     else:
         dem = run(text, work, "dem")
-    prof = run(text.replace('charging = "dem"', 'charging = "profile"'), work, "profile")
+        prof = run(text.replace('charging = "dem"', 'charging = "profile"'), work, "profile")
     r = np.asarray(dem["radii_m"])
     import matplotlib
     matplotlib.use("Agg")

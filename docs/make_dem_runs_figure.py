@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import re
 import sys
 from pathlib import Path
 
@@ -34,18 +33,17 @@ def main(argv=None) -> int:
     ap.add_argument("--case", required=True)
     ap.add_argument("--runs", nargs="+", required=True, help="bfsim run folders; the last is the one compared against")
     ap.add_argument("--out")
+    ap.add_argument("--work", help="folder of the profile model's run (default results/<case name>-runs)")
     a = ap.parse_args(argv)
     from cases import loads_case
-    from coupling.cli import run_case
+    sys.path.insert(0, str(ROOT / "docs"))
+    from make_dem_profile_figure import profile_for_dumps
     runs = [json.loads((Path(p) / "summary.json").read_text()) for p in a.runs]
     labels = [Path(p).name for p in a.runs]
     n = min(len(s["dumps"]) for s in runs)
     text = Path(a.case).read_text()
     case = loads_case(text)
-    cycles = max(1, -(-n // len(case.program.dumps)))
-    text = re.sub(r"(?m)^cycles\s*=.*$", f"cycles = {cycles}", text, count=1).replace('charging = "dem"', 'charging = "profile"')
-    work = ROOT / "results" / f"{case.case.name}-runs"
-    prof = run_case(loads_case(text, str(work / "profile.toml")), work / "profile", force=True, quiet=True)
+    prof = profile_for_dumps(text, n, Path(a.work) if a.work else ROOT / "results" / f"{case.case.name}-runs")
     r = np.asarray(runs[0]["radii_m"])
     if any(not np.allclose(s["radii_m"], r) for s in runs + [prof]):
         raise SystemExit("the runs report the stock line at different radii")

@@ -551,3 +551,26 @@ def test_seed_pairs_by_scene_pools_the_seeds_of_each_name(tmp_path):
     assert not any("±" in ln for ln in tata_seed_pairs.by_scene(dirs[:3]).splitlines()[2:])
     three = write("straight", 5, np.pi, 0.5)
     assert "−" not in tata_seed_pairs.by_scene(dirs + [three]).splitlines()[0]
+
+
+def test_dem_runs_figure_measures_each_run_against_the_profile_model_and_the_last(tmp_path, capsys):
+    """docs/make_dem_runs_figure.py: two 'runs' that are the profile model's own run of the case,
+    the second 0.1 m higher everywhere, are 0 and 0.1 m from the profile model and 0.1 m apart."""
+    import shutil
+    case = ROOT / "cases" / "demo.toml"
+    text = case.read_text().replace("cycles = 10", "cycles = 1")
+    (tmp_path / "c.toml").write_text(text)
+    mod = _load("make_dem_runs_figure")
+    prof = _load("make_dem_profile_figure")
+    s = prof.profile_for_dumps(text, 2, tmp_path / "made")
+    shutil.copytree(tmp_path / "made" / "profile", tmp_path / "a")
+    for d in s["dumps"]:
+        d["surface"]["z_m"] = [z + 0.1 for z in d["surface"]["z_m"]]
+    (tmp_path / "b").mkdir()
+    (tmp_path / "b" / "summary.json").write_text(json.dumps(s))
+    assert mod.main(["--case", str(tmp_path / "c.toml"), "--runs", str(tmp_path / "a"), str(tmp_path / "b"),
+                     "--out", str(tmp_path / "f.png"), "--work", str(tmp_path / "w")]) == 0
+    out = capsys.readouterr().out
+    assert out.count("a: from the profile model 0.000 m") == 2
+    assert out.count("from b 0.100 m") == 2 and out.count("b: from the profile model 0.100 m") == 2
+    assert (tmp_path / "f.png").stat().st_size > 1000

@@ -134,7 +134,7 @@ class MixedLayer:
 class Model:
     charging: str = key(Str(choices=("profile", "dem"), doc="charging model: the fast stock-line model or the DEM ([dem] cost controls)"),
                         "profile")
-    coke_collapse: bool = key(Bool(doc="ore on coke pushes coke to the centre and forms a mixed layer"), True)
+    coke_collapse: bool = key(Bool(doc="ore on coke pushes coke to the centre and forms a mixed layer (profile model; the DEM path ignores it, its parcels push what they push)"), True)
     mixed_layer: MixedLayer = key(Table(MixedLayer), MixedLayer())
     radial_nodes: int = key(Num(11, 5001, integer=True, doc="nodes of the stock-line grid from axis to wall"), 201)
     tilt_step_deg: float = key(Num(0.1, 10.0, unit="deg", doc="sub-ring angle step while the chute tilts between notches"), 1.0)

@@ -1,6 +1,7 @@
 """The analysis scripts of docs/ on hand-made inputs: tata_spread.py (seed 003's radial-spread
 claim), tata_resolution.py, tata_rpm.py (seed 003 at several chute speeds), tata_rings.py (narrower rings), tata_geometry.py (rib dimensions), tata_roll.py (rolling models), tata_evenness.py (evenness over the plane), mio_variants.py, yu_rings.py
-(seed 001's ring coverage), yu_cover.py (its top view) and tata_seed_pairs.py (single scenes, seed by seed, ring by ring and pooled by scene)."""
+(seed 001's ring coverage), yu_cover.py (its top view), tata_seed_pairs.py (single scenes, seed by seed, ring by ring and pooled by scene),
+make_dem_runs_figure.py and coke_collapse.py (the DEM runs against the profile model)."""
 
 import importlib.util
 import json
@@ -574,3 +575,82 @@ def test_dem_runs_figure_measures_each_run_against_the_profile_model_and_the_las
     assert out.count("a: from the profile model 0.000 m") == 2
     assert out.count("from b 0.100 m") == 2 and out.count("b: from the profile model 0.100 m") == 2
     assert (tmp_path / "f.png").stat().st_size > 1000
+
+
+def _dem_checkpoint(path, pid, dump_id, xyz, mass):
+    with h5py.File(path, "w") as f:
+        g = f.create_group("particles")
+        g["pid"], g["dump_id"] = np.asarray(pid, np.int64), np.asarray(dump_id, np.int32)
+        g["position_m"], g["mass_kg"] = np.asarray(xyz, float), np.asarray(mass, float)
+
+
+def test_coke_collapse_switch_replaces_or_adds_the_key():
+    """docs/coke_collapse.py: model.coke_collapse as the loaded case reads it, whether the text
+    had the key, had [model] without it, or had no [model]."""
+    from cases import loads_case
+    mod = _load("coke_collapse")
+    text = (ROOT / "cases" / "demo.toml").read_text()
+    assert "coke_collapse = true" in text
+    without_key = text.replace("coke_collapse = true\n", "")
+    assert "coke_collapse" not in without_key
+    start = text.index("\n[model]")
+    end = text.index("\n[", start + 1)
+    without_table = text[:start] + text[end:]
+    assert "[model]" not in without_table
+    for t in (text, without_key, without_table):
+        for on in (True, False):
+            assert loads_case(mod.with_collapse(t, on)).model.coke_collapse is on
+
+
+def test_coke_moves_takes_the_descents_radial_part_out(tmp_path):
+    """docs/coke_collapse.py, coke_moves on two hand-made checkpoints of the demo throat
+    (R = 5.4 m, wall flaring below z = -3 m at 82 deg).  Parcels of coke dump 1: A moves 0.5 m
+    inward (the ore's push) into r < 1.1 m; B moves 0.1 m inward (under the 0.2 m threshold);
+    C is pushed 0.25 m inward and descends from the throat into the shaft, where the flaring
+    wall (xi = r / r_w(z) kept) makes its r grow: its r ends 0.04 m further out, yet it moved
+    in; D leaves (not matched).  The ore parcel E of dump 2 is not coke."""
+    from cases import load_case
+    from charging.geometry import Throat
+    mod = _load("coke_collapse")
+    throat = Throat.from_case(load_case(ROOT / "cases" / "demo.toml").furnace)
+    z_low = -6.0
+    r_c = 3.75 * throat.wall_radius(z_low) / throat.radius_m
+    assert r_c > 4.0
+    _dem_checkpoint(tmp_path / "a.h5", [1, 2, 3, 4], [1, 1, 1, 1],
+                    [[1.4, 0, -2.0], [0, 3.0, -2.0], [4.0, 0, -2.0], [0, -2.0, -2.0]], [10.0, 20.0, 30.0, 40.0])
+    _dem_checkpoint(tmp_path / "b.h5", [1, 2, 3, 5], [1, 1, 1, 2],
+                    [[0.9, 0, -2.5], [0, 2.9, -2.5], [r_c, 0, z_low], [0, 0.5, -2.0]], [10.0, 20.0, 30.0, 50.0])
+    c = mod.coke_moves(tmp_path / "a.h5", tmp_path / "b.h5", 1, throat, 0.2, 1.1)
+    assert c["matched"] == 3
+    assert c["moved_in"] == 2 and c["moved_in_kg"] == 40.0 and c["moved_in_to_centre"] == 1
+    assert c["centre_before_kg"] == 0.0 and c["centre_after_kg"] == 10.0
+    assert c["dr_p1_m"] == pytest.approx(-0.5 + 0.02 * 0.25, abs=1e-9)   # numpy's linear percentile of (-0.5, -0.25, -0.1)
+
+
+def test_coke_collapse_script_prints_both_profile_runs_and_scales_a_sector_to_the_furnace(tmp_path, capsys):
+    """docs/coke_collapse.py end to end: a 'DEM run' of the 180-degree demo-dem (its case_file)
+    whose summary is the profile model's own run of one demo cycle and whose checkpoints are
+    the hand-made pair above: the mixed layer's line, the moved coke doubled to the furnace
+    (2 x 40 kg), and the gas rows of the two profile runs, which differ."""
+    import shutil
+    mod = _load("coke_collapse")
+    prof = _load("make_dem_profile_figure")
+    text = (ROOT / "cases" / "demo.toml").read_text().replace("cycles = 10", "cycles = 1")
+    (tmp_path / "c.toml").write_text(text)
+    s = prof.profile_for_dumps(text, 2, tmp_path / "made")
+    run = tmp_path / "run"
+    shutil.copytree(tmp_path / "made" / "profile", run)
+    s["case_file"] = str(ROOT / "cases" / "demo-dem.toml")
+    (run / "summary.json").write_text(json.dumps(s))
+    (run / "checkpoints").mkdir(exist_ok=True)
+    r_c = 3.75 * (5.4 + 3.0 / np.tan(np.radians(82.0))) / 5.4
+    _dem_checkpoint(run / "checkpoints" / "dem_00001.h5", [1, 2, 3], [1, 1, 1],
+                    [[1.4, 0, -2.0], [0, 3.0, -2.0], [4.0, 0, -2.0]], [10.0, 20.0, 30.0])
+    _dem_checkpoint(run / "checkpoints" / "dem_00002.h5", [1, 2, 3], [1, 1, 1],
+                    [[0.9, 0, -2.5], [0, 2.9, -2.5], [r_c, 0, -6.0]], [10.0, 20.0, 30.0])
+    assert mod.main(["--case", str(tmp_path / "c.toml"), "--runs", str(run), "--work", str(tmp_path / "w")]) == 0
+    out = capsys.readouterr().out
+    assert "profile model's mixed layer:" in out
+    assert "run: 2 of 3 coke parcels moved inward (80 kg; 1 of them now inside 1.1 m); coke inside 1.1 m 0 -> 20 kg" in out
+    rows = [line for line in out.splitlines() if "coke collapse o" in line]
+    assert len(rows) == 2 and rows[0].split()[4:] != rows[1].split()[4:]

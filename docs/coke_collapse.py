@@ -89,7 +89,7 @@ def main(argv=None) -> int:
     text = Path(a.case).read_text()
     case = loads_case(text)
     runs = [json.loads((Path(p) / "summary.json").read_text()) for p in a.runs]
-    labels = [Path(p).name for p in a.runs]
+    labels = [Path(p).parent.name if Path(p).name == "run" else Path(p).name for p in a.runs]   # a tradeoff rung's run/
     n = min(len(s["dumps"]) for s in runs)
     work = Path(a.work) if a.work else ROOT / "results" / f"{case.case.name}-collapse"
     prof = {on: profile_for_dumps(with_collapse(text, on), n, work / ("on" if on else "off")) for on in (True, False)}

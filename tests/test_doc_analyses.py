@@ -1,7 +1,7 @@
 """The analysis scripts of docs/ on hand-made inputs: tata_spread.py (seed 003's radial-spread
 claim), tata_resolution.py, tata_rpm.py (seed 003 at several chute speeds), tata_rings.py (narrower rings), tata_geometry.py (rib dimensions), tata_roll.py (rolling models), tata_evenness.py (evenness over the plane), mio_variants.py, yu_rings.py
 (seed 001's ring coverage), yu_cover.py (its top view), tata_seed_pairs.py (single scenes, seed by seed, ring by ring and pooled by scene),
-make_dem_runs_figure.py and coke_collapse.py (the DEM runs against the profile model)."""
+make_dem_runs_figure.py, coke_collapse.py and dem_packing.py (the DEM runs against the profile model)."""
 
 import importlib.util
 import json
@@ -654,3 +654,48 @@ def test_coke_collapse_script_prints_both_profile_runs_and_scales_a_sector_to_th
     assert "run: 2 of 3 coke parcels moved inward (80 kg; 1 of them now inside 1.1 m); coke inside 1.1 m 0 -> 20 kg" in out
     rows = [line for line in out.splitlines() if "coke collapse o" in line]
     assert len(rows) == 2 and rows[0].split()[4:] != rows[1].split()[4:]
+
+
+def test_dem_packing_blend_is_the_grid_mixing_rule():
+    """docs/dem_packing.py case_porosity: a cell of 0.3 m3 of ore bed at 0.40 and 0.7 m3 of coke
+    bed at 0.50 holds 0.18 + 0.35 m3 of solid, so eps = 0.47, at f = 0.18 / 0.53."""
+    mod = _load("dem_packing")
+    assert mod.case_porosity(np.array([0.18 / 0.53]), 0.40, 0.50)[0] == pytest.approx(0.47, abs=1e-12)
+    assert mod.case_porosity(np.array([0.0, 1.0]), 0.40, 0.50).tolist() == pytest.approx([0.50, 0.40])
+
+
+def test_dem_packing_gives_back_the_profile_models_gas_where_the_parcels_are_its_cells(tmp_path):
+    """docs/dem_packing.py on the profile model's run of one demo cycle (no mixed layer, so
+    every cell's porosity is the case's blend), with all burden cells of the gas dump marked as
+    parcel cells: the case-porosity solve is the stored one; made 0.05 denser, the stored solve
+    moves off and the case-porosity solve gives it back.  (The stored solve is within 0.1 % of
+    the run's, not equal: the profile path solves the layer stack in series inside a cell, the
+    DEM path and this script the cell's blend.)"""
+    import h5py as h5
+    mod = _load("dem_packing")
+    prof = _load("make_dem_profile_figure")
+    collapse = _load("coke_collapse")
+    text = collapse.with_collapse((ROOT / "cases" / "demo.toml").read_text().replace("cycles = 10", "cycles = 1"), False)
+    (tmp_path / "c.toml").write_text(text)
+    s = prof.profile_for_dumps(text, 2, tmp_path / "made")
+    run = tmp_path / "made" / "profile"
+    s["case_file"] = str(tmp_path / "c.toml")
+    (run / "summary.json").write_text(json.dumps(s))
+    dp = s["cycles"][0]["pressure_drop_pa"]
+    with h5.File(run / "run.h5", "a") as f:
+        c = f["dumps/00002/cells"]
+        burden = c["burden_fraction"][:] > 0
+        c["from_particles"] = burden.astype(np.int8)
+    (row,) = mod.packing_runs(run)
+    base = row["solves"]["stored"]["pressure_drop_pa"]
+    assert row["dump"] == 2 and row["record"]["pressure_drop_pa"] == pytest.approx(dp)
+    assert base == pytest.approx(dp, rel=1e-3)
+    assert row["solves"]["case porosity"]["pressure_drop_pa"] == pytest.approx(base, rel=1e-9)
+    with h5.File(run / "run.h5", "a") as f:
+        c = f["dumps/00002/cells"]
+        eps = c["porosity"][:]
+        c["porosity"][...] = np.where(burden, eps - 0.05, eps)
+    (row,) = mod.packing_runs(run)
+    assert row["solves"]["stored"]["pressure_drop_pa"] > 1.2 * base
+    assert row["solves"]["case porosity"]["pressure_drop_pa"] == pytest.approx(base, rel=1e-9)
+    assert row["solves"]["case porosity where denser"]["pressure_drop_pa"] == pytest.approx(base, rel=1e-9)

@@ -500,6 +500,7 @@ class DemCharger(FrozenBed, Restartable, ProfileCharger):
                 "shape_factor": np.array([props[m].shape_factor for m in mats]),
                 "ore_fraction": np.array([props[m].ore_solid_fraction for m in mats]),
                 "particle_density_kg_m3": np.array([props[m].particle_density_kg_m3 for m in mats]),
+                "material_porosity": np.array([m.porosity for m in props]),
                 "n_materials": len(props), "sector_deg": self.case.dem.sector_deg}
 
 

@@ -21,6 +21,13 @@ Volume binning on the axisymmetric (r, z) cell grid:
   layer-mapped fields of the fast path; the floor is the bottom of the connected stack of
   parcels in the column (`bed_floor`), so a parcel that fell through to the bottom of the
   domain does not open a near-void column between itself and the bed;
+* `dem.bed_porosity = "materials"`: the porosity of the cells filled from parcels is the
+  materials' own bed porosity ε_k (the case's, the profile model's), blended by the window's
+  solid volume S_k of each material with the grid's mixing rule,
+  1 − ε = Σ S_k / Σ (S_k / (1 − ε_k)); the parcels still give d, φ, ore fraction, where the
+  bed is, and which cells are near-void.  Coarse spheres pack to ε ≈ 0.40 where the case's
+  lumps have 0.44–0.48 (docs/validation.md, "Where the centre gas goes"), so the default,
+  "parcels", gives the DEM's packing to the gas and "materials" the case's;
 * the surface is the upper envelope of the parcels, so a cell just under it may hold no
   parcel centre's volume: such burden cells (and any with ε > EPS_MAX) get ε = EPS_MAX =
   0.95, a near-void the gas passes freely, with the layer's d, φ and ore fraction; a
@@ -66,8 +73,10 @@ def _window_sum(a: np.ndarray, hr: int, hz: int) -> np.ndarray:
 
 def bin_particles(r_edges_m, z_edges_m, position_m, radius_m, true_diameter_m, shape_factor, ore_fraction,
                   particle_density_kg_m3, material, n_materials: int, surface_z_m: np.ndarray,
-                  sector_deg: float = 360.0) -> dict[str, np.ndarray]:
-    """Particle cell fields; see the module docstring.  surface_z_m at the cell-centre radii."""
+                  sector_deg: float = 360.0, material_porosity=None) -> dict[str, np.ndarray]:
+    """Particle cell fields; see the module docstring.  surface_z_m at the cell-centre radii.
+    With `material_porosity` (the bed porosity of each material, n_materials) the result also
+    holds "porosity_materials", the materials' porosity blended by the window's solid shares."""
     r_edges_m = np.asarray(r_edges_m, float)
     z_edges_m = np.asarray(z_edges_m, float)
     nr, nz = len(r_edges_m) - 1, len(z_edges_m) - 1
@@ -121,9 +130,23 @@ def bin_particles(r_edges_m, z_edges_m, position_m, radius_m, true_diameter_m, s
     capped = filled & (porosity < EPS_MIN)
     porosity = np.where(capped, EPS_MIN, np.minimum(porosity, 1.0))
     material_out = np.where(filled, np.argmax(by_mat, axis=0), -1).astype(np.int32) if n else np.full((nr, nz), -1, np.int32)
-    return {"porosity": porosity, "sauter_diameter_m": d32 * one, "shape_factor": phi * one, "ore_fraction": ore,
-            "particle_density_kg_m3": rho, "material": material_out, "window_cells": np.array([hr, hz]),
-            "parcel_count_points": counts, "solid_volume_m3": out["solid"], "capped_cells": int(capped.sum())}
+    res = {"porosity": porosity, "sauter_diameter_m": d32 * one, "shape_factor": phi * one, "ore_fraction": ore,
+           "particle_density_kg_m3": rho, "material": material_out, "window_cells": np.array([hr, hz]),
+           "parcel_count_points": counts, "solid_volume_m3": out["solid"], "capped_cells": int(capped.sum())}
+    if material_porosity is not None:
+        res["porosity_materials"] = blended_porosity(
+            np.stack([_window_sum(by_mat[k], hr, hz) for k in range(n_materials)]), material_porosity, filled)
+    return res
+
+
+def blended_porosity(solid_by_material_m3: np.ndarray, material_porosity, filled: np.ndarray) -> np.ndarray:
+    """1 − ε = Σ S_k / Σ (S_k / (1 − ε_k)) where `filled` (the grid's mixing rule, coupling/grid.py,
+    for the solid volumes S_k of the materials in a cell); 1 (free board) elsewhere."""
+    eps_k = np.asarray(material_porosity, float)[:, None, None]
+    solid = solid_by_material_m3.sum(axis=0)
+    bulk = (solid_by_material_m3 / (1.0 - eps_k)).sum(axis=0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(filled & (bulk > 0.0), 1.0 - solid / np.where(bulk > 0.0, bulk, 1.0), 1.0)
 
 
 def bed_floor(position_m, radius_m, r_edges_m) -> np.ndarray:
@@ -165,8 +188,11 @@ def bed_floor(position_m, radius_m, r_edges_m) -> np.ndarray:
     return floor
 
 
-def merge_with_layers(layer_cells: dict, dem_cells: dict, z_edges_m, floor_z_m: np.ndarray, window_z: int) -> dict:
-    """Particle fields above the parcels' floor (plus one window), the layer fields below."""
+def merge_with_layers(layer_cells: dict, dem_cells: dict, z_edges_m, floor_z_m: np.ndarray, window_z: int,
+                      bed_porosity: str = "parcels") -> dict:
+    """Particle fields above the parcels' floor (plus one window), the layer fields below.
+    bed_porosity "materials": those cells take `dem_cells["porosity_materials"]`; near-void
+    cells are still found from the parcels' own porosity."""
     z_lo = np.asarray(z_edges_m)[:-1]
     dz = float(np.min(np.diff(z_edges_m)))
     use = z_lo[None, :] >= (floor_z_m[:, None] + (window_z + 1) * dz)
@@ -177,6 +203,10 @@ def merge_with_layers(layer_cells: dict, dem_cells: dict, z_edges_m, floor_z_m: 
     out = dict(layer_cells)
     for k in ("porosity", "sauter_diameter_m", "shape_factor", "ore_fraction", "particle_density_kg_m3", "material"):
         out[k] = np.where(dem_ok, dem_cells[k], layer_cells[k])
+    if bed_porosity == "materials":
+        out["porosity"] = np.where(dem_ok, dem_cells["porosity_materials"], out["porosity"])
+    elif bed_porosity != "parcels":
+        raise ValueError(f"bed_porosity must be 'parcels' or 'materials', got {bed_porosity!r}")
     out["porosity"] = np.where(void, EPS_MAX, out["porosity"])
     out["from_particles"] = (dem_ok.astype(np.int8) + 2 * void.astype(np.int8))   # 1: parcels, 2: near-void
     return out

@@ -27,15 +27,17 @@ from .particle_fields import bin_particles, bed_floor, merge_with_layers
 from .model import ThroatModel
 
 
-def particle_cells(burden, grid, layer_cells: dict, a: dict) -> dict:
-    """The DEM's cell fields (coupling.particle_fields) over the layer-mapped ones."""
+def particle_cells(burden, grid, layer_cells: dict, a: dict, bed_porosity: str = "parcels") -> dict:
+    """The DEM's cell fields (coupling.particle_fields) over the layer-mapped ones; their porosity
+    the parcels' packing or the materials' bed porosity (`dem.bed_porosity`)."""
     rc = grid.centres()[0]
     surf = records.surface_at(burden, burden.surface(), rc)
     dem = bin_particles(grid.r_edges_m, grid.z_edges_m, a["position_m"], a["radius_m"], a["true_diameter_m"],
                         a["shape_factor"], a["ore_fraction"], a["particle_density_kg_m3"], a["material"],
-                        a["n_materials"], surf, a["sector_deg"])
+                        a["n_materials"], surf, a["sector_deg"],
+                        material_porosity=a["material_porosity"] if bed_porosity == "materials" else None)
     floor = bed_floor(a["position_m"], a["radius_m"], grid.r_edges_m)
-    return merge_with_layers(layer_cells, dem, grid.z_edges_m, floor, int(dem["window_cells"][1]))
+    return merge_with_layers(layer_cells, dem, grid.z_edges_m, floor, int(dem["window_cells"][1]), bed_porosity)
 
 
 @dataclass
@@ -115,7 +117,8 @@ class Simulation:
         cells = map_burden(self.state.burden, self.model.grid, layers)
         parcels = getattr(self.model.charger, "particle_arrays", None)
         if parcels is not None and self.model.charger.engine is not None:
-            cells = particle_cells(self.state.burden, self.model.grid, cells, parcels())
+            cells = particle_cells(self.state.burden, self.model.grid, cells, parcels(),
+                                   self.model.case.dem.bed_porosity)
             if layers is not None:
                 layers.clear()   # the parcels' cells replace the layer stack (docs/physics.md)
         return cells

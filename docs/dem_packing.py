@@ -16,6 +16,9 @@ three times on those cells (`coupling.gas_stage.GasStage`, the case of the run's
 3. as 2, but only where the parcels are denser than that (the loose cells under the surface
    kept).
 
+Solve 2 is what a run made with `dem.bed_porosity = "materials"` gives on the same parcels
+(the gas does not act on the parcels; tests/test_dem_cycle.py checks the two to 1e-9).
+
 Needs one coke and one ore material (their porosity: `materials.*.porosity`, or 1 − bulk /
 particle density).  Prints Δp and the centre and wall flow index of each.
 """
@@ -85,7 +88,7 @@ def packing_runs(run_dir: Path) -> list[dict]:
             stage = GasStage(case, grid)
             radii = np.asarray(summary["radii_m"])
             nominal = case_porosity(cells["ore_fraction"], eps["ore"], eps["coke"])
-            parcels = cells["from_particles"] == 1
+            parcels = (cells["from_particles"] == 1) & (cells["burden_fraction"] > 0)   # not the free board above
             rows = {}
             for label, mask in (("stored", np.zeros_like(parcels)), ("case porosity", parcels),
                                 ("case porosity where denser", parcels & (cells["porosity"] < nominal))):

@@ -453,3 +453,38 @@ def test_a_run_stopped_by_the_overlap_guard_resumes_with_a_raised_guard(one_cycl
     resumed = bfsim(["run", str(raised), "--out", str(out), "--quiet", "--resume"])
     assert resumed.returncode == 0, resumed.stderr
     assert figures(json.loads((out / "summary.json").read_text())) == figures(s)
+
+
+def test_bed_porosity_materials_gives_the_gas_the_cases_porosity_in_the_parcels_cells(one_cycle):
+    """dem.bed_porosity = "materials" on the final state of the one-cycle run: the burden cells
+    filled from parcels read porosities between the materials' own (coke 0.476, sinter 0.439), where
+    the parcels' own packing reads outside that range; the layer cells do not change; the
+    pressure drop changes, to what docs/dem_packing.py makes of the run's stored cells."""
+    from dataclasses import replace
+    from coupling.cli import restored_run
+    from coupling.simulation import Simulation
+    _, out, _ = one_cycle
+    model, state = restored_run(out)
+    assert model.case.dem.bed_porosity == "parcels"
+    sim = Simulation(model, state=state)
+    fig0, cells0, _ = sim.gas()
+    eps_k = sorted(m.porosity for m in model.materials if m.kind != "mixed")
+    model.case = replace(model.case, dem=replace(model.case.dem, bed_porosity="materials"))
+    fig1, cells1, _ = sim.gas()
+    assert np.array_equal(cells1["from_particles"], cells0["from_particles"])
+    parcels = (cells1["from_particles"] == 1) & (cells1["burden_fraction"] > 0)   # not the free board above
+    assert parcels.sum() >= 5
+    p1, p0 = cells1["porosity"][parcels], cells0["porosity"][parcels]
+    assert np.all(p1 >= eps_k[0] - 1e-12) and np.all(p1 <= eps_k[-1] + 1e-12)
+    assert np.mean((p0 < eps_k[0]) | (p0 > eps_k[-1])) > 0.5
+    np.testing.assert_array_equal(cells1["porosity"][~parcels], cells0["porosity"][~parcels])
+    assert abs(fig1["pressure_drop_pa"] / fig0["pressure_drop_pa"] - 1.0) > 0.01
+    # docs/dem_packing.py computes the same from the run's stored cells, by the cells' ore fraction
+    import importlib.util
+    spec = importlib.util.spec_from_file_location("dem_packing", ROOT / "docs" / "dem_packing.py")
+    packing = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(packing)
+    last = packing.packing_runs(out)[-1]["solves"]
+    assert last["stored"]["pressure_drop_pa"] == pytest.approx(fig0["pressure_drop_pa"], rel=1e-9)
+    assert last["case porosity"]["pressure_drop_pa"] == pytest.approx(fig1["pressure_drop_pa"], rel=1e-9)
+    assert last["case porosity"]["centre_flow_index"] == pytest.approx(fig1["centre_flow_index"], rel=1e-9)

@@ -206,3 +206,72 @@ def test_the_charger_leaves_out_its_poles_reach(monkeypatch):
     assert seen[1] == (360.0, 0.0)
     assert filled[0] == pytest.approx(filled_below_m(5.4, case.dem.surface_bins, seen[0][1])) and filled[0] > 0.0
     assert filled[1] == 0.0
+
+
+def _two_material_lattice(split_z):
+    """Cubic lattice of 0.05 m spheres over r < 0.95 m, z in (0, 1): material 0 below split_z, 1 above."""
+    a = 0.05
+    g = np.arange(-1.0 + a / 2, 1.0, a)
+    x, y, z = np.meshgrid(g, g, np.arange(a / 2, 1.0, a), indexing="ij")
+    pos = np.column_stack([x.ravel(), y.ravel(), z.ravel()])
+    pos = pos[np.hypot(pos[:, 0], pos[:, 1]) < 0.95]
+    return pos, (pos[:, 2] > split_z).astype(int), a
+
+
+def test_materials_bed_porosity_is_each_materials_own_and_the_mixing_rule_between():
+    """dem.bed_porosity = "materials": a lattice (its own ε = 1 − π/6 = 0.476) of material 0
+    (bed porosity 0.40) under material 1 (0.50): cells inside one material read its porosity,
+    whatever the parcels' packing; a cell whose window holds both reads the grid's rule for
+    those solid volumes, checked against a direct sum over the parcels in the window."""
+    from coupling.particle_fields import blended_porosity
+    pos, mat, a = _two_material_lattice(0.5)
+    n = len(pos)
+    r_edges = np.linspace(0.0, 1.0, 11)
+    z_edges = np.linspace(0.0, 1.5, 16)
+    args = (r_edges, z_edges, pos, np.full(n, a / 2), np.full(n, 0.01), np.full(n, 0.7), mat.astype(float),
+            np.full(n, 3000.0), mat, 2, np.full(10, 1.0))
+    out = bin_particles(*args, material_porosity=[0.40, 0.50])
+    pm = out["porosity_materials"]
+    hr, hz = out["window_cells"]
+    assert (hr, hz) == (1, 1)
+    np.testing.assert_allclose(out["porosity"][2:7, 2:8], 1 - math.pi / 6, atol=0.01)   # the parcels' own
+    np.testing.assert_allclose(pm[2:7, 1:3], 0.40, rtol=1e-12)        # z < 0.3 m: windows inside material 0
+    np.testing.assert_allclose(pm[2:7, 7:9], 0.50, rtol=1e-12)        # z in 0.7-0.9 m: inside material 1
+    assert np.all(pm[:, 10:] == 1.0)                                   # free board
+    # cell (4, 4), z in 0.4-0.5 m: its window (z 0.3-0.6 m) holds both
+    i, j = 4, 4
+    s = np.zeros(2)
+    pts = np.asarray(pos)[:, None, :] + (a / 2) * ball_points()[None]
+    rr = np.hypot(pts[..., 0], pts[..., 1])
+    inside = (rr >= r_edges[i - hr]) & (rr < r_edges[i + hr + 1]) & (pts[..., 2] >= z_edges[j - hz]) & (pts[..., 2] < z_edges[j + hz + 1])
+    vol = math.pi / 6 * a**3 / 32
+    for k in (0, 1):
+        s[k] = vol * inside[mat == k].sum()
+    assert s[0] > 0 and s[1] > 0
+    expect = 1.0 - s.sum() / (s[0] / 0.60 + s[1] / 0.50)
+    assert pm[i, j] == pytest.approx(expect, rel=1e-12)
+    assert blended_porosity(np.array([[[0.0]], [[0.0]]]), [0.4, 0.5], np.array([[True]]))[0, 0] == 1.0   # no solid: free board
+    assert "porosity_materials" not in bin_particles(*args)
+
+
+def test_merge_takes_the_materials_porosity_only_where_the_parcels_fill_the_cells():
+    """merge_with_layers with bed_porosity = "materials": parcel cells get porosity_materials,
+    near-void cells (found from the parcels' own porosity) stay 0.95, layer cells keep theirs."""
+    from coupling.particle_fields import EPS_MAX, merge_with_layers
+    z_edges = np.linspace(0.0, 1.0, 11)
+    layer = {"burden_fraction": np.ones((1, 10)), "porosity": np.full((1, 10), 0.45),
+             "sauter_diameter_m": np.full((1, 10), 0.02), "shape_factor": np.full((1, 10), 0.7),
+             "ore_fraction": np.zeros((1, 10)), "particle_density_kg_m3": np.full((1, 10), 1000.0),
+             "material": np.zeros((1, 10), np.int32)}
+    dem = {k: v.copy() for k, v in layer.items()}
+    dem["porosity"] = np.full((1, 10), 0.38)
+    dem["porosity"][0, 9] = 0.97                     # a near-void cell at the top
+    dem["porosity_materials"] = np.full((1, 10), 0.47)
+    floor = np.array([0.3])                          # parcels from z = 0.3 m; one window (1 cell) above it
+    out = merge_with_layers(layer, dem, z_edges, floor, 1, "materials")
+    np.testing.assert_allclose(out["porosity"][0, :5], 0.45)      # below the floor + window: the layers
+    np.testing.assert_allclose(out["porosity"][0, 5:9], 0.47)     # the parcels' cells: the materials' blend
+    assert out["porosity"][0, 9] == EPS_MAX
+    assert merge_with_layers(layer, dem, z_edges, floor, 1)["porosity"][0, 5:9].tolist() == [0.38] * 4
+    with pytest.raises(ValueError, match="bed_porosity"):
+        merge_with_layers(layer, dem, z_edges, floor, 1, "lattice")

@@ -207,6 +207,8 @@ BAD = [
     Bad("model-unknown", setk("model", "charging", '"dme"'), "model.charging", ("must be one of", "'profile', 'dem'")),
     Bad("unknown-liner", setk("chute", "liner", '"rockbx"'), "chute.liner",
         ("must be one of", "'straight', 'rockbox', 'hybrid'")),
+    Bad("dem-bed-porosity", append('\n[dem]\nbed_porosity = "lattice"\n'), "dem.bed_porosity",
+        ("must be one of", "'parcels', 'materials'")),
     # rules that need the model (coupling.model.build_model)
     Bad("stockrod-at-2R/3", setk("descent", "stockrod_radius_m", f"{2 * R / 3:.12g}"), "descent.stockrod_radius_m",
         ("2R/3", "singular")),

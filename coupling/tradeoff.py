@@ -217,16 +217,22 @@ def _fmt(v):
     return str(v)
 
 
-def label_offsets(points, near_decades: float = 0.12) -> list[tuple[int, int]]:
-    """Label offsets (points) on a log-log plot: above right, or below right when the point is
-    within `near_decades` (in both log10 x and log10 y) of a point labelled above before it."""
+LABEL_SLOTS = ((4, 3, "left"), (4, -10, "left"), (-4, 3, "right"), (-4, -10, "right"))   # (dx, dy) points, ha
+
+
+def label_offsets(points, near_decades: float = 0.12) -> list[tuple[int, int, str]]:
+    """Label placement on a log-log plot: (dx, dy) offset in points and the horizontal
+    alignment.  Each label takes the first slot of LABEL_SLOTS (above right, below right, above
+    left, below left) that no label placed before it near its point (within `near_decades` in
+    both log10 x and log10 y) holds; when all four are held, the least held one."""
     placed, out = [], []
     for x, y in points:
         lx, ly = math.log10(x), math.log10(y)
-        clash = any(abs(lx - px) < near_decades and abs(ly - py) < near_decades for px, py in placed)
-        out.append((4, -10) if clash else (4, 3))
-        if not clash:
-            placed.append((lx, ly))
+        held = [sum(1 for px, py, s in placed if s == k and abs(lx - px) < near_decades and abs(ly - py) < near_decades)
+                for k in range(len(LABEL_SLOTS))]
+        k = held.index(0) if 0 in held else held.index(min(held))
+        placed.append((lx, ly, k))
+        out.append(LABEL_SLOTS[k])
     return out
 
 
@@ -265,9 +271,9 @@ def _write(out, rows, reference, best, tol_m, tol_lolc, case_path, key="wall_s")
              if row.get("stockline_max_m") is not None and row["status"] == "ok" and row.get(key) is not None]
     points = [(row[key], max(row["stockline_max_m"], 1e-4)) for row in shown]
     outside_label = "outside the filled region (a DEM sector's axis)"
-    for row, xy, offset in zip(shown, points, label_offsets(points)):
+    for row, xy, (dx, dy, ha) in zip(shown, points, label_offsets(points)):
         ax.scatter(*xy, color="C3" if row is best else "C0")
-        ax.annotate(row["rung"], xy, fontsize=8, xytext=offset, textcoords="offset points")
+        ax.annotate(row["rung"], xy, fontsize=8, xytext=(dx, dy), textcoords="offset points", ha=ha)
         outside = row.get("stockline_outside_max_m")
         if outside is not None and not math.isnan(outside) and outside < row["stockline_max_m"]:
             ax.plot([xy[0]] * 2, [xy[1], max(outside, 1e-4)], color="0.6", lw=0.8)

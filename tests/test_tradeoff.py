@@ -9,7 +9,7 @@ import sys
 
 import pytest
 
-from coupling.tradeoff import default_ladder, errors, label_offsets, rung_text
+from coupling.tradeoff import LABEL_SLOTS, default_ladder, errors, label_offsets, rung_text
 
 from .conftest import ROOT, edit_case
 
@@ -177,10 +177,14 @@ def test_the_stock_line_outside_a_sectors_filled_axis_region():
 def test_labels_of_nearby_points_do_not_sit_on_each_other():
     """The two 180-degree sector rungs of docs/figures/tradeoff_mio-1to3_sectors.png (CPU s, max error m)
     lie 0.016 decades apart: the second one's label goes below its point; distant points keep theirs above."""
+    above, below, above_left, below_left = LABEL_SLOTS
     pts = [(1114.0, 0.363), (1154.0, 0.378), (486.0, 0.457), (2.96, 0.242), (1852.0, 1e-4)]
-    assert label_offsets(pts) == [(4, 3), (4, -10), (4, 3), (4, 3), (4, 3)]
-    # a third point near the first is tested against the labels placed above only
-    assert label_offsets([(10.0, 1.0), (10.5, 1.0), (11.0, 1.02)]) == [(4, 3), (4, -10), (4, -10)]
+    assert label_offsets(pts) == [above, below, above, above, above]
+    # three mutually close points take three slots; a fifth near all four takes the least held
+    near = [(10.0, 1.0), (10.5, 1.0), (11.0, 1.02), (10.2, 1.01), (10.1, 0.99)]
+    assert label_offsets(near) == [above, below, above_left, below_left, above]
+    # a point 0.18 decades from the nearest (over near_decades) keeps the slot above
+    assert label_offsets([(10.0, 1.0), (10.5, 1.0), (16.0, 1.0)]) == [above, below, above]
 
 
 def test_plot_marks_the_error_outside_a_sectors_filled_region(tmp_path, monkeypatch):

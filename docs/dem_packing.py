@@ -43,14 +43,13 @@ def case_porosity(f_ore: np.ndarray, eps_ore: float, eps_coke: float) -> np.ndar
 
 
 def probe_surface(throat, tops_z_m: np.ndarray, r_centres_m: np.ndarray) -> np.ndarray:
-    """The surface at the cell-centre radii as the run's gas stage takes it
-    (`records.surface_at` of the top layer): the top on the ξ nodes, then the wall."""
-    from coupling.grid import surface_polyline
+    """The surface at the cell-centre radii as the run's gas stage takes it: `records.surface_at`
+    of the top of the stored layer stack (its ξ nodes, then the wall)."""
+    from types import SimpleNamespace
+    from coupling.records import surface_at
     xi = np.linspace(0.0, 1.0, tops_z_m.shape[1])
-    z = tops_z_m[-1]
-    r_nodes = xi * throat.wall_radius(z)
-    rp, zp = surface_polyline(throat, xi, z, throat.max_radius_m)
-    return np.where(r_centres_m <= r_nodes[-1], np.interp(r_centres_m, r_nodes, z), np.interp(r_centres_m, rp, zp))
+    stack = SimpleNamespace(throat=throat, xi=xi, radii=lambda z: xi * throat.wall_radius(z))   # what surface_at reads of a Burden
+    return surface_at(stack, tops_z_m[-1], r_centres_m)
 
 
 FIELDS = ("porosity", "sauter_diameter_m", "shape_factor", "burden_fraction", "interior_fraction",

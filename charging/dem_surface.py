@@ -2,8 +2,8 @@
 
 The surface of a bed of spheres at (r, θ) is the top of the highest sphere above that
 point.  Per cell of a polar grid (radial bin × azimuthal sector) the surface height is
-max(z_i + R_i) over the particles whose centres lie in the cell; z(r) is the mean of the
-sectors' heights (sectors without particles are left out), and bins without any
+max(z_i + R_i) over the particles whose centres lie in the cell (cells about 30° wide in
+any sector, `surface_sectors`); z(r) is the mean of the sectors' heights (sectors without particles are left out), and bins without any
 particle are filled by linear interpolation from their neighbours (at the ends: the
 nearest); with a periodic sector, so are the bins inside its pole's reach
 (`surface_at_nodes`, r_min_m).  Bins narrower than a parcel give a noisy surface; the
@@ -39,6 +39,22 @@ def polar_surface(position_m: np.ndarray, radius_m: np.ndarray, r_max_m: float, 
         counts = np.sum(np.isfinite(zmap), axis=1)
         zr = np.where(counts > 0, np.nansum(np.nan_to_num(zmap, nan=0.0), axis=1) / np.maximum(counts, 1), np.nan)
     return centres, fill_gaps(zr), zmap
+
+
+SURFACE_CELL_DEG = 30.0   # azimuthal width of the stock line's polar cells, whatever the sector
+
+
+def surface_sectors(sector_deg: float) -> int:
+    """Azimuthal cells of the stock-line estimate over a sector of `sector_deg`: cells about
+    SURFACE_CELL_DEG wide (12 over 360°, 6 over a 180° sector), at least one.
+
+    The cell's height is the top of its highest parcel, the maximum of the parcel tops in it,
+    which grows with the number of parcels a cell holds.  Twelve cells over every sector, as
+    before 2026-12-24, made a 180° sector's cells half as wide as the full furnace's: the same
+    parcels read 0.05 m lower on average, 11 % of demo-dem's first coke layer (42.0 against
+    47.1 m³ on the sector run's dump 1 parcels; 41.3 against 46.7 m³ on the full furnace's,
+    docs/validation.md, "The sector's off-axis difference is the surface estimate")."""
+    return max(1, int(round(sector_deg / SURFACE_CELL_DEG)))
 
 
 def fill_gaps(z: np.ndarray) -> np.ndarray:
@@ -78,7 +94,8 @@ def surface_at_nodes(position_m, radius_m, node_r_m: np.ndarray, r_max_m: float,
     small enough to sit in the sliver next to it, often low ones down the pole's side, and
     its mean top lies far under the surface beside it (in demo-dem's 180° sector, 0.3-0.85 m
     under the next bin in cycles 2-3 before 2026-12-23)."""
-    centres, zr, _ = polar_surface(position_m, radius_m, r_max_m, n_bins, sector_deg=sector_deg)
+    centres, zr, _ = polar_surface(position_m, radius_m, r_max_m, n_bins, n_sectors=surface_sectors(sector_deg),
+                                   sector_deg=sector_deg)
     gone = _left_out(r_max_m, n_bins, r_min_m)
     if gone.any():
         zr = fill_gaps(np.where(gone, np.nan, zr))

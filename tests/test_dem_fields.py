@@ -275,3 +275,27 @@ def test_merge_takes_the_materials_porosity_only_where_the_parcels_fill_the_cell
     assert merge_with_layers(layer, dem, z_edges, floor, 1)["porosity"][0, 5:9].tolist() == [0.38] * 4
     with pytest.raises(ValueError, match="bed_porosity"):
         merge_with_layers(layer, dem, z_edges, floor, 1, "lattice")
+
+
+def test_a_sectors_stock_line_reads_the_parcels_as_the_full_furnace_does():
+    """A rough bed (tops spread normally, sd 0.05 m; 5,760 spheres over the 5.4 m throat, a
+    few to tens per 30-degree cell, as coarse parcels at the surface): the stock line estimated
+    from one half of it as a 180-degree sector agrees with the full furnace's estimate (mean
+    over the bins outside r = 0.9 m within 0.005 m, the sampling noise), because the polar cells
+    are 30 deg wide in both.  With 12 cells over the half (15 deg, the rule before 2026-12-24)
+    each cell holds half the spheres and its maximum reads lower: the defect, 0.015 m here."""
+    from charging.dem_surface import polar_surface, surface_sectors
+    rng = np.random.default_rng(11)
+    n, R = 20 * 24 * 12, 0.05
+    r = np.sqrt(rng.uniform(0.0, 5.4**2, n))
+    th = rng.uniform(0.0, 2.0 * math.pi, n)
+    pos = np.column_stack([r * np.cos(th), r * np.sin(th), rng.normal(0.0, 0.05, n)])
+    rad = np.full(n, R)
+    assert surface_sectors(360.0) == 12 and surface_sectors(180.0) == 6 and surface_sectors(10.0) == 1
+    _, full, _ = polar_surface(pos, rad, 5.4, 24, surface_sectors(360.0), 360.0)
+    half = th < math.pi
+    _, sector, _ = polar_surface(pos[half], rad[half], 5.4, 24, surface_sectors(180.0), 180.0)
+    _, old, _ = polar_surface(pos[half], rad[half], 5.4, 24, 12, 180.0)
+    outer = slice(4, None)
+    assert abs(np.mean(sector[outer] - full[outer])) < 0.005
+    assert np.mean(old[outer] - full[outer]) < -0.01

@@ -1,7 +1,7 @@
 """The analysis scripts of docs/ on hand-made inputs: tata_spread.py (seed 003's radial-spread
 claim), tata_resolution.py, tata_rpm.py (seed 003 at several chute speeds), tata_rings.py (narrower rings), tata_geometry.py (rib dimensions), tata_roll.py (rolling models), tata_evenness.py (evenness over the plane), mio_variants.py, yu_rings.py
 (seed 001's ring coverage), yu_cover.py (its top view), tata_seed_pairs.py (single scenes, seed by seed, ring by ring and pooled by scene),
-make_dem_runs_figure.py, coke_collapse.py and dem_packing.py (the DEM runs against the profile model)."""
+make_dem_runs_figure.py, coke_collapse.py, dem_packing.py and sector_surface.py (the DEM runs against the profile model and each other)."""
 
 import importlib.util
 import json
@@ -699,3 +699,34 @@ def test_dem_packing_gives_back_the_profile_models_gas_where_the_parcels_are_its
     assert row["solves"]["stored"]["pressure_drop_pa"] > 1.2 * base
     assert row["solves"]["case porosity"]["pressure_drop_pa"] == pytest.approx(base, rel=1e-9)
     assert row["solves"]["case porosity where denser"]["pressure_drop_pa"] == pytest.approx(base, rel=1e-9)
+
+
+def test_sector_surface_reads_half_a_bed_as_the_full_bed_with_30_degree_cells(tmp_path, capsys):
+    """docs/sector_surface.py on hand-made checkpoints: a rough bed of spheres (tops spread
+    normally, sd 0.05 m, about 0.35 m above the base) over the 5.4 m throat as the 'full run'
+    (demo-dem-360's case) and its half as the '180-degree sector run' (demo-dem's case).  With
+    30-degree cells the half holds the full bed's volume (within 2 %); with 12 cells over the
+    half its maximum reads lower, and so does its volume."""
+    mod = _load("sector_surface")
+    rng = np.random.default_rng(5)
+    n = 20 * 24 * 12
+    r = np.sqrt(rng.uniform(0.0, 5.4**2, n))
+    th = rng.uniform(0.0, 2.0 * np.pi, n)
+    pos = np.column_stack([r * np.cos(th), r * np.sin(th), -1.2 + rng.normal(0.0, 0.05, n)])
+    for name, case, keep in (("full", "demo-dem-360.toml", np.ones(n, bool)), ("sector", "demo-dem.toml", th < np.pi)):
+        d = tmp_path / name / "checkpoints"
+        d.mkdir(parents=True)
+        with h5py.File(d / "dem_00001.h5", "w") as f:
+            f["particles/position_m"], f["particles/radius_m"] = pos[keep], np.full(int(keep.sum()), 0.05)
+        (tmp_path / name / "summary.json").write_text(json.dumps({"case_file": str(ROOT / "cases" / case),
+                                                                  "dumps": [{}]}))
+    full = mod.estimates(tmp_path / "full" / "checkpoints" / "dem_00001.h5", 360.0, 5.4, 24)
+    half = mod.estimates(tmp_path / "sector" / "checkpoints" / "dem_00001.h5", 180.0, 5.4, 24)
+    v = {k: mod.volume_above_m3(full["r_m"], e[rule], -1.5, 5.4)
+         for k, e, rule in (("full", full, "30-deg cells"), ("half30", half, "30-deg cells"), ("half12", half, "12 cells"))}
+    area = np.pi * 5.4**2
+    assert 0.35 * area < v["full"] < 0.55 * area     # the tops' maxima: above the mean top (-1.15 m), within 4 sd of it
+    assert v["half30"] == pytest.approx(v["full"], rel=0.02)
+    assert v["half12"] < 0.97 * v["full"]
+    assert mod.main(["--sector-run", str(tmp_path / "sector"), "--full-run", str(tmp_path / "full")]) == 0
+    assert "dump 1:" in capsys.readouterr().out

@@ -638,7 +638,7 @@ def test_coke_collapse_script_prints_both_profile_runs_and_scales_a_sector_to_th
     text = (ROOT / "cases" / "demo.toml").read_text().replace("cycles = 10", "cycles = 1")
     (tmp_path / "c.toml").write_text(text)
     s = prof.profile_for_dumps(text, 2, tmp_path / "made")
-    run = tmp_path / "run"
+    run = tmp_path / "dem"
     shutil.copytree(tmp_path / "made" / "profile", run)
     s["case_file"] = str(ROOT / "cases" / "demo-dem.toml")
     (run / "summary.json").write_text(json.dumps(s))
@@ -651,7 +651,7 @@ def test_coke_collapse_script_prints_both_profile_runs_and_scales_a_sector_to_th
     assert mod.main(["--case", str(tmp_path / "c.toml"), "--runs", str(run), "--work", str(tmp_path / "w")]) == 0
     out = capsys.readouterr().out
     assert "profile model's mixed layer:" in out
-    assert "run: 2 of 3 coke parcels moved inward (80 kg; 1 of them now inside 1.1 m); coke inside 1.1 m 0 -> 20 kg" in out
+    assert "dem: 2 of 3 coke parcels moved inward (80 kg; 1 of them now inside 1.1 m); coke inside 1.1 m 0 -> 20 kg" in out
     rows = [line for line in out.splitlines() if "coke collapse o" in line]
     assert len(rows) == 2 and rows[0].split()[4:] != rows[1].split()[4:]
 

@@ -299,3 +299,9 @@ def test_a_sectors_stock_line_reads_the_parcels_as_the_full_furnace_does():
     outer = slice(4, None)
     assert abs(np.mean(sector[outer] - full[outer])) < 0.005
     assert np.mean(old[outer] - full[outer]) < -0.01
+    # and the stock line the charger takes (surface_at_nodes) uses those cells
+    from charging.dem_surface import surface_at_nodes
+    nodes = np.linspace(1.0, 5.2, 15)
+    z_full = surface_at_nodes(pos, rad, nodes, 5.4, 24, sector_deg=360.0)
+    z_sector = surface_at_nodes(pos[half], rad[half], nodes, 5.4, 24, sector_deg=180.0)
+    assert abs(np.mean(z_sector - z_full)) < 0.005

@@ -53,7 +53,7 @@ def surface_sectors(sector_deg: float) -> int:
     before 2026-12-24, made a 180° sector's cells half as wide as the full furnace's: the same
     parcels read 0.05 m lower on average, 11 % of demo-dem's first coke layer (42.0 against
     47.1 m³ on the sector run's dump 1 parcels; 41.3 against 46.7 m³ on the full furnace's,
-    docs/validation.md, "The sector's off-axis difference is the surface estimate")."""
+    docs/validation.md, "Off the axis: the surface estimate, then the descent")."""
     return max(1, int(round(sector_deg / SURFACE_CELL_DEG)))
 
 

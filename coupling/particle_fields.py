@@ -142,7 +142,7 @@ def bin_particles(r_edges_m, z_edges_m, position_m, radius_m, true_diameter_m, s
 def blended_porosity(solid_by_material_m3: np.ndarray, material_porosity, filled: np.ndarray) -> np.ndarray:
     """1 − ε = Σ S_k / Σ (S_k / (1 − ε_k)) where `filled` (the grid's mixing rule, coupling/grid.py,
     for the solid volumes S_k of the materials in a cell); 1 (free board) elsewhere."""
-    eps_k = np.asarray(material_porosity, float)[:, None, None]
+    eps_k = np.asarray(material_porosity, float).reshape((-1,) + (1,) * (solid_by_material_m3.ndim - 1))
     solid = solid_by_material_m3.sum(axis=0)
     bulk = (solid_by_material_m3 / (1.0 - eps_k)).sum(axis=0)
     with np.errstate(divide="ignore", invalid="ignore"):

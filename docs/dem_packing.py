@@ -37,9 +37,12 @@ sys.path.insert(0, str(ROOT))
 
 
 def case_porosity(f_ore: np.ndarray, eps_ore: float, eps_coke: float) -> np.ndarray:
-    """The bed porosity of a cell with ore solid fraction f_ore, by the grid's mixing rule
-    (coupling/grid.py: ε = 1 − Σ s_k / Σ V_k, V_k = s_k / (1 − ε_k))."""
-    return 1.0 - 1.0 / (f_ore / (1.0 - eps_ore) + (1.0 - f_ore) / (1.0 - eps_coke))
+    """The bed porosity of a cell with ore solid fraction f_ore: the grid's mixing rule as the
+    `dem.bed_porosity = "materials"` option applies it (`particle_fields.blended_porosity`,
+    solid shares f and 1 − f), 1 − ε = 1 / (f/(1 − ε_ore) + (1 − f)/(1 − ε_coke))."""
+    from coupling.particle_fields import blended_porosity
+    f = np.asarray(f_ore, float)
+    return blended_porosity(np.stack([f, 1.0 - f]), [eps_ore, eps_coke], np.ones(f.shape, bool))
 
 
 def probe_surface(throat, tops_z_m: np.ndarray, r_centres_m: np.ndarray) -> np.ndarray:

@@ -414,14 +414,13 @@ def test_twisting_in_the_cycle_is_off_unless_asked_and_mixes_the_materials():
 
 def test_the_full_furnace_demo_is_demo_dem_with_only_the_sector_changed():
     """cases/demo-dem-360.toml (docs/validation.md, "Is the centre the sector's pole?") differs from
-    cases/demo-dem.toml in its name, description and dem.sector_deg, and in a raised overlap guard,
-    which only stops a run (demo-dem's own run, docs/cases.md, stayed under 0.7 R); it has no pole to fill."""
+    cases/demo-dem.toml in its name, description and dem.sector_deg only (both guard at 0.75 R); it
+    has no pole to fill."""
     import tomllib
     from cases import load_case
     half = tomllib.loads((ROOT / "cases" / "demo-dem.toml").read_text())
     full = tomllib.loads((ROOT / "cases" / "demo-dem-360.toml").read_text())
     assert (half["dem"].pop("sector_deg"), full["dem"].pop("sector_deg")) == (180, 360)
-    assert half["dem"].pop("overlap_guard") < full["dem"].pop("overlap_guard")
     for raw in (half, full):
         raw["case"].pop("name"), raw["case"].pop("description")
     assert half == full

@@ -40,7 +40,7 @@ from .dem.chute import ChuteDriver, TiltProgram, UChute
 from .dem.insertion import place_kernel
 from .dem.particles import Particles
 from .dem.sector import Sector
-from .dem_setup import (build_registry, dump_parcels, lightest_densities, parcel_classes, rolling_alphas,
+from .dem_setup import (build_registry, dump_parcels, gated_release_times, lightest_densities, parcel_classes, rolling_alphas,
                         template_particles)
 from .dem_support import lattice_bed, support_diameter_m
 from .dem_bed import FrozenBed
@@ -196,20 +196,24 @@ class DemCharger(FrozenBed, Restartable, ProfileCharger):
             order, dens = dump_parcels(classes, mass_kg * share, self.rng,
                                        case.materials[dump.material].size_drift)
             pg = DumpProgress(dump_no, "chute" if self.uchute is not None else "stream", order, dens,
-                              steps0=eng.steps_done)
+                              steps0=eng.steps_done, stream_az0_rad=self.azimuth_rad)
             self._unfreeze_top(burden)
         eng.peak_overlap[0] = pg.peak_overlap     # 0 at a dump's start, or as at the in-dump checkpoint
         order, dens = pg.order, pg.dens
         masses = np.array([dens[k] * math.pi / 6.0 * classes[k].diameter_m**3 for k in range(len(classes))])
         self._current = (pg, masses)   # a dump in progress: its released parcels count as supplied
-        release = np.cumsum(masses[order]) / (rate * share)       # time each parcel has left the hopper [s]
+        omega = 2.0 * math.pi * case.chute.rpm / 60.0
+        if self.sector is not None and d.sector_stream == "gated":   # the full rate while the chute is over the sector
+            release = gated_release_times(np.cumsum(masses[order]) / rate, pg.stream_az0_rad, omega,
+                                          self.sector.theta_rad)
+        else:
+            release = np.cumsum(masses[order]) / (rate * share)       # time each parcel has left the hopper [s]
         sub_end = np.cumsum([s.duration_s for s in subs])
         d_max = max(c.diameter_m for c in classes)
         spacing = 1.1 * d_max
         mu = 0.5 * (mat.chute_friction + mat.burden_friction) if case.chute.liner == "hybrid" else (
             mat.burden_friction if case.chute.liner == "rockbox" else mat.chute_friction)
         exits = {}
-        omega = 2.0 * math.pi * case.chute.rpm / 60.0
         n = len(order)
         if pg.phase == "chute":
             self._stream_on_chute(dump, subs, pg, classes, release, mi, dump_no, wall0, d)

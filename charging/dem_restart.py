@@ -47,6 +47,7 @@ class DumpProgress:
     holds: int = 0             # release intervals the stream waited for its zone to clear (trajectory)
     held_s: float = 0.0        # how long the stream has waited since its last release [s]
     peak_overlap: float = 0.0  # the largest contact overlap / smaller radius of the dump so far
+    stream_az0_rad: float = math.nan   # the chute's azimuth at the dump's start (a gated sector stream)
 
 
 @dataclass

@@ -230,3 +230,27 @@ def template_particles(classes: dict[int, list[ParcelClass]], densities: dict | 
     rho = ([d for m in classes for d in densities[m]] if densities is not None else [c.density_kg_m3 for c in cl])
     return Particles.create(np.zeros((len(cl), 3)), radius_m=[0.5 * c.diameter_m for c in cl],
                             density_kg_m3=rho, material=[c.dem_material for c in cl])
+
+
+def gated_release_times(window_s: np.ndarray, azimuth0_rad: float, omega_rad_s: float, theta_rad: float) -> np.ndarray:
+    """Release times [s] of a stream fed into a periodic sector 0 ≤ θ < Θ only while the chute
+    is over it (`dem.sector_stream = "gated"`), at the full furnace's rate.
+
+    window_s: for each parcel, the time the full furnace's chute takes to release the sector's
+    mass up to and including it (cumulative mass / full rate).  The chute's azimuth is
+    φ(t) = φ₀ + ω·t; the time it spends over the sector by t is
+    W(t) = Σ_j |[0, t] ∩ {φ(t) − 2πj ∈ [0, Θ)}|, and a parcel leaves at W⁻¹(window_s).  So each
+    pass of the chute over the sector lays what a pass lays in the full furnace, at the same
+    rate and with the same return period, instead of Θ/360 of it on every pass (the "spread"
+    stream: the chute's azimuth modulo Θ, the rate × Θ/360)."""
+    w = np.asarray(window_s, float)
+    if not omega_rad_s > 0.0:
+        raise ValueError("a gated sector stream needs a rotating chute (chute.rpm > 0)")
+    two_pi = 2.0 * math.pi
+    phi0 = azimuth0_rad % two_pi
+    a = w * omega_rad_s                                    # chute angle spent over the sector
+    first = max(theta_rad - phi0, 0.0)                     # what is left of the window the chute starts in
+    later = np.maximum(a - first, 0.0)
+    n = np.floor(later / theta_rad)
+    psi = np.where((a <= first) & (first > 0.0), phi0 + a, two_pi * (1.0 + n) + (later - n * theta_rad))
+    return (psi - phi0) / omega_rad_s

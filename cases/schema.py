@@ -191,7 +191,7 @@ class Dem:
     coarse_grain: float = key(Num(1.0, 50.0, unit="-", doc="parcel diameter / particle diameter (l; a parcel stands for l^3 particles)"), 1.0)
     youngs_modulus_pa: float | None = key(Num(1e4, 1e12, unit="Pa", doc="softened Young's modulus for every burden material (default: the materials' own)"), None)
     sector_deg: float = key(Num(1.0, 360.0, unit="deg", doc="simulate a periodic sector of this angle instead of 360 deg"), 360.0)
-    sector_stream: str = key(Str(choices=("spread", "gated"), doc="how a sector is fed: spread, the chute's azimuth modulo the sector and the rate x sector/360 (every pass lays sector/360 of a furnace pass), or gated, the full rate only while the chute is over the sector (each pass as in the furnace; docs/physics.md)"), "spread")
+    sector_stream: str = key(Str(choices=("spread", "gated"), doc="how a sector is fed: gated, the full rate only while the chute is over the sector (each pass as in the furnace), or spread, the chute's azimuth modulo the sector and the rate x sector/360 (every pass lays sector/360 of a furnace pass; the default before 2026-12-24, it shifts a full-scale coke ring inward: docs/physics.md)"), "gated")
     chute: str = key(Str(choices=("walls", "trajectory"), doc="walls: the burden falls from the spout and slides down the DEM chute (its liner); trajectory: parcels start at the chute tip with the chute-exit velocity of the profile model's ODE"), "trajectory")
     chute_side_height_m: float = key(Num(0.01, 5.0, unit="m", doc="walls: height of the U-chute's side walls"), 0.4)
     rib_height_m: float = key(Num(0.005, 1.0, unit="m", doc="walls: height of the rock-box ribs (rockbox, hybrid liners)"), 0.1)

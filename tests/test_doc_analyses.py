@@ -1,7 +1,7 @@
 """The analysis scripts of docs/ on hand-made inputs: tata_spread.py (seed 003's radial-spread
 claim), tata_resolution.py, tata_rpm.py (seed 003 at several chute speeds), tata_rings.py (narrower rings), tata_geometry.py (rib dimensions), tata_roll.py (rolling models), tata_evenness.py (evenness over the plane), mio_variants.py, yu_rings.py
 (seed 001's ring coverage), yu_cover.py (its top view), tata_seed_pairs.py (single scenes, seed by seed, ring by ring and pooled by scene),
-make_dem_runs_figure.py, coke_collapse.py, dem_packing.py and sector_surface.py (the DEM runs against the profile model and each other)."""
+make_dem_runs_figure.py, coke_collapse.py, dem_packing.py, sector_surface.py and sector_stream.py (the DEM runs against the profile model and each other)."""
 
 import importlib.util
 import json
@@ -730,3 +730,46 @@ def test_sector_surface_reads_half_a_bed_as_the_full_bed_with_30_degree_cells(tm
     assert v["half12"] < 0.97 * v["full"]
     assert mod.main(["--sector-run", str(tmp_path / "sector"), "--full-run", str(tmp_path / "full")]) == 0
     assert "dump 1:" in capsys.readouterr().out
+
+
+def test_sector_stream_compares_runs_with_the_mean_of_the_full_runs(tmp_path, capsys):
+    """docs/sector_stream.py on hand-made checkpoints: two 'full-furnace' beds A and B, each
+    repeated over both halves of the furnace (so a half read as a 180-degree sector reads as the
+    whole), and a 'sector run' that is A's half with every parcel at r = 0.9-4.05 m raised by
+    0.1 m (whole surface bins).  Against the mean of A and B the two full runs scatter equally
+    and oppositely, and the sector run reads A's difference + 0.1 m at r = 1-3.9 m and A's own
+    outside 4 m; the descent column is the next dump's wait."""
+    mod = _load("sector_stream")
+    rng = np.random.default_rng(7)
+    n = 20 * 24 * 6
+
+    def half_bed():
+        r = np.sqrt(rng.uniform(0.0, 5.4**2, n))
+        th = rng.uniform(0.0, np.pi, n)
+        return r, th, -1.2 + rng.normal(0.0, 0.05, n)
+
+    def write(name, case, r, th, z):
+        d = tmp_path / name / "checkpoints"
+        d.mkdir(parents=True)
+        with h5py.File(d / "dem_00001.h5", "w") as f:
+            f["particles/position_m"] = np.column_stack([r * np.cos(th), r * np.sin(th), z])
+            f["particles/radius_m"] = np.full(len(r), 0.05)
+        (tmp_path / name / "summary.json").write_text(json.dumps({
+            "case_file": str(ROOT / "cases" / case), "dumps": [{"wait_s": 0.0}, {"wait_s": 300.0}],
+            "cycles": [{"pressure_drop_pa": 3000.0, "centre_flow_index": 1.5, "wall_flow_index": 0.9}]}))
+
+    a, b = half_bed(), half_bed()
+    for name, (r, th, z) in (("A", a), ("B", b)):
+        write(name, "demo-dem-360.toml", np.tile(r, 2), np.concatenate([th, th + np.pi]), np.tile(z, 2))
+    r, th, z = a
+    write("S", "demo-dem.toml", r, th, z + np.where((r >= 0.9) & (r < 4.05), 0.1, 0.0))
+    full = [mod._run(tmp_path / k) for k in ("A", "B")]
+    rows = {row["run"]: row for row in mod.compare(full, [mod._run(tmp_path / "S")], 24, 1.0, 3.9, 4.0, -1.5)}
+    assert rows["A"]["mid_mean_m"] == pytest.approx(-rows["B"]["mid_mean_m"], abs=1e-12)
+    assert abs(rows["A"]["mid_mean_m"]) > 1e-4                     # the two beds differ
+    assert rows["S"]["mid_mean_m"] == pytest.approx(rows["A"]["mid_mean_m"] + 0.1, abs=1e-9)
+    assert rows["S"]["out_mean_m"] == pytest.approx(rows["A"]["out_mean_m"], abs=1e-9)
+    assert rows["S"]["next_wait_s"] == 300.0 and not rows["S"]["full"] and rows["A"]["full"]
+    assert mod.main(["--full-runs", str(tmp_path / "A"), str(tmp_path / "B"), "--runs", str(tmp_path / "S")]) == 0
+    out = capsys.readouterr().out
+    assert "dump 1  S" in out and "3,000, 1.50 / 0.90" in out

@@ -1,6 +1,6 @@
 """dem.sector_stream: how a periodic sector is fed (charging.dem_setup.gated_release_times and
-DemCharger.charge_dump).  "gated" feeds the full rate only while the chute is over the sector;
-"spread" (the default) feeds sector/360 of the rate all the time, the chute's azimuth seen
+DemCharger.charge_dump).  "gated" (the default) feeds the full rate only while the chute is over the sector;
+"spread" (the default before 2026-12-24) feeds sector/360 of the rate all the time, the chute's azimuth seen
 modulo the sector."""
 
 import math

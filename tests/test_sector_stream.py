@@ -3,6 +3,7 @@ DemCharger.charge_dump).  "gated" (the default) feeds the full rate only while t
 "spread" (the default before 2026-12-24) feeds sector/360 of the rate all the time, the chute's azimuth seen
 modulo the sector."""
 
+import json
 import math
 
 import numpy as np
@@ -90,3 +91,25 @@ def test_a_gated_sector_releases_only_while_the_chute_is_over_it(monkeypatch):
     assert rec["dem"]["parcels_inserted"] > 0 and rec["dem"]["parcel_mass_rel_error"] < 1e-12
     az_spread, _, _ = _azimuths_of_releases("spread", monkeypatch)
     assert np.mean(az_spread > math.pi + slack) > 0.3
+
+
+def test_a_gated_sector_run_killed_inside_a_dump_resumes_to_the_same_figures(tmp_path):
+    """The gated stream's release times depend on the chute's azimuth at the dump's start
+    (DumpProgress.stream_az0_rad, kept in the in-dump checkpoint): a 180-degree sector of the
+    one-cycle test case killed at dump 2's second in-dump checkpoint resumes inside dump 2 and
+    ends with the uninterrupted run's figures, bit for bit."""
+    from .helpers import figures
+    from .test_dem_cycle import ONE_CYCLE, bfsim
+    case = tmp_path / "sector.toml"
+    case.write_text(edit_case(ONE_CYCLE, "[dem]\n", "[dem]\nsector_deg = 180\n"))
+    assert loads_case(case.read_text()).dem.sector_stream == "gated"       # the default
+    whole = bfsim(["run", str(case), "--out", str(tmp_path / "whole"), "--quiet"])
+    assert whole.returncode == 0, whole.stderr
+    out = tmp_path / "out"
+    killed = bfsim(["run", str(case), "--out", str(out), "--quiet"], {"BFSIM_KILL_AT": "after_mid_checkpoint_2:2"})
+    assert killed.returncode == -9, killed.stderr
+    resumed = bfsim(["run", str(case), "--out", str(out), "--quiet", "--resume"])
+    assert resumed.returncode == 0, resumed.stderr
+    assert "inside dump 2" in resumed.stderr
+    ref = json.loads((tmp_path / "whole" / "summary.json").read_text())
+    assert figures(json.loads((out / "summary.json").read_text())) == figures(ref)

@@ -280,8 +280,15 @@ class DemCharger(FrozenBed, Restartable, ProfileCharger):
         self.stats.append(DemDumpStats(n, eng.steps_done - pg.steps0, psteps, time.perf_counter() - wall0,
                                        int(np.sum(eng.particles.frozen)) + len(self.bank), t, pg.holds,
                                        float(eng.peak_overlap[0])))
+        landing = []   # the chute tip's radius per tilt of the dump (trajectory stream), whatever part ran since a resume
+        if self.uchute is None:
+            for sub in subs:
+                if sub.tilt_deg not in exits:
+                    exits[sub.tilt_deg] = chute_exit(case.chute.length_m, sub.tilt_deg, case.chute.rpm, mu,
+                                                     self.feed_speed_m_s, case.chute.pivot_height_m)
+            landing = [float(exits[t].tip_r_m) for t in dict.fromkeys(sub.tilt_deg for sub in subs)]
         return DumpResult(mass_kg, mass_kg / mat.bulk_density_kg_m3, layer_volume, sum(s.duration_s for s in subs),
-                          [float(ex.tip_r_m) for ex in exits.values()], len(subs), None)
+                          landing, len(subs), None)
 
     def _stream_on_chute(self, dump, subs, pg: DumpProgress, classes, release, mi, dump_no, wall0, d):
         """dem.chute = 'walls': parcels fall from the spout onto the moving DEM chute.

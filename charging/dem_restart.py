@@ -27,6 +27,10 @@ class DumpInterrupted(Exception):
     """A dump stopped at the wall-time deadline after writing its in-dump checkpoint."""
 
 
+class ResumeRefused(ValueError):
+    """An in-dump checkpoint this code cannot continue faithfully (a user error: exit 2)."""
+
+
 @dataclass
 class DumpProgress:
     """Where a dump is, at a chunk boundary: all an in-dump checkpoint needs besides the
@@ -129,6 +133,14 @@ class Restartable:
             g = f["charger"]
             saved = {k: json.loads(v) for k, v in g.attrs.items()}
             saved.update({k: g[k][()] for k in g})
+        if (getattr(self, "sector", None) is not None and self.case.dem.sector_stream == "gated"
+                and not math.isfinite(prog.get("stream_az0_rad", math.nan))):
+            raise ResumeRefused(
+                f"{ch_path}: this in-dump checkpoint of dump {dump_no} was written before the gated sector "
+                "stream (dem.sector_stream, the default since 2026-12-24) and holds no start azimuth for it; "
+                "continue from the last complete dump instead: delete "
+                f"{eng_path.name} and {ch_path.name} and run --resume again (dump {dump_no} is then "
+                "charged afresh, with the gated stream)")
         self.restore(eng_path, saved)
         self._resume = DumpProgress(order=order, dens=dens, **prog)
         return True

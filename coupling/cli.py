@@ -110,7 +110,12 @@ def run_case(case, out: Path, *, resume: bool = False, force: bool = False, quie
                 if cp is None and model.charger.mid_paths()[1].exists():
                     _check_resumable(loads_case(_case_text(model.charger.mid_paths()[1]), case.path), case, out)
                 nxt = (state.dumps_done if state is not None else 0) + 1
-                if model.charger.load_mid(nxt):
+                from charging.dem_restart import ResumeRefused
+                try:
+                    resumed_mid = model.charger.load_mid(nxt)
+                except ResumeRefused as exc:
+                    raise UsageError(str(exc)) from None
+                if resumed_mid:
                     print(f"resuming {case.case.name} inside dump {nxt} (its in-dump checkpoint)", file=sys.stderr)
         elif force:
             shutil.rmtree(out)

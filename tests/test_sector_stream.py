@@ -113,3 +113,27 @@ def test_a_gated_sector_run_killed_inside_a_dump_resumes_to_the_same_figures(tmp
     assert "inside dump 2" in resumed.stderr
     ref = json.loads((tmp_path / "whole" / "summary.json").read_text())
     assert figures(json.loads((out / "summary.json").read_text())) == figures(ref)
+
+
+def test_an_in_dump_checkpoint_without_the_stream_azimuth_is_refused_on_resume(tmp_path):
+    """An in-dump checkpoint of a sector run written before the gated stream existed has no
+    start azimuth (DumpProgress.stream_az0_rad): --resume refuses it with exit 2, naming the
+    file and what to do, with no traceback, and leaves the checkpoint as it was."""
+    import h5py
+    from .test_dem_cycle import ONE_CYCLE, bfsim
+    case = tmp_path / "sector.toml"
+    case.write_text(edit_case(ONE_CYCLE, "[dem]\n", "[dem]\nsector_deg = 180\n"))
+    out = tmp_path / "out"
+    killed = bfsim(["run", str(case), "--out", str(out), "--quiet"], {"BFSIM_KILL_AT": "after_mid_checkpoint_2:1"})
+    assert killed.returncode == -9, killed.stderr
+    mid = out / "checkpoints" / "dem_mid_charger.h5"
+    with h5py.File(mid, "r+") as f:
+        prog = json.loads(f.attrs["progress"])
+        assert math.isfinite(prog.pop("stream_az0_rad"))
+        f.attrs["progress"] = json.dumps(prog)
+    before = mid.read_bytes()
+    res = bfsim(["run", str(case), "--out", str(out), "--quiet", "--resume"])
+    assert res.returncode == 2, res.stderr
+    assert "Traceback" not in res.stderr
+    assert "dem_mid_charger.h5" in res.stderr and "start azimuth" in res.stderr
+    assert mid.read_bytes() == before

@@ -214,6 +214,12 @@ class DemCharger(FrozenBed, Restartable, ProfileCharger):
         mu = 0.5 * (mat.chute_friction + mat.burden_friction) if case.chute.liner == "hybrid" else (
             mat.burden_friction if case.chute.liner == "rockbox" else mat.chute_friction)
         exits = {}
+
+        def exit_at(tilt):   # the chute exit of the case's ODE at this tilt, computed once per dump
+            if tilt not in exits:
+                exits[tilt] = chute_exit(case.chute.length_m, tilt, case.chute.rpm, mu, self.feed_speed_m_s,
+                                         case.chute.pivot_height_m)
+            return exits[tilt]
         n = len(order)
         if pg.phase == "chute":
             self._stream_on_chute(dump, subs, pg, classes, release, mi, dump_no, wall0, d)
@@ -222,10 +228,7 @@ class DemCharger(FrozenBed, Restartable, ProfileCharger):
         while pg.phase == "stream" and k < n:
             s = min(int(np.searchsorted(sub_end, t, side="right")), len(subs) - 1)
             tilt = subs[s].tilt_deg
-            if tilt not in exits:
-                exits[tilt] = chute_exit(case.chute.length_m, tilt, case.chute.rpm, mu, self.feed_speed_m_s,
-                                         case.chute.pivot_height_m)
-            ex = exits[tilt]
+            ex = exit_at(tilt)
             speed = math.sqrt(ex.v_radial_m_s**2 + ex.v_tangential_m_s**2 + ex.v_vertical_m_s**2)
             interval = max(spacing / max(speed, 0.5), eng.dt_s)
             due = int(np.searchsorted(release, t + interval, side="right"))
@@ -280,13 +283,9 @@ class DemCharger(FrozenBed, Restartable, ProfileCharger):
         self.stats.append(DemDumpStats(n, eng.steps_done - pg.steps0, psteps, time.perf_counter() - wall0,
                                        int(np.sum(eng.particles.frozen)) + len(self.bank), t, pg.holds,
                                        float(eng.peak_overlap[0])))
-        landing = []   # the chute tip's radius per tilt of the dump (trajectory stream), whatever part ran since a resume
-        if self.uchute is None:
-            for sub in subs:
-                if sub.tilt_deg not in exits:
-                    exits[sub.tilt_deg] = chute_exit(case.chute.length_m, sub.tilt_deg, case.chute.rpm, mu,
-                                                     self.feed_speed_m_s, case.chute.pivot_height_m)
-            landing = [float(exits[t].tip_r_m) for t in dict.fromkeys(sub.tilt_deg for sub in subs)]
+        # the chute tip's radius per tilt of the dump (trajectory stream), whatever part ran since a resume
+        landing = ([float(exit_at(t).tip_r_m) for t in dict.fromkeys(sub.tilt_deg for sub in subs)]
+                   if self.uchute is None else [])
         return DumpResult(mass_kg, mass_kg / mat.bulk_density_kg_m3, layer_volume, sum(s.duration_s for s in subs),
                           landing, len(subs), None)
 

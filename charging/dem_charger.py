@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import math
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -44,7 +45,7 @@ from .dem_setup import (build_registry, dump_parcels, gated_release_times, light
                         template_particles)
 from .dem_support import lattice_bed, support_diameter_m
 from .dem_bed import FrozenBed
-from .dem_restart import DemDumpStats, DumpProgress, Restartable
+from .dem_restart import DemDumpStats, DumpProgress, Restartable, ResumeRefused
 from .dem_surface import filled_below_m, surface_at_nodes
 from .profile import DumpResult, OverfillError, ProfileCharger
 from .program import dump_schedule
@@ -363,6 +364,19 @@ class DemCharger(FrozenBed, Restartable, ProfileCharger):
         self.progress({"simulated_s": t_s, "dump_s": total_s, "parcels": len(p) + len(self.bank),
                        "frozen": int(np.sum(p.frozen)) + len(self.bank),
                        "inserted": inserted, "to_insert": to_insert, "wall_s": now - wall0})
+
+    def check_progress(self, prog: dict, dump_no: int, eng_path: Path, ch_path: Path) -> None:
+        """Refuse (ResumeRefused) an in-dump checkpoint this case cannot continue: a gated sector
+        stream's release times need the chute's azimuth at the dump's start, which checkpoints
+        written before the gated stream existed do not hold."""
+        if (self.sector is not None and self.case.dem.sector_stream == "gated"
+                and not math.isfinite(prog.get("stream_az0_rad", math.nan))):
+            raise ResumeRefused(
+                f"{ch_path}: this in-dump checkpoint of dump {dump_no} was written before the gated sector "
+                "stream (dem.sector_stream, the default since 2026-12-24) and holds no start azimuth for it; "
+                "continue from the last complete dump instead: delete "
+                f"{eng_path.name} and {ch_path.name} and run --resume again (dump {dump_no} is then "
+                "charged afresh, with the gated stream)")
 
     MAX_HOLD_S = 2.0    # the stream may wait this long [s of furnace time] for its release zone to clear
 

@@ -133,14 +133,7 @@ class Restartable:
             g = f["charger"]
             saved = {k: json.loads(v) for k, v in g.attrs.items()}
             saved.update({k: g[k][()] for k in g})
-        if (getattr(self, "sector", None) is not None and self.case.dem.sector_stream == "gated"
-                and not math.isfinite(prog.get("stream_az0_rad", math.nan))):
-            raise ResumeRefused(
-                f"{ch_path}: this in-dump checkpoint of dump {dump_no} was written before the gated sector "
-                "stream (dem.sector_stream, the default since 2026-12-24) and holds no start azimuth for it; "
-                "continue from the last complete dump instead: delete "
-                f"{eng_path.name} and {ch_path.name} and run --resume again (dump {dump_no} is then "
-                "charged afresh, with the gated stream)")
+        self.check_progress(prog, dump_no, eng_path, ch_path)   # before anything is restored
         self.restore(eng_path, saved)
         self._resume = DumpProgress(order=order, dens=dens, **prog)
         return True

@@ -18,7 +18,6 @@ left out of it.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
@@ -28,15 +27,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "docs"))
 
-from sector_surface import estimates, volume_above_m3  # noqa: E402
-
-
-def _run(path: Path) -> dict:
-    from cases import load_case
-    s = json.loads((path / "summary.json").read_text())
-    case = load_case(ROOT / s["case_file"])
-    return {"path": path, "name": path.name, "summary": s, "sector_deg": case.dem.sector_deg,
-            "r_max_m": case.furnace.throat_radius_m}
+from sector_surface import estimates, read_run, volume_above_m3  # noqa: E402
 
 
 def compare(full: list[dict], runs: list[dict], n_bins: int, r_lo_m: float, r_hi_m: float,
@@ -79,7 +70,7 @@ def main(argv=None) -> int:
     ap.add_argument("--r-out-m", type=float, default=4.0)
     ap.add_argument("--base-m", type=float, default=-1.5)
     a = ap.parse_args(argv)
-    full, runs = [_run(Path(p)) for p in a.full_runs], [_run(Path(p)) for p in a.runs]
+    full, runs = [read_run(Path(p)) for p in a.full_runs], [read_run(Path(p)) for p in a.runs]
     rows = compare(full, runs, a.bins, a.r_lo_m, a.r_hi_m, a.r_out_m, a.base_m)
     print(f"z − mean of the full runs [m]: mean (range) at r = {a.r_lo_m:g}–{a.r_hi_m:g} m, mean at r > {a.r_out_m:g} m; "
           f"volume above {a.base_m:g} m; the descent after the dump")

@@ -43,6 +43,15 @@ def volume_above_m3(r_m: np.ndarray, z_m: np.ndarray, base_m: float, r_max_m: fl
     return float(np.sum(2.0 * math.pi * r_m * dr * np.nan_to_num(z_m - base_m, nan=0.0)))
 
 
+def read_run(path: Path) -> dict:
+    """A `bfsim run` folder: its summary, its case's sector angle and throat radius."""
+    from cases import load_case
+    s = json.loads((path / "summary.json").read_text())
+    case = load_case(ROOT / s["case_file"])
+    return {"path": path, "name": path.name, "summary": s, "sector_deg": case.dem.sector_deg,
+            "r_max_m": case.furnace.throat_radius_m}
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sector-run", required=True)
@@ -52,12 +61,10 @@ def main(argv=None) -> int:
     ap.add_argument("--r-lo-m", type=float, default=1.0)
     ap.add_argument("--r-hi-m", type=float, default=3.9)
     a = ap.parse_args(argv)
-    from cases import load_case
     runs = {}
     for key, path in (("sector", Path(a.sector_run)), ("full", Path(a.full_run))):
-        s = json.loads((path / "summary.json").read_text())
-        case = load_case(ROOT / s["case_file"])
-        runs[key] = (path, case.dem.sector_deg, case.furnace.throat_radius_m, len(s["dumps"]))
+        run = read_run(path)
+        runs[key] = (path, run["sector_deg"], run["r_max_m"], len(run["summary"]["dumps"]))
     n = min(v[3] for v in runs.values())
     r_max = runs["full"][2]
     print(f"volume above z = {a.base_m:g} m [m3] (12 cells / 30-deg cells) and the full run minus the sector run, "

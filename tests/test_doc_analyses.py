@@ -763,8 +763,8 @@ def test_sector_stream_compares_runs_with_the_mean_of_the_full_runs(tmp_path, ca
         write(name, "demo-dem-360.toml", np.tile(r, 2), np.concatenate([th, th + np.pi]), np.tile(z, 2))
     r, th, z = a
     write("S", "demo-dem.toml", r, th, z + np.where((r >= 0.9) & (r < 4.05), 0.1, 0.0))
-    full = [mod._run(tmp_path / k) for k in ("A", "B")]
-    rows = {row["run"]: row for row in mod.compare(full, [mod._run(tmp_path / "S")], 24, 1.0, 3.9, 4.0, -1.5)}
+    full = [mod.read_run(tmp_path / k) for k in ("A", "B")]
+    rows = {row["run"]: row for row in mod.compare(full, [mod.read_run(tmp_path / "S")], 24, 1.0, 3.9, 4.0, -1.5)}
     assert rows["A"]["mid_mean_m"] == pytest.approx(-rows["B"]["mid_mean_m"], abs=1e-12)
     assert abs(rows["A"]["mid_mean_m"]) > 1e-4                     # the two beds differ
     assert rows["S"]["mid_mean_m"] == pytest.approx(rows["A"]["mid_mean_m"] + 0.1, abs=1e-9)

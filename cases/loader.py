@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
+import json
 import math
 import tomllib
 from pathlib import Path
@@ -44,6 +45,32 @@ def loads_case(text: str, fname: str = "<string>") -> Case:
     case = dataclasses.replace(case, path=fname, text=text)
     _cross_checks(case, fname)
     return case
+
+
+def resolved_json(case: Case) -> str:
+    """The case as this code reads it, every default filled in: JSON with sorted keys, without
+    the file's path and text.  A checkpoint records it beside the text, so that a resume can
+    tell a default that changed since the run from a file that did not (coupling/cli.py,
+    `_check_resumable`)."""
+    d = dataclasses.asdict(case)
+    d.pop("path")
+    d.pop("text")
+    return json.dumps(d, sort_keys=True, default=str)
+
+
+def flat_keys(resolved: str) -> dict[str, str]:
+    """Dotted key -> the value's JSON text, for a `resolved_json` string (tables are walked,
+    arrays are leaves): the form in which two resolved cases are compared key by key."""
+    out: dict[str, str] = {}
+
+    def walk(d: dict, prefix: str) -> None:
+        for k, v in d.items():
+            if isinstance(v, dict):
+                walk(v, f"{prefix}{k}.")
+            else:
+                out[prefix + k] = json.dumps(v, sort_keys=True)
+    walk(json.loads(resolved), "")
+    return out
 
 
 def _build(cls: type, raw: Any, prefix: str, fname: str, skip: tuple = ()) -> Any:

@@ -18,6 +18,7 @@ import numpy as np
 from . import stop_request
 from .dem.atomic import atomic_write, fault_point
 from .dem.particles import Particles
+from cases.loader import resolved_json
 
 #: the Particles arrays saved for the bank (all of them: a banked parcel returns exactly)
 BANK_FIELDS = tuple(f.name for f in fields(Particles))
@@ -105,6 +106,7 @@ class Restartable:
             with h5py.File(tmp, "w") as f:
                 f.attrs["engine_steps_done"] = steps
                 f.attrs["case_text"] = self.case.text
+                f.attrs["case_resolved"] = resolved_json(self.case)   # as this code read it (a resume compares it)
                 f.attrs["progress"] = json.dumps(prog)
                 f.create_dataset("order", data=pg.order)
                 f.create_dataset("dens", data=pg.dens)

@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import dataclasses
 import shutil
 import sys
 from pathlib import Path
@@ -37,26 +36,45 @@ class UsageError(Exception):
     pass
 
 
-def _check_resumable(a, b, out: Path) -> None:
-    """Refuse (UsageError) to continue in `out` a run made from case `a` with case `b`."""
-    if b.dem.overlap_guard < a.dem.overlap_guard:
-        raise UsageError(f"{out}: the run there used dem.overlap_guard = {a.dem.overlap_guard:g}; --resume may "
+RESUMABLE_CHANGES = ("case.cycles", "case.description", "dem.overlap_guard")
+
+
+def _check_resumable(cp: Path, b, out: Path) -> None:
+    """Refuse (UsageError) to continue in `out`, with case `b`, the run whose checkpoint is `cp`.
+
+    The two may differ in the number of cycles (a run may be extended), the description, and
+    a raised dem.overlap_guard.  The guard only stops a run: one that came this far under the
+    old guard came this far under a higher one, step for step, so a run resumed with a higher
+    guard is the run made with it from the start; a lower one is refused.  They are compared
+    as resolved cases (every default filled in): the checkpoint's own record of how the run
+    read its case where it holds one (`cases.loader.resolved_json`), so a default changed
+    since the run is caught, not silently taken; a checkpoint written before that record
+    existed is read by parsing its case text with today's defaults."""
+    import h5py
+    from cases.loader import flat_keys, resolved_json
+    with h5py.File(cp, "r") as f:
+        text = str(f.attrs["case_text"])
+        recorded = f.attrs.get("case_resolved")
+    as_read_now = flat_keys(resolved_json(loads_case(text, b.path)))
+    ran = flat_keys(str(recorded)) if recorded is not None else as_read_now
+    now = flat_keys(resolved_json(b))
+    guard_ran = float(ran["dem.overlap_guard"])
+    if b.dem.overlap_guard < guard_ran:
+        raise UsageError(f"{out}: the run there used dem.overlap_guard = {guard_ran:g}; --resume may "
                          f"raise it but not lower it (the case gives {b.dem.overlap_guard:g}): the part already "
                          "run may hold overlaps above the lower guard.  Use --force to start over")
-    if not _same_scene(a, b):
-        raise UsageError(f"{out}: the run there was made from a different case; "
-                         "use --force to start over or --out for another folder")
-
-
-def _same_scene(a, b) -> bool:
-    """True when two cases differ at most in the number of cycles (a run may be extended), the
-    description, and dem.overlap_guard.  The guard only stops a run: one that came this far under
-    the old guard came this far under a higher one, step for step, so a run resumed with a higher
-    guard is the run made with it from the start (`_check_resumable` refuses a lower one)."""
-    strip = lambda c: dataclasses.replace(  # noqa: E731
-        c, case=dataclasses.replace(c.case, cycles=1, description=""),
-        dem=dataclasses.replace(c.dem, overlap_guard=0.5), path="", text="")
-    return strip(a) == strip(b)
+    changed = sorted(k for k in ran.keys() | now.keys()
+                     if k not in RESUMABLE_CHANGES and ran.get(k) != now.get(k))
+    if not changed:
+        return
+    listed = "; ".join(f"{k} = {ran.get(k, '(none)')} there, {now.get(k, '(none)')} here" for k in changed[:6])
+    more = f" and {len(changed) - 6} more" if len(changed) > 6 else ""
+    if all(as_read_now.get(k) == now.get(k) for k in changed):   # the file is the same; a default is not
+        raise UsageError(f"{out}: the run there was made when a default of this code was different: {listed}{more}.  "
+                         "Write the value it ran with into the case file to continue the run as it was made, "
+                         "or use --force to start over")
+    raise UsageError(f"{out}: the run there was made from a different case ({listed}{more}); "
+                     "use --force to start over or --out for another folder")
 
 
 def _output_dir(case, args) -> Path:
@@ -101,14 +119,14 @@ def run_case(case, out: Path, *, resume: bool = False, force: bool = False, quie
                 stale.unlink()
             cp = latest_checkpoint(out)
             if cp is not None:
-                _check_resumable(loads_case(_case_text(cp), case.path), case, out)
+                _check_resumable(cp, case, out)
                 state = restored_state(model, out, cp)
                 print(f"resuming {case.case.name} after dump {state.dumps_done} ({cp.name})", file=sys.stderr)
             mid = mid_checkpoint_stem(out)
             if hasattr(model.charger, "load_mid"):
                 model.charger.mid_stem = mid
                 if cp is None and model.charger.mid_paths()[1].exists():
-                    _check_resumable(loads_case(_case_text(model.charger.mid_paths()[1]), case.path), case, out)
+                    _check_resumable(model.charger.mid_paths()[1], case, out)
                 nxt = (state.dumps_done if state is not None else 0) + 1
                 from charging.dem_restart import ResumeRefused
                 try:

@@ -22,6 +22,7 @@ import h5py
 import numpy as np
 
 from charging.dem.atomic import fault_point  # noqa: F401  (h5io.fault_point: the restart tests' hook)
+from cases.loader import resolved_json
 
 UNIT_SUFFIXES = {"_m": "m", "_m2": "m2", "_m3": "m3", "_kg": "kg", "_s": "s", "_kg_m3": "kg/m3", "_pa": "Pa",
                  "_m_s": "m/s", "_deg": "deg"}
@@ -64,6 +65,7 @@ def case_sha256(text: str) -> str:
 def write_root_attrs(f: h5py.File, case, version: str) -> None:
     f.attrs["code_version"] = version
     f.attrs["case_text"] = case.text
+    f.attrs["case_resolved"] = resolved_json(case)   # the case as this code read it (defaults filled in)
     f.attrs["case_sha256"] = case_sha256(case.text)
     f.attrs["case_path"] = case.path
     f.attrs["seed"] = case.case.seed

@@ -63,7 +63,7 @@ def test_outputs_are_complete_and_readable(reference):
     times = pv.get_reader(out / "cells.pvd").time_values
     assert len(times) == 6 and np.all(np.diff(times) > 0)
     with h5py.File(out / "run.h5") as f:
-        assert f.attrs["seed"] == 1 and "case_text" in f.attrs and "code_version" in f.attrs
+        assert f.attrs["seed"] == 1 and "case_text" in f.attrs and "case_resolved" in f.attrs and "code_version" in f.attrs
         assert len(f["dumps"]) == 6 and len(f["cycles"]) == 3
         def check_units(name, obj):
             if isinstance(obj, h5py.Dataset):
@@ -127,6 +127,55 @@ def test_resume_refuses_a_different_case(reference, tmp_path):
     other = tmp_path / "other.toml"
     other.write_text(SHORT.replace("mass_t = 25", "mass_t = 26"))
     res = bfsim(["run", str(other), "--out", str(ref_out), "--quiet", "--resume"])
+    assert res.returncode == 2 and "different case" in res.stderr
+    assert "program.dumps = " in res.stderr and "Traceback" not in res.stderr   # it names the key
+
+
+def _with_recorded(ref_out, tmp_path, edit):
+    """A copy of the finished reference run whose checkpoints' record of the resolved case is
+    changed by ``edit`` (a function of the flat JSON dict; None: remove the record)."""
+    import shutil
+    out = tmp_path / "out"
+    shutil.copytree(ref_out, out)
+    for cp in (out / "checkpoints").glob("*.h5"):
+        with h5py.File(cp, "r+") as f:
+            rec = json.loads(f.attrs["case_resolved"])
+            if edit is None:
+                del f.attrs["case_resolved"]
+            else:
+                edit(rec)
+                f.attrs["case_resolved"] = json.dumps(rec, sort_keys=True)
+    return out
+
+
+def test_resume_refuses_a_run_made_under_another_default(reference, tmp_path):
+    """The checkpoint records the case as the code read it, defaults filled in.  A run made
+    when a default was different (here: the sector stream, whose default changed on
+    2026-12-24) is refused with exit 2 although its case file is unchanged, naming the key and
+    both values; written into the case file, the run's value lets it continue."""
+    case, ref_out = reference
+    out = _with_recorded(ref_out, tmp_path, lambda rec: rec["dem"].update(sector_stream="spread"))
+    res = bfsim(["run", str(case), "--out", str(out), "--quiet", "--resume"])
+    assert res.returncode == 2, res.stderr
+    assert "a default of this code was different" in res.stderr and "Traceback" not in res.stderr
+    assert 'dem.sector_stream = "spread" there, "gated" here' in res.stderr
+    pinned = tmp_path / "pinned.toml"
+    pinned.write_text(SHORT + '\n[dem]\nsector_stream = "spread"\n')
+    ok = bfsim(["run", str(pinned), "--out", str(out), "--quiet", "--resume"])
+    assert ok.returncode == 0, ok.stderr
+
+
+def test_resume_reads_an_old_checkpoint_by_its_text(reference, tmp_path):
+    """A checkpoint written before the resolved record existed is compared by its case text,
+    parsed with today's defaults: the same file resumes, another is refused."""
+    case, ref_out = reference
+    out = _with_recorded(ref_out, tmp_path, None)
+    longer = tmp_path / "longer.toml"
+    longer.write_text(SHORT.replace("cycles = 3", "cycles = 4"))
+    assert bfsim(["run", str(longer), "--out", str(out), "--quiet", "--resume"]).returncode == 0
+    other = tmp_path / "other.toml"
+    other.write_text(SHORT.replace("mass_t = 25", "mass_t = 26"))
+    res = bfsim(["run", str(other), "--out", str(out), "--quiet", "--resume"])
     assert res.returncode == 2 and "different case" in res.stderr
 
 

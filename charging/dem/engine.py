@@ -42,7 +42,7 @@ class OverlapError(RuntimeError):
 class OverlapGuardError(OverlapError):
     """A contact overlapped more than `overlap_guard` × the smaller radius.  The guard only stops
     the run, so a run resumed from a checkpoint before the stop with a higher guard is the run
-    made with that guard from the start (coupling/cli.py, `_same_scene`, `_check_resumable`)."""
+    made with that guard from the start (coupling/cli.py, `_check_resumable`)."""
 
 
 @dataclass

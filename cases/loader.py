@@ -73,6 +73,17 @@ def flat_keys(resolved: str) -> dict[str, str]:
     return out
 
 
+def changed_keys(ran: dict[str, str], now: dict[str, str], ignore: tuple = ()) -> list[str]:
+    """The dotted keys whose values differ between two `flat_keys` dicts (or that one lacks)."""
+    return sorted(k for k in ran.keys() | now.keys() if k not in ignore and ran.get(k) != now.get(k))
+
+
+def describe_changes(ran: dict[str, str], now: dict[str, str], keys: list[str], at_most: int = 6) -> str:
+    """'key = value there, value here; ...' for the first `at_most` of `keys` (for messages)."""
+    text = "; ".join(f"{k} = {ran.get(k, '(none)')} there, {now.get(k, '(none)')} here" for k in keys[:at_most])
+    return text + (f" and {len(keys) - at_most} more" if len(keys) > at_most else "")
+
+
 def _build(cls: type, raw: Any, prefix: str, fname: str, skip: tuple = ()) -> Any:
     if not isinstance(raw, dict):
         raise CaseError("must be a table", file=fname, key=prefix.rstrip("."), value=raw)

@@ -51,7 +51,7 @@ def _check_resumable(cp: Path, b, out: Path) -> None:
     since the run is caught, not silently taken; a checkpoint written before that record
     existed is read by parsing its case text with today's defaults."""
     import h5py
-    from cases.loader import flat_keys, resolved_json
+    from cases.loader import changed_keys, describe_changes, flat_keys, resolved_json
     with h5py.File(cp, "r") as f:
         text = str(f.attrs["case_text"])
         recorded = f.attrs.get("case_resolved")
@@ -63,17 +63,15 @@ def _check_resumable(cp: Path, b, out: Path) -> None:
         raise UsageError(f"{out}: the run there used dem.overlap_guard = {guard_ran:g}; --resume may "
                          f"raise it but not lower it (the case gives {b.dem.overlap_guard:g}): the part already "
                          "run may hold overlaps above the lower guard.  Use --force to start over")
-    changed = sorted(k for k in ran.keys() | now.keys()
-                     if k not in RESUMABLE_CHANGES and ran.get(k) != now.get(k))
+    changed = changed_keys(ran, now, RESUMABLE_CHANGES)
     if not changed:
         return
-    listed = "; ".join(f"{k} = {ran.get(k, '(none)')} there, {now.get(k, '(none)')} here" for k in changed[:6])
-    more = f" and {len(changed) - 6} more" if len(changed) > 6 else ""
+    listed = describe_changes(ran, now, changed)
     if all(as_read_now.get(k) == now.get(k) for k in changed):   # the file is the same; a default is not
-        raise UsageError(f"{out}: the run there was made when a default of this code was different: {listed}{more}.  "
+        raise UsageError(f"{out}: the run there was made when a default of this code was different: {listed}.  "
                          "Write the value it ran with into the case file to continue the run as it was made, "
                          "or use --force to start over")
-    raise UsageError(f"{out}: the run there was made from a different case ({listed}{more}); "
+    raise UsageError(f"{out}: the run there was made from a different case ({listed}); "
                      "use --force to start over or --out for another folder")
 
 

@@ -82,6 +82,14 @@ def test_a_checkpoint_of_another_case_or_none_is_refused(plain, tmp_path):
     other = loads_lab_case(QUICK.read_text().replace("drain_s = 4.0", "drain_s = 3.9"), str(QUICK))
     with pytest.raises(rs.CheckpointError, match="another case text"):
         run_delivery(other, checkpoint_dir=ck, resume=True)
+    # the same text, read when a default was different (the record of the resolved case edited)
+    with h5py.File(rs.latest(ck) / "scene.h5", "r+") as f:
+        rec = json.loads(f.attrs["case_resolved"])
+        assert rec["delivery"]["check_every_s"] == case.delivery.check_every_s
+        rec["delivery"]["check_every_s"] = 2.0 * case.delivery.check_every_s
+        f.attrs["case_resolved"] = json.dumps(rec, sort_keys=True)
+    with pytest.raises(rs.CheckpointError, match="a default of this code was different: delivery.check_every_s = "):
+        run_delivery(case, checkpoint_dir=ck, resume=True)
 
 
 def test_the_command_line_stops_at_the_wall_limit_and_resumes(plain, tmp_path, capsys):

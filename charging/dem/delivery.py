@@ -166,7 +166,7 @@ def run_delivery(case, progress=None, checkpoint_dir=None, resume: bool = False,
         cp = rs.latest(checkpoint_dir)
         if cp is None:
             raise rs.CheckpointError(f"{checkpoint_dir}: no checkpoint to resume from")
-        eng, state, spent, t0_driver = rs.restore(cp, case.text, eng, ins, plane,
+        eng, state, spent, t0_driver = rs.restore(cp, case, eng, ins, plane,
                                                   StreamInsertion.template(ins.sizes, ins.density, ins.material))
         state["resumed_at_s"] = state.get("resumed_at_s", []) + [eng.time_s]
     drv = ChuteDriver(eng, chute, prog, ch.rpm, azimuth0_deg=ch.azimuth0_deg, first_wall=0,
@@ -202,7 +202,7 @@ def run_delivery(case, progress=None, checkpoint_dir=None, resume: bool = False,
                 or (stop_at_s is not None and eng.time_s >= stop_at_s) or stop_request.requested())
         if stop or (every_s > 0.0 and now - last_ckpt[0] >= every_s):
             sp = dict(wall_s=spent["wall_s"] + now - t_wall, cpu_s=spent["cpu_s"] + time.process_time() - t_cpu)
-            path = rs.save(checkpoint_dir, case.text, eng, ins, plane, dict(state), sp, drv.t0_s)
+            path = rs.save(checkpoint_dir, case, eng, ins, plane, dict(state), sp, drv.t0_s)
             last_ckpt[0] = time.perf_counter()
             if stop:
                 raise rs.DeliveryStopped(path, eng.time_s)

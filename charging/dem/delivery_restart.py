@@ -32,6 +32,8 @@ from pathlib import Path
 import h5py
 import numpy as np
 
+from cases.loader import changed_keys, describe_changes, flat_keys, resolved_json
+
 from .sampling import RECORD
 from .state import load_rng, restore_engine, save_state
 
@@ -65,8 +67,10 @@ def latest(folder: Path) -> Path | None:
     return max(done, key=lambda p: int(p.name.split("-")[1])) if done else None
 
 
-def save(folder: Path, case_text: str, eng, ins, plane, loop: dict, spent: dict, driver_t0_s: float) -> Path:
-    """Write checkpoint ``ckpt-<steps>`` into ``folder`` atomically; remove the older ones."""
+def save(folder: Path, case, eng, ins, plane, loop: dict, spent: dict, driver_t0_s: float) -> Path:
+    """Write checkpoint ``ckpt-<steps>`` of lab case ``case`` into ``folder`` atomically; remove
+    the older ones.  It records the case text's digest and the case as this code read it
+    (`cases.loader.resolved_json`: every default filled in), which `restore` checks."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     final = folder / f"ckpt-{eng.steps_done:012d}"
@@ -77,7 +81,8 @@ def save(folder: Path, case_text: str, eng, ins, plane, loop: dict, spent: dict,
         chunks = plane._chunks
         with h5py.File(tmp / "scene.h5", "w") as f:
             f.attrs["format"], f.attrs["format_version"] = FORMAT, FORMAT_VERSION
-            f.attrs["case_sha256"] = case_digest(case_text)
+            f.attrs["case_sha256"] = case_digest(case.text)
+            f.attrs["case_resolved"] = resolved_json(case)
             f.attrs["scene"] = json.dumps({
                 "loop": loop, "spent": spent, "driver_t0_s": float(driver_t0_s),
                 "peak_overlap": float(eng.peak_overlap[0]),   # not in the engine state (a run statistic)
@@ -102,16 +107,26 @@ def save(folder: Path, case_text: str, eng, ins, plane, loop: dict, spent: dict,
     return final
 
 
-def restore(path: Path, case_text: str, eng, ins, plane, template) -> tuple:
-    """(engine, loop, spent, driver_t0_s) of checkpoint ``path``; ``ins`` and ``plane`` (fresh
+def restore(path: Path, case, eng, ins, plane, template) -> tuple:
+    """(engine, loop, spent, driver_t0_s) of checkpoint ``path`` of lab case ``case`` (refused,
+    CheckpointError, if it is of another case text, or of the same text read with other
+    defaults, naming the keys); ``ins`` and ``plane`` (fresh
     from ``delivery.build``) take their saved state, ``eng`` (fresh too) gives the registry and
     the walls the saved engine is restored into, ``template`` the stream's particles."""
     path = Path(path)
     with h5py.File(path / "scene.h5", "r") as f:
         if f.attrs.get("format") != FORMAT or int(f.attrs.get("format_version", -1)) != FORMAT_VERSION:
             raise CheckpointError(f"{path}: not a delivery checkpoint of this version")
-        if f.attrs["case_sha256"] != case_digest(case_text):
+        if f.attrs["case_sha256"] != case_digest(case.text):
             raise CheckpointError(f"{path}: the checkpoint is of another case text; start over with --force")
+        if "case_resolved" in f.attrs:       # checkpoints from before 2026-12-24 hold the digest only
+            ran, now = flat_keys(str(f.attrs["case_resolved"])), flat_keys(resolved_json(case))
+            changed = changed_keys(ran, now)
+            if changed:
+                raise CheckpointError(
+                    f"{path}: the checkpoint was made when a default of this code was different: "
+                    f"{describe_changes(ran, now, changed)}.  Write the value it ran with into the case file "
+                    "to continue the run as it was made, or start over with --force")
         s = json.loads(f.attrs["scene"])
         g = f["plane"]
         sizes = g["chunk_sizes"][()]

@@ -6,7 +6,8 @@
 Each variant is the case with one cost control changed (coupling.tradeoff.rung_text, as the
 trade-off ladder edits a case): the case as shipped; coarse-graining `--cg` (default 4, 3,
 2, 1; every material, 360°, freezing on); the periodic sector `--sectors` (default 180°,
-90°, 30°, at the case's own coarse-graining; only where the case's chute mode allows a
+90°, 30°, at the case's own coarse-graining; `sectorΘ` fed the case's stream, gated by
+default, and `sectorΘ-spread` the spread one; only where the case's chute mode allows a
 sector: `dem.chute = "trajectory"`); freezing off (the case's own coarse-graining: no parcel
 freezes; the support of the initial bed stays frozen, it is the boundary).
 A variant runs the case's first dump (or with `--dump N` the dumps before N unmeasured,
@@ -44,12 +45,15 @@ os.environ.setdefault("FIPY_SOLVERS", "scipy")
 
 def variants(cgs=(4, 3, 2, 1), sectors=(180, 90, 30)) -> dict:
     """The variants: the case as shipped, each coarse-graining factor (every material, 360°),
-    each sector and freezing off (both at the case's own coarse-graining)."""
+    each sector (fed the case's stream, the gated one by default, and the spread one:
+    docs/physics.md, "A sector's stream") and freezing off (both at the case's own
+    coarse-graining)."""
     out = {"as-shipped": {}}
     for cg in cgs:
         out[f"cg{cg:g}"] = {"dem.coarse_grain": float(cg), "dem.sector_deg": 360.0}
     for sec in sectors:
         out[f"sector{sec:g}"] = {"dem.sector_deg": float(sec)}
+        out[f"sector{sec:g}-spread"] = {"dem.sector_deg": float(sec), "dem.sector_stream": "spread"}
     out["nofreeze"] = {"dem.freeze": False}
     return out
 

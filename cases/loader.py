@@ -84,6 +84,13 @@ def describe_changes(ran: dict[str, str], now: dict[str, str], keys: list[str], 
     return text + (f" and {len(keys) - at_most} more" if len(keys) > at_most else "")
 
 
+def default_changed(ran: dict[str, str], now: dict[str, str], keys: list[str]) -> str:
+    """The refusal's text for a run whose case file is unchanged but was read with other
+    defaults, and what to do (both resume checks: the cycle's and a delivery scene's)."""
+    return (f"made when a default of this code was different: {describe_changes(ran, now, keys)}.  Write the "
+            "value it ran with into the case file to continue the run as it was made, or start over with --force")
+
+
 def _build(cls: type, raw: Any, prefix: str, fname: str, skip: tuple = ()) -> Any:
     if not isinstance(raw, dict):
         raise CaseError("must be a table", file=fname, key=prefix.rstrip("."), value=raw)

@@ -51,7 +51,7 @@ def _check_resumable(cp: Path, b, out: Path) -> None:
     since the run is caught, not silently taken; a checkpoint written before that record
     existed is read by parsing its case text with today's defaults."""
     import h5py
-    from cases.loader import changed_keys, describe_changes, flat_keys, resolved_json
+    from cases.loader import changed_keys, default_changed, describe_changes, flat_keys, resolved_json
     with h5py.File(cp, "r") as f:
         text = str(f.attrs["case_text"])
         recorded = f.attrs.get("case_resolved")
@@ -66,12 +66,9 @@ def _check_resumable(cp: Path, b, out: Path) -> None:
     changed = changed_keys(ran, now, RESUMABLE_CHANGES)
     if not changed:
         return
-    listed = describe_changes(ran, now, changed)
     if all(as_read_now.get(k) == now.get(k) for k in changed):   # the file is the same; a default is not
-        raise UsageError(f"{out}: the run there was made when a default of this code was different: {listed}.  "
-                         "Write the value it ran with into the case file to continue the run as it was made, "
-                         "or use --force to start over")
-    raise UsageError(f"{out}: the run there was made from a different case ({listed}); "
+        raise UsageError(f"{out}: the run there was {default_changed(ran, now, changed)}")
+    raise UsageError(f"{out}: the run there was made from a different case ({describe_changes(ran, now, changed)}); "
                      "use --force to start over or --out for another folder")
 
 

@@ -32,7 +32,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from cases.loader import changed_keys, describe_changes, flat_keys, resolved_json
+from cases.loader import changed_keys, default_changed, flat_keys, resolved_json
 
 from .sampling import RECORD
 from .state import load_rng, restore_engine, save_state
@@ -123,10 +123,7 @@ def restore(path: Path, case, eng, ins, plane, template) -> tuple:
             ran, now = flat_keys(str(f.attrs["case_resolved"])), flat_keys(resolved_json(case))
             changed = changed_keys(ran, now)
             if changed:
-                raise CheckpointError(
-                    f"{path}: the checkpoint was made when a default of this code was different: "
-                    f"{describe_changes(ran, now, changed)}.  Write the value it ran with into the case file "
-                    "to continue the run as it was made, or start over with --force")
+                raise CheckpointError(f"{path}: the checkpoint was {default_changed(ran, now, changed)}")
         s = json.loads(f.attrs["scene"])
         g = f["plane"]
         sizes = g["chunk_sizes"][()]

@@ -1,10 +1,14 @@
 """run.h5's per-dump groups, from checkpoints written by `write_checkpoint` (coupling/h5io.py)."""
-from types import SimpleNamespace
+import json
 
 import h5py
 import numpy as np
 
+from cases import load_case
+from cases.loader import resolved_json
 from coupling.h5io import consolidate, write_checkpoint
+
+from .conftest import DEMO
 
 
 def _record(dump, surface):
@@ -15,7 +19,7 @@ def _record(dump, surface):
 def test_the_filled_region_of_a_dump_is_a_dataset_in_metres(tmp_path):
     """A sector's filled radius reaches run.h5 as `surface_filled_below_m`; a checkpoint from before the
     key existed (a resumed old run) gives no dataset rather than an invented 0."""
-    case = SimpleNamespace(text="[case]\n", path="c.toml", case=SimpleNamespace(seed=7))
+    case = load_case(DEMO)
     state = dict(tops_z_m=np.zeros((1, 3)), layer_material=np.zeros(1, int), layer_dump=np.ones(1, int),
                  layer_cycle=np.ones(1, int))
     radii = [0.0, 1.0, 2.0]
@@ -31,3 +35,5 @@ def test_the_filled_region_of_a_dump_is_a_dataset_in_metres(tmp_path):
         assert ds[()] == 0.7875 and ds.attrs["units"] == "m"
         assert "surface_filled_below_m" not in f["dumps/00002"]
         assert list(f["dumps/00002/surface_z_m"][()]) == [-1.0, -0.9, -0.5]
+        assert f.attrs["case_text"] == case.text and f.attrs["case_resolved"] == resolved_json(case)
+        assert json.loads(f.attrs["case_resolved"])["case"]["seed"] == case.case.seed

@@ -94,6 +94,11 @@ class Restartable:
     def mid_paths(self):
         return Path(f"{self.mid_stem}_engine.h5"), Path(f"{self.mid_stem}_charger.h5")
 
+    def check_progress(self, prog: dict, dump_no: int, eng_path: Path, ch_path: Path) -> None:
+        """Raise ResumeRefused if in-dump checkpoint `ch_path` (its progress `prog`) cannot be
+        continued by this charger; called by `load_mid` before anything is restored.  The
+        mixin's own accepts every checkpoint; a charger with such a constraint overrides it."""
+
     def save_mid(self, pg: DumpProgress) -> None:
         """The in-dump checkpoint: the engine (charging.dem.state) first, then the charger
         and the dump's progress, which names the engine's step count (both atomic)."""

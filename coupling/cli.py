@@ -321,20 +321,37 @@ def restored_state(model, out: Path, cp: Path):
 
 def restored_run(out: Path, cp: Path | None = None):
     """(model, state) of checkpoint ``cp`` (default: the latest) of the run in ``out``: the
-    model built from the case text the checkpoint holds, the state as `--resume` restores it."""
-    from cases.loader import loads_case
+    model built from the case the run was made with, the state as `--resume` restores it.
+
+    The case is the checkpoint's text with every key whose value today's reading of that
+    text would change pinned to the value the checkpoint's record gives (`case_resolved`),
+    so an analysis of an old run sees the run's settings, not a default changed since; a
+    checkpoint without the record is read from its text."""
     from .model import build_model
     from .writers import latest_checkpoint
 
     cp = latest_checkpoint(out) if cp is None else cp
-    model = build_model(loads_case(_case_text(cp), str(cp)))
+    model = build_model(loads_case(case_as_run(cp), str(cp)))
     return model, restored_state(model, out, cp)
 
 
-def _case_text(cp: Path) -> str:
+def case_as_run(cp: Path) -> str:
+    """Case text of checkpoint ``cp`` with the recorded values of any changed default
+    written in (the pinning the changed-default refusal of `--resume` asks a user to do)."""
     import h5py
+    import json
+    from cases.loader import changed_keys, flat_keys, resolved_json
+    from .tradeoff import rung_text
     with h5py.File(cp, "r") as f:
-        return str(f.attrs["case_text"])
+        text = str(f.attrs["case_text"])
+        recorded = f.attrs.get("case_resolved")
+    if recorded is None:
+        return text
+    ran = flat_keys(str(recorded))
+    changed = changed_keys(ran, flat_keys(resolved_json(loads_case(text, str(cp)))))
+    if not changed:
+        return text
+    return rung_text(text, str(cp), {k: json.loads(ran[k]) if k in ran else None for k in changed})
 
 
 def main(argv=None) -> int:

@@ -165,6 +165,22 @@ def test_resume_refuses_a_run_made_under_another_default(reference, tmp_path):
     assert ok.returncode == 0, ok.stderr
 
 
+def test_restored_run_builds_the_case_the_run_was_made_with(reference, tmp_path):
+    """The analysis scripts' `restored_run` pins a changed default to the checkpoint's record
+    (here the sector stream and the overlap guard, neither in the file); without the record
+    it reads the text with today's defaults."""
+    from coupling.cli import restored_run
+    _case, ref_out = reference
+
+    def edit(rec):
+        rec["dem"].update(sector_stream="spread", overlap_guard=0.6)
+    model, state = restored_run(_with_recorded(ref_out, tmp_path / "a", edit))
+    assert (model.case.dem.sector_stream, model.case.dem.overlap_guard) == ("spread", 0.6)
+    assert model.case.case.cycles == 3 and state is not None
+    today, _ = restored_run(_with_recorded(ref_out, tmp_path / "b", None))
+    assert today.case.dem.sector_stream == "gated" and today.case.dem.overlap_guard != 0.6
+
+
 def test_resume_reads_an_old_checkpoint_by_its_text(reference, tmp_path):
     """A checkpoint written before the resolved record existed is compared by its case text,
     parsed with today's defaults: the same file resumes, another is refused."""

@@ -1,7 +1,7 @@
 """The analysis scripts of docs/ on hand-made inputs: tata_spread.py (seed 003's radial-spread
 claim), tata_resolution.py, tata_rpm.py (seed 003 at several chute speeds), tata_rings.py (narrower rings), tata_geometry.py (rib dimensions), tata_roll.py (rolling models), tata_evenness.py (evenness over the plane), mio_variants.py, yu_rings.py
 (seed 001's ring coverage), yu_cover.py (its top view), tata_seed_pairs.py (single scenes, seed by seed, ring by ring and pooled by scene),
-make_dem_runs_figure.py, coke_collapse.py, dem_packing.py, sector_surface.py and sector_stream.py (the DEM runs against the profile model and each other)."""
+make_dem_runs_figure.py, coke_collapse.py, dem_packing.py, sector_surface.py, sector_stream.py and centre_flow.py (the DEM runs against the profile model and each other)."""
 
 import importlib.util
 import json
@@ -773,3 +773,45 @@ def test_sector_stream_compares_runs_with_the_mean_of_the_full_runs(tmp_path, ca
     assert mod.main(["--full-runs", str(tmp_path / "A"), str(tmp_path / "B"), "--runs", str(tmp_path / "S")]) == 0
     out = capsys.readouterr().out
     assert "dump 1  S" in out and "3,000, 1.50 / 0.90" in out
+
+
+def test_centre_flow_splices_find_the_field_that_moves_the_centre_flow_index(tmp_path):
+    """docs/centre_flow.py on two copies of the profile model's run of one demo cycle, the
+    second with its porosity 0.06 lower in the columns r < 0.2 R (the centre zone).  Each
+    stored solve gives its run's recorded figures back; the denser centre lowers the centre
+    flow index; splicing the second run's porosity alone into the first inside 0.2 R gives the
+    second run's figures, its diameter alone the first's; spliced only out to 0.1 R it is in
+    between."""
+    import h5py as h5
+    import shutil
+    mod = _load("centre_flow")
+    prof = _load("make_dem_profile_figure")
+    collapse = _load("coke_collapse")
+    text = collapse.with_collapse((ROOT / "cases" / "demo.toml").read_text().replace("cycles = 10", "cycles = 1"), False)
+    (tmp_path / "c.toml").write_text(text)
+    s = prof.profile_for_dumps(text, 2, tmp_path / "made")
+    ref = tmp_path / "made" / "profile"
+    s["case_file"] = str(tmp_path / "c.toml")
+    (ref / "summary.json").write_text(json.dumps(s))
+    run = tmp_path / "dense"
+    shutil.copytree(ref, run)
+    with h5.File(run / "run.h5", "a") as f:
+        c = f["dumps/00002/cells"]
+        rc = 0.5 * (c["r_edges_m"][1:] + c["r_edges_m"][:-1])
+        inner = rc < 0.2 * c["r_edges_m"][-1]
+        c["porosity"][...] = np.where(inner[:, None] & (c["burden_fraction"][:] > 0), c["porosity"][:] - 0.06, c["porosity"][:])
+    res = mod.solves(ref, run)
+    rows = res["solves"]
+    assert res["dump"] == 2
+    a, b = rows["reference as stored"], rows["run as stored"]
+    assert a["pressure_drop_pa"] == pytest.approx(s["cycles"][0]["pressure_drop_pa"], rel=1e-3)
+    # not equal: the profile path solves a cell's layer stack in series, the script the cell's blend
+    assert a["centre_flow_index"] == pytest.approx(res["recorded"]["reference"]["centre_flow_index"], rel=3e-3)
+    assert b["centre_flow_index"] < a["centre_flow_index"] - 0.05
+    assert rows["reference, the run's surface"] == pytest.approx(a, rel=1e-12)    # the same surface
+    edges = [k for k in rows if k.startswith("run's porosity r < ")]
+    r02 = [k for k in edges if float(k.split("< ")[1].split()[0]) >= 0.2 * 5.4 * 0.999][0]
+    r01 = edges[0]
+    assert rows[r02] == pytest.approx(b, rel=1e-9)
+    assert rows[r02.replace("porosity", "Sauter diameter")] == pytest.approx(a, rel=1e-9)
+    assert b["centre_flow_index"] < rows[r01]["centre_flow_index"] < a["centre_flow_index"]

@@ -1,0 +1,132 @@
+"""Where a run's centre flow index differs from a reference run's (docs/tradeoff.md, "Why the
+gated sector's centre flow index is further off").
+
+    .venv/bin/python docs/centre_flow.py REF_RUN RUN [--dump N] [--edges-m R1 R2 ...] [--json FILE]
+
+Both runs must be of the same case on the same cell grid (a tradeoff ladder's rungs are).
+The gas is solved (`coupling.gas_stage.GasStage`, no DEM step) on cells spliced from the two
+runs' stored cells of dump N (default: the last with a gas solution):
+
+* each run as stored (checks the procedure: must give the run's own figures again);
+* the reference's cells with the run's *probe surface* only: the centre flow index is the
+  area-mean u_z over r/R < 0.2 at 0.5 m under the surface (`gasflow.solution.flow_indices`),
+  so where the surface stands decides which layers the probe reads;
+* the reference with the run's cells (every field, surface kept) inside r < r_s, for each
+  edge r_s (default 0.1, 0.2, 0.3, 0.45 and 0.6 of the grid's outer radius; the centre zone is
+  r/R < 0.2), and the same with the run's surface too: how far out the difference comes from;
+* the reference with one field of the run's in r < r_s (porosity, Sauter diameter, ore
+  fraction and shape factor, the burden fraction and interior fraction together): which
+  property carries it.
+
+Prints Δp and the centre and wall flow index of each solve; `--json` writes them.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "docs"))
+
+from dem_packing import FIELDS, probe_surface  # noqa: E402
+
+GEOMETRY = ("burden_fraction", "interior_fraction", "from_particles")   # spliced together: where the bed is
+
+
+def read_dump(run_dir: Path, dump: int | None):
+    """(summary, dump number, cells dict, r_edges, z_edges, tops_z_m, gas record) of a run."""
+    summary = json.loads((run_dir / "summary.json").read_text())
+    with h5py.File(run_dir / "run.h5", "r") as f:
+        names = [n for n in sorted(f["dumps"]) if "gas_velocity_m_s" in f["dumps"][n].get("cells", {})]
+        if not names:
+            raise SystemExit(f"{run_dir}: no dump with a gas solution in run.h5")
+        by_number = {int(n): n for n in names}
+        if dump is not None and dump not in by_number:
+            raise SystemExit(f"{run_dir}: dump {dump} has no gas solution (dumps with one: {sorted(by_number)})")
+        name = names[-1] if dump is None else by_number[dump]
+        g = f["dumps"][name]
+        c = g["cells"]
+        shape = c["porosity"].shape
+        cells = {k: c[k][:] if k in c else np.zeros(shape, np.int8) for k in FIELDS}   # a profile run: no parcels
+        out = (summary, int(name), cells, c["r_edges_m"][:], c["z_edges_m"][:], g["tops_z_m"][:],
+               json.loads(g.attrs["record"]).get("gas", {}))
+    return out
+
+
+def splice(ref: dict, run: dict, inner: np.ndarray, keys) -> dict:
+    """The reference's cells with the run's values of `keys` in the columns where `inner`."""
+    out = dict(ref)
+    for k in keys:
+        out[k] = np.where(inner[:, None], run[k], ref[k])
+    return out
+
+
+def solves(ref_dir: Path, run_dir: Path, dump: int | None = None, edges_m=None) -> dict:
+    from cases import load_case
+    from charging.geometry import Throat
+    from coupling.gas_stage import GasStage
+    from coupling.grid import CellGrid
+    s_ref, d_ref, c_ref, r_e, z_e, tops_ref, rec_ref = read_dump(ref_dir, dump)
+    _s, d_run, c_run, r_e2, z_e2, tops_run, rec_run = read_dump(run_dir, dump if dump is not None else d_ref)
+    if not (np.array_equal(r_e, r_e2) and np.array_equal(z_e, z_e2)):
+        raise SystemExit(f"{ref_dir} and {run_dir} are not on the same cell grid")
+    case = load_case(ROOT / s_ref["case_file"])
+    throat = Throat.from_case(case.furnace)
+    grid = CellGrid(r_e, z_e)
+    rc = grid.centres()[0]
+    stage = GasStage(case, grid)
+    radii = np.asarray(s_ref["radii_m"])
+    surf_ref = probe_surface(throat, tops_ref, rc)
+    surf_run = probe_surface(throat, tops_run, rc)
+
+    def solve(cells, surface):
+        fig, _, _ = stage.solve(cells, None, surface, radii)
+        return {k: float(fig[k]) for k in ("pressure_drop_pa", "centre_flow_index", "wall_flow_index")}
+
+    rows = {"reference as stored": solve(c_ref, surf_ref), "run as stored": solve(c_run, surf_run),
+            "reference, the run's surface": solve(c_ref, surf_run)}
+    edges = [f * r_e[-1] for f in (0.1, 0.2, 0.3, 0.45, 0.6)] if edges_m is None else list(edges_m)
+    for r_s in edges:
+        inner = rc < r_s
+        rows[f"run's cells r < {r_s:.3f} m"] = solve(splice(c_ref, c_run, inner, FIELDS), surf_ref)
+        rows[f"run's cells and surface r < {r_s:.3f} m"] = solve(splice(c_ref, c_run, inner, FIELDS),
+                                                                np.where(inner, surf_run, surf_ref))
+        for label, keys in (("porosity", ("porosity",)), ("Sauter diameter", ("sauter_diameter_m",)),
+                            ("ore fraction, shape factor, density", ("ore_fraction", "shape_factor", "particle_density_kg_m3")),
+                            ("bed extent (burden, interior fraction)", GEOMETRY)):
+            rows[f"run's {label} r < {r_s:.3f} m"] = solve(splice(c_ref, c_run, inner, keys), surf_ref)
+    return {"reference": str(ref_dir), "run": str(run_dir), "dump": d_ref,
+            "recorded": {"reference": rec_ref, "run": rec_run},
+            "probe_surface_m": {"r_m": rc.tolist(), "reference": surf_ref.tolist(), "run": surf_run.tolist()},
+            "solves": rows}
+
+
+def main(argv=None) -> int:
+    import argparse
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("ref")
+    ap.add_argument("run")
+    ap.add_argument("--dump", type=int)
+    ap.add_argument("--edges-m", type=float, nargs="+")
+    ap.add_argument("--json")
+    a = ap.parse_args(argv)
+    res = solves(Path(a.ref), Path(a.run), a.dump, a.edges_m)
+    for who, rec in res["recorded"].items():
+        print(f"{who} (dump {res['dump']}, as run): {rec.get('pressure_drop_pa', float('nan')):.0f} Pa, "
+              f"centre {rec.get('centre_flow_index', float('nan')):.3f}")
+    for label, fig in res["solves"].items():
+        print(f"  {label:58s} {fig['pressure_drop_pa']:7.0f} Pa  centre {fig['centre_flow_index']:.3f}  "
+              f"wall {fig['wall_flow_index']:.3f}")
+    if a.json:
+        Path(a.json).write_text(json.dumps(res, indent=1) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -15,8 +15,9 @@ runs' stored cells of dump N (default: the last with a gas solution):
   edge r_s (default 0.1, 0.2, 0.3, 0.45 and 0.6 of the grid's outer radius; the centre zone is
   r/R < 0.2), and the same with the run's surface too: how far out the difference comes from;
 * the reference with one field of the run's in r < r_s (porosity, Sauter diameter, ore
-  fraction and shape factor, the burden fraction and interior fraction together): which
-  property carries it.
+  fraction with shape factor and density, in the cells that hold burden in both runs; or the
+  bed's extent, the burden and interior fraction, with the run's properties where only the
+  run has burden): which property carries it.
 
 Prints Δp and the centre and wall flow index of each solve; `--json` writes them.
 """
@@ -60,10 +61,23 @@ def read_dump(run_dir: Path, dump: int | None):
 
 
 def splice(ref: dict, run: dict, inner: np.ndarray, keys) -> dict:
-    """The reference's cells with the run's values of `keys` in the columns where `inner`."""
+    """The reference's cells with the run's values of `keys` in the columns where `inner`.
+
+    A bed property alone (not the bed's extent, `GEOMETRY`) is taken only in cells that hold
+    burden in both runs: a cell of free board has no porosity to give or take.  With the bed's
+    extent the run's properties come too wherever the reference has no burden, so every cell
+    that holds burden has that burden's properties."""
     out = dict(ref)
+    both = (ref["burden_fraction"] > 0) & (run["burden_fraction"] > 0)
+    if any(k in GEOMETRY for k in keys):
+        where = inner[:, None] & np.ones_like(both)
+        props = where & ~(ref["burden_fraction"] > 0)
+        for k in FIELDS:
+            take = where if k in keys else props
+            out[k] = np.where(take, run[k], ref[k])
+        return out
     for k in keys:
-        out[k] = np.where(inner[:, None], run[k], ref[k])
+        out[k] = np.where(inner[:, None] & both, run[k], ref[k])
     return out
 
 

@@ -814,4 +814,5 @@ def test_centre_flow_splices_find_the_field_that_moves_the_centre_flow_index(tmp
     r01 = edges[0]
     assert rows[r02] == pytest.approx(b, rel=1e-9)
     assert rows[r02.replace("porosity", "Sauter diameter")] == pytest.approx(a, rel=1e-9)
+    assert rows[r02.replace("porosity", "bed extent (burden, interior fraction)")] == pytest.approx(a, rel=1e-9)   # the same bed
     assert b["centre_flow_index"] < rows[r01]["centre_flow_index"] < a["centre_flow_index"]

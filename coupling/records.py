@@ -67,3 +67,24 @@ def cycle_record(burden: Burden, cycle: int, radii: np.ndarray) -> dict:
         "ore_thickness_m": th["ore_m"].tolist(),
         "coke_thickness_m": th["coke_m"].tolist(),
     }
+
+
+def sector_centre_warning(filled_below_m: float, throat_radius_m: float) -> str | None:
+    """The caveat on a DEM sector's centre flow index, or None in a full furnace.
+
+    The index is the mean u_z over r/R < 0.2 at `probe_depth_m` under the local surface
+    (`gasflow.solution.flow_indices`).  Inside `filled_below_m` a sector's stock line is a
+    flat copy of the bin outside its pole (`charging.dem_surface.filled_below_m`), so the
+    probe there sits where that fill puts it, not under a measured surface.  On mio-1to3
+    the full furnace's own bed under a 180° sector's fill reads an index 0.21–0.30 too high,
+    more than the sector's whole error of 0.13–0.15 (docs/tradeoff.md, "The two streams on
+    one code")."""
+    from gasflow.solution import CENTRE_RADIUS_FRACTION
+    if not filled_below_m > 0.0:
+        return None
+    zone_m = CENTRE_RADIUS_FRACTION * throat_radius_m
+    part = "all of" if filled_below_m >= zone_m else f"r < {filled_below_m:.2f} m of"
+    return (f"the centre flow index reads r < {zone_m:.2f} m at the gas probe, and {part} that is inside this "
+            f"sector's pole fill (surface.filled_below_m = {filled_below_m:.2f} m), where the stock line is a flat "
+            "copy of the bin outside the pole: the index measures where that fill puts the probe more than the "
+            "burden (docs/tradeoff.md); a scene whose centre matters needs dem.sector_deg = 360")

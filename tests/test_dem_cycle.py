@@ -72,6 +72,7 @@ def test_dem_writes_the_fast_path_fields(one_cycle, tmp_path):
     assert set(p) == set(s)
     # the full furnace measures its stock line everywhere, as the profile path does
     assert all(d["surface"]["filled_below_m"] == 0.0 for d in s["dumps"] + p["dumps"])
+    assert not any("pole fill" in w for d in s["dumps"] + p["dumps"] for w in d["warnings"])   # no sector caveat
     for f in ("cells.pvd", "stocklines.pvd", "particles.pvd", "run.h5"):
         assert (out / f).exists(), f
     import h5py

@@ -96,8 +96,9 @@ def test_a_gated_sector_releases_only_while_the_chute_is_over_it(monkeypatch):
 def test_a_gated_sector_run_killed_inside_a_dump_resumes_to_the_same_figures(tmp_path):
     """The gated stream's release times depend on the chute's azimuth at the dump's start
     (DumpProgress.stream_az0_rad, kept in the in-dump checkpoint): a 180-degree sector of the
-    one-cycle test case killed at dump 2's second in-dump checkpoint resumes inside dump 2 and
-    ends with the uninterrupted run's figures, bit for bit."""
+    one-cycle test case killed at dump 2's first in-dump checkpoint resumes inside dump 2 and
+    ends with the uninterrupted run's figures, bit for bit.  (Not the second: the checkpoints
+    come every 1.2 s of wall time, and on an idle machine dump 2 once ended before its second.)"""
     from .helpers import figures
     from .test_dem_cycle import ONE_CYCLE, bfsim
     case = tmp_path / "sector.toml"
@@ -105,8 +106,12 @@ def test_a_gated_sector_run_killed_inside_a_dump_resumes_to_the_same_figures(tmp
     assert loads_case(case.read_text()).dem.sector_stream == "gated"       # the default
     whole = bfsim(["run", str(case), "--out", str(tmp_path / "whole"), "--quiet"])
     assert whole.returncode == 0, whole.stderr
+    # the gas dump of a sector run carries the caveat on its centre flow index, on stderr too
+    last = json.loads((tmp_path / "whole" / "summary.json").read_text())["dumps"][-1]
+    assert "gas" in last and any("sector's pole fill" in w for w in last["warnings"])
+    assert "sector's pole fill" in whole.stderr
     out = tmp_path / "out"
-    killed = bfsim(["run", str(case), "--out", str(out), "--quiet"], {"BFSIM_KILL_AT": "after_mid_checkpoint_2:2"})
+    killed = bfsim(["run", str(case), "--out", str(out), "--quiet"], {"BFSIM_KILL_AT": "after_mid_checkpoint_2:1"})
     assert killed.returncode == -9, killed.stderr
     resumed = bfsim(["run", str(case), "--out", str(out), "--quiet", "--resume"])
     assert resumed.returncode == 0, resumed.stderr

@@ -664,6 +664,21 @@ def test_dem_packing_blend_is_the_grid_mixing_rule():
     assert mod.case_porosity(np.array([0.0, 1.0]), 0.40, 0.50).tolist() == pytest.approx([0.50, 0.40])
 
 
+def _profile_gas_run(tmp_path):
+    """(run folder, summary) of the profile model's one demo cycle without coke collapse (so no
+    mixed layer: every cell's porosity is the case's blend), its gas solved after dump 2, made
+    as docs/make_dem_profile_figure.py makes it, with the summary's case_file set."""
+    prof = _load("make_dem_profile_figure")
+    collapse = _load("coke_collapse")
+    text = collapse.with_collapse((ROOT / "cases" / "demo.toml").read_text().replace("cycles = 10", "cycles = 1"), False)
+    (tmp_path / "c.toml").write_text(text)
+    s = prof.profile_for_dumps(text, 2, tmp_path / "made")
+    run = tmp_path / "made" / "profile"
+    s["case_file"] = str(tmp_path / "c.toml")
+    (run / "summary.json").write_text(json.dumps(s))
+    return run, s
+
+
 def test_dem_packing_gives_back_the_profile_models_gas_where_the_parcels_are_its_cells(tmp_path):
     """docs/dem_packing.py on the profile model's run of one demo cycle (no mixed layer, so
     every cell's porosity is the case's blend), with all burden cells of the gas dump marked as
@@ -673,14 +688,7 @@ def test_dem_packing_gives_back_the_profile_models_gas_where_the_parcels_are_its
     DEM path and this script the cell's blend.)"""
     import h5py as h5
     mod = _load("dem_packing")
-    prof = _load("make_dem_profile_figure")
-    collapse = _load("coke_collapse")
-    text = collapse.with_collapse((ROOT / "cases" / "demo.toml").read_text().replace("cycles = 10", "cycles = 1"), False)
-    (tmp_path / "c.toml").write_text(text)
-    s = prof.profile_for_dumps(text, 2, tmp_path / "made")
-    run = tmp_path / "made" / "profile"
-    s["case_file"] = str(tmp_path / "c.toml")
-    (run / "summary.json").write_text(json.dumps(s))
+    run, s = _profile_gas_run(tmp_path)
     dp = s["cycles"][0]["pressure_drop_pa"]
     with h5.File(run / "run.h5", "a") as f:
         c = f["dumps/00002/cells"]
@@ -785,14 +793,7 @@ def test_centre_flow_splices_find_the_field_that_moves_the_centre_flow_index(tmp
     import h5py as h5
     import shutil
     mod = _load("centre_flow")
-    prof = _load("make_dem_profile_figure")
-    collapse = _load("coke_collapse")
-    text = collapse.with_collapse((ROOT / "cases" / "demo.toml").read_text().replace("cycles = 10", "cycles = 1"), False)
-    (tmp_path / "c.toml").write_text(text)
-    s = prof.profile_for_dumps(text, 2, tmp_path / "made")
-    ref = tmp_path / "made" / "profile"
-    s["case_file"] = str(tmp_path / "c.toml")
-    (ref / "summary.json").write_text(json.dumps(s))
+    ref, s = _profile_gas_run(tmp_path)
     run = tmp_path / "dense"
     shutil.copytree(ref, run)
     with h5.File(run / "run.h5", "a") as f:

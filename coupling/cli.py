@@ -341,7 +341,7 @@ def case_as_run(cp: Path) -> str:
     import h5py
     import json
     from cases.loader import changed_keys, flat_keys, resolved_json
-    from .tradeoff import rung_text
+    from .tradeoff import with_keys
     with h5py.File(cp, "r") as f:
         text = str(f.attrs["case_text"])
         recorded = f.attrs.get("case_resolved")
@@ -351,7 +351,7 @@ def case_as_run(cp: Path) -> str:
     changed = changed_keys(ran, flat_keys(resolved_json(loads_case(text, str(cp)))))
     if not changed:
         return text
-    return rung_text(text, str(cp), {k: json.loads(ran[k]) if k in ran else None for k in changed})
+    return with_keys(text, str(cp), {k: json.loads(ran[k]) if k in ran else None for k in changed})
 
 
 def main(argv=None) -> int:

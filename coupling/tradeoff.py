@@ -84,18 +84,35 @@ def load_ladder(path: Path) -> tuple[list[dict], str]:
     return [{"name": r["name"], "set": dict(r.get("set", {})), "noise": r.get("noise", False)} for r in rungs], ref
 
 
-def rung_text(base_text: str, base_path: str, settings: dict) -> str:
+def set_key(raw: dict, key: str, value) -> None:
+    """Set a dotted key of a parsed case (a TOML dict); None removes it (the schema default applies)."""
+    if value is None:
+        node = raw
+        parts = key.split(".")
+        for p in parts[:-1]:
+            node = node.setdefault(p, {})
+        node.pop(parts[-1], None)
+    else:
+        raw.setdefault(key.split(".")[0], {})
+        apply(raw, key, "set", value)
+
+
+def with_keys(base_text: str, base_path: str, settings: dict) -> str:
+    """The case text with each dotted key of `settings` set as given (`set_key`), checked."""
     raw = tomllib.loads(base_text)
     for key, value in settings.items():
-        if value is None:       # None: remove the key (the schema default applies)
-            node = raw
-            parts = key.split(".")
-            for p in parts[:-1]:
-                node = node.setdefault(p, {})
-            node.pop(parts[-1], None)
-        else:
-            raw.setdefault(key.split(".")[0], {})
-            apply(raw, key, "set", value)
+        set_key(raw, key, value)
+    text = dumps(raw)
+    loads_case(text, base_path)   # refuse a bad setting before any work
+    return text
+
+
+def rung_text(base_text: str, base_path: str, settings: dict) -> str:
+    """A rung's case text: `with_keys`, except that the ladder's dem.coarse_grain is the factor
+    for every material (the materials' own factors are removed)."""
+    raw = tomllib.loads(base_text)
+    for key, value in settings.items():
+        set_key(raw, key, value)
         if key == "dem.coarse_grain":           # the ladder's factor for every material
             for m in raw.get("materials", {}).values():
                 m.pop("coarse_grain", None)

@@ -49,6 +49,18 @@ def test_rung_text_sets_keys_and_drops_material_coarse_grain():
     assert text.count("coarse_grain") == 1        # the materials' own factors are gone
 
 
+def test_with_keys_sets_and_removes_keys_and_keeps_material_coarse_grain():
+    """`with_keys` (the pinning of `coupling.cli.case_as_run`) sets a key as given, removes one
+    given None, and has no ladder rule: the materials' own coarse-graining stays."""
+    from cases import loads_case
+    from coupling.tradeoff import with_keys
+    text = with_keys(QUICK, "q.toml", {"dem.coarse_grain": 3.0, "dem.sector_deg": 90.0, "case.description": None})
+    case = loads_case(text)
+    assert case.dem.coarse_grain == 3.0 and case.dem.sector_deg == 90.0
+    assert "description" in QUICK and "description" not in text
+    assert text.count("coarse_grain") == 3        # dem's and the two materials'
+
+
 def test_errors_of_a_rung_against_itself_are_zero():
     s = {"dumps": [{"surface": {"z_m": [1.0, 2.0]}}],
          "cycles": [{"lo_lc": [1.0, None], "centre_flow_index": 1.2, "pressure_drop_pa": 900.0}]}

@@ -2,6 +2,7 @@
 gated sector's centre flow index is further off").
 
     .venv/bin/python docs/centre_flow.py REF_RUN RUN [--dump N] [--edges-m R1 R2 ...] [--json FILE]
+    .venv/bin/python docs/centre_flow.py REF_RUN RUN [RUN ...] --depths-m D1 D2 ... [--json FILE]
 
 Both runs must be of the same case on the same cell grid (a tradeoff ladder's rungs are).
 The gas is solved (`coupling.gas_stage.GasStage`, no DEM step) on cells spliced from the two
@@ -20,6 +21,11 @@ runs' stored cells of dump N (default: the last with a gas solution):
   run has burden): which property carries it.
 
 Prints Δp and the centre and wall flow index of each solve; `--json` writes them.
+
+With `--depths-m` it instead solves each run's own stored cells with the gas probe at each
+depth under the surface (`gas.probe_depth_m`; the case's is 0.5 m) and prints the centre flow
+index of every run and its difference from the first's: how much of a difference is the depth
+the index is read at.
 """
 
 from __future__ import annotations
@@ -121,16 +127,53 @@ def solves(ref_dir: Path, run_dir: Path, dump: int | None = None, edges_m=None) 
             "solves": rows}
 
 
+def by_depth(run_dirs: list[Path], depths_m, dump: int | None = None) -> dict:
+    """{depth: {run: centre flow index}} of each run's stored cells of dump N (default: the
+    first run's last with a gas solution), the probe `depth` under the run's own surface."""
+    import dataclasses
+    from cases import load_case
+    from charging.geometry import Throat
+    from coupling.gas_stage import GasStage
+    from coupling.grid import CellGrid
+    first = read_dump(run_dirs[0], dump)
+    data = {str(d): read_dump(d, first[1]) for d in run_dirs}
+    case = load_case(ROOT / first[0]["case_file"])
+    grid = CellGrid(first[3], first[4])
+    for d, (_s, _n, _c, r_e, z_e, _t, _r) in data.items():
+        if not (np.array_equal(r_e, first[3]) and np.array_equal(z_e, first[4])):
+            raise SystemExit(f"{run_dirs[0]} and {d} are not on the same cell grid")
+    throat = Throat.from_case(case.furnace)
+    rc = grid.centres()[0]
+    radii = np.asarray(first[0]["radii_m"])
+    out = {}
+    for depth in depths_m:
+        stage = GasStage(dataclasses.replace(case, gas=dataclasses.replace(case.gas, probe_depth_m=float(depth))), grid)
+        out[float(depth)] = {d: float(stage.solve(c, None, probe_surface(throat, tops, rc), radii)[0]["centre_flow_index"])
+                             for d, (_s, _n, c, _re, _ze, tops, _r) in data.items()}
+    return out
+
+
 def main(argv=None) -> int:
     import argparse
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("ref")
-    ap.add_argument("run")
+    ap.add_argument("run", nargs="+")
     ap.add_argument("--dump", type=int)
     ap.add_argument("--edges-m", type=float, nargs="+")
+    ap.add_argument("--depths-m", type=float, nargs="+")
     ap.add_argument("--json")
     a = ap.parse_args(argv)
-    res = solves(Path(a.ref), Path(a.run), a.dump, a.edges_m)
+    if a.depths_m:
+        res = by_depth([Path(a.ref)] + [Path(r) for r in a.run], a.depths_m, a.dump)
+        for depth, row in res.items():
+            ref = row[str(Path(a.ref))]
+            print(f"probe {depth:g} m: " + "  ".join(f"{Path(k).parent.name or k} {v:.3f} ({v - ref:+.3f})" for k, v in row.items()))
+        if a.json:
+            Path(a.json).write_text(json.dumps(res, indent=1) + "\n")
+        return 0
+    if len(a.run) != 1:
+        ap.error("the splices compare one run with the reference (several runs: with --depths-m)")
+    res = solves(Path(a.ref), Path(a.run[0]), a.dump, a.edges_m)
     for who, rec in res["recorded"].items():
         print(f"{who} (dump {res['dump']}, as run): {rec.get('pressure_drop_pa', float('nan')):.0f} Pa, "
               f"centre {rec.get('centre_flow_index', float('nan')):.3f}")

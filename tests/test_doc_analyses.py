@@ -817,3 +817,7 @@ def test_centre_flow_splices_find_the_field_that_moves_the_centre_flow_index(tmp
     assert rows[r02.replace("porosity", "Sauter diameter")] == pytest.approx(a, rel=1e-9)
     assert rows[r02.replace("porosity", "bed extent (burden, interior fraction)")] == pytest.approx(a, rel=1e-9)   # the same bed
     assert b["centre_flow_index"] < rows[r01]["centre_flow_index"] < a["centre_flow_index"]
+    # by depth: at the case's 0.5 m the stored solves again; 1 m deeper the index is another
+    depth = mod.by_depth([ref, run], [0.5, 1.5])
+    assert depth[0.5] == pytest.approx({str(ref): a["centre_flow_index"], str(run): b["centre_flow_index"]}, rel=1e-12)
+    assert abs(depth[1.5][str(ref)] - a["centre_flow_index"]) > 1e-3

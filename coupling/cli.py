@@ -50,13 +50,10 @@ def _check_resumable(cp: Path, b, out: Path) -> None:
     read its case where it holds one (`cases.loader.resolved_json`), so a default changed
     since the run is caught, not silently taken; a checkpoint written before that record
     existed is read by parsing its case text with today's defaults."""
-    import h5py
     from cases.loader import changed_keys, default_changed, describe_changes, flat_keys, resolved_json
-    with h5py.File(cp, "r") as f:
-        text = str(f.attrs["case_text"])
-        recorded = f.attrs.get("case_resolved")
+    text, recorded = _recorded_case(cp)
     as_read_now = flat_keys(resolved_json(loads_case(text, b.path)))
-    ran = flat_keys(str(recorded)) if recorded is not None else as_read_now
+    ran = flat_keys(recorded) if recorded is not None else as_read_now
     now = flat_keys(resolved_json(b))
     guard_ran = float(ran["dem.overlap_guard"])
     if b.dem.overlap_guard < guard_ran:
@@ -338,20 +335,26 @@ def restored_run(out: Path, cp: Path | None = None):
 def case_as_run(cp: Path) -> str:
     """Case text of checkpoint ``cp`` with the recorded values of any changed default
     written in (the pinning the changed-default refusal of `--resume` asks a user to do)."""
-    import h5py
     import json
     from cases.loader import changed_keys, flat_keys, resolved_json
     from .tradeoff import with_keys
-    with h5py.File(cp, "r") as f:
-        text = str(f.attrs["case_text"])
-        recorded = f.attrs.get("case_resolved")
+    text, recorded = _recorded_case(cp)
     if recorded is None:
         return text
-    ran = flat_keys(str(recorded))
+    ran = flat_keys(recorded)
     changed = changed_keys(ran, flat_keys(resolved_json(loads_case(text, str(cp)))))
     if not changed:
         return text
     return with_keys(text, str(cp), {k: json.loads(ran[k]) if k in ran else None for k in changed})
+
+
+def _recorded_case(cp: Path) -> tuple[str, str | None]:
+    """(case text, resolved-case JSON or None) that checkpoint ``cp`` holds; None for a
+    checkpoint written before the record existed."""
+    import h5py
+    with h5py.File(cp, "r") as f:
+        recorded = f.attrs.get("case_resolved")
+        return str(f.attrs["case_text"]), None if recorded is None else str(recorded)
 
 
 def main(argv=None) -> int:

@@ -168,9 +168,9 @@ class Simulation:
         st.time_s += wait_s
         mat = self.model.materials[mi]
         warnings = list(gas_warnings)
-        caveat = records.sector_centre_warning(self.model.charger.surface_filled_below_m, self.model.throat.radius_m)
-        if gas_fig is not None and caveat:
-            warnings.append(caveat)
+        if gas_fig is not None:     # a sector's centre flow index reads its pole's fill
+            caveat = records.sector_centre_warning(self.model.charger.surface_filled_below_m, self.model.throat.radius_m)
+            warnings += [caveat] if caveat else []
         surf = st.burden.surface()
         if surf.max() >= self.model.throat.top_m - 1e-9:
             full = st.burden.radii(surf)[surf >= self.model.throat.top_m - 1e-9]

@@ -84,41 +84,34 @@ def load_ladder(path: Path) -> tuple[list[dict], str]:
     return [{"name": r["name"], "set": dict(r.get("set", {})), "noise": r.get("noise", False)} for r in rungs], ref
 
 
-def set_key(raw: dict, key: str, value) -> None:
-    """Set a dotted key of a parsed case (a TOML dict); None removes it (the schema default applies)."""
-    if value is None:
-        node = raw
-        parts = key.split(".")
-        for p in parts[:-1]:
-            node = node.setdefault(p, {})
-        node.pop(parts[-1], None)
-    else:
-        raw.setdefault(key.split(".")[0], {})
-        apply(raw, key, "set", value)
-
-
 def with_keys(base_text: str, base_path: str, settings: dict) -> str:
-    """The case text with each dotted key of `settings` set as given (`set_key`), checked."""
+    """The case text with each dotted key of `settings` set as given (None: removed, so the
+    schema default applies), checked before any work."""
     raw = tomllib.loads(base_text)
     for key, value in settings.items():
-        set_key(raw, key, value)
+        if value is None:
+            node = raw
+            parts = key.split(".")
+            for p in parts[:-1]:
+                node = node.setdefault(p, {})
+            node.pop(parts[-1], None)
+        else:
+            raw.setdefault(key.split(".")[0], {})
+            apply(raw, key, "set", value)
     text = dumps(raw)
     loads_case(text, base_path)   # refuse a bad setting before any work
     return text
 
 
 def rung_text(base_text: str, base_path: str, settings: dict) -> str:
-    """A rung's case text: `with_keys`, except that the ladder's dem.coarse_grain is the factor
-    for every material (the materials' own factors are removed)."""
-    raw = tomllib.loads(base_text)
-    for key, value in settings.items():
-        set_key(raw, key, value)
-        if key == "dem.coarse_grain":           # the ladder's factor for every material
-            for m in raw.get("materials", {}).values():
-                m.pop("coarse_grain", None)
-    text = dumps(raw)
-    loads_case(text, base_path)   # refuse a bad rung before any work
-    return text
+    """A rung's case text: `with_keys`, with the ladder's rule that a rung's dem.coarse_grain
+    is the factor for every material (the materials' own factors are removed, unless the rung
+    sets one itself)."""
+    if "dem.coarse_grain" in settings:
+        own = {f"materials.{name}.coarse_grain": None
+               for name, m in tomllib.loads(base_text).get("materials", {}).items() if "coarse_grain" in m}
+        settings = {**own, **settings}
+    return with_keys(base_text, base_path, settings)
 
 
 def _last(summary: dict) -> dict:

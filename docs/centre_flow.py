@@ -33,6 +33,7 @@ from __future__ import annotations
 import json
 import sys
 from pathlib import Path
+from types import SimpleNamespace
 
 import h5py
 import numpy as np
@@ -46,8 +47,9 @@ from dem_packing import FIELDS, probe_surface  # noqa: E402
 GEOMETRY = ("burden_fraction", "interior_fraction", "from_particles")   # spliced together: where the bed is
 
 
-def read_dump(run_dir: Path, dump: int | None):
-    """(summary, dump number, cells dict, r_edges, z_edges, tops_z_m, gas record) of a run."""
+def read_dump(run_dir: Path, dump: int | None) -> SimpleNamespace:
+    """A run's dump N (default: its last with a gas solution): its summary, dump number,
+    cells (the `FIELDS`), grid edges, layer tops (`tops_z_m`) and recorded gas figures."""
     summary = json.loads((run_dir / "summary.json").read_text())
     with h5py.File(run_dir / "run.h5", "r") as f:
         names = [n for n in sorted(f["dumps"]) if "gas_velocity_m_s" in f["dumps"][n].get("cells", {})]
@@ -60,10 +62,27 @@ def read_dump(run_dir: Path, dump: int | None):
         g = f["dumps"][name]
         c = g["cells"]
         shape = c["porosity"].shape
-        cells = {k: c[k][:] if k in c else np.zeros(shape, np.int8) for k in FIELDS}   # a profile run: no parcels
-        out = (summary, int(name), cells, c["r_edges_m"][:], c["z_edges_m"][:], g["tops_z_m"][:],
-               json.loads(g.attrs["record"]).get("gas", {}))
-    return out
+        return SimpleNamespace(
+            summary=summary, dump=int(name), r_edges_m=c["r_edges_m"][:], z_edges_m=c["z_edges_m"][:],
+            cells={k: c[k][:] if k in c else np.zeros(shape, np.int8) for k in FIELDS},   # a profile run: no parcels
+            tops_z_m=g["tops_z_m"][:], recorded=json.loads(g.attrs["record"]).get("gas", {}))
+
+
+def read_runs(run_dirs: list[Path], dump: int | None):
+    """The runs' dump N (default: the first run's last with a gas solution), checked to be on
+    one cell grid, and what a gas solve on that grid needs: (dumps, case, throat, grid, radii)
+    with the first run's case and output radii."""
+    from cases import load_case
+    from charging.geometry import Throat
+    from coupling.grid import CellGrid
+    first = read_dump(run_dirs[0], dump)
+    dumps = [first] + [read_dump(d, first.dump) for d in run_dirs[1:]]
+    for d, r in zip(run_dirs[1:], dumps[1:]):
+        if not (np.array_equal(r.r_edges_m, first.r_edges_m) and np.array_equal(r.z_edges_m, first.z_edges_m)):
+            raise SystemExit(f"{run_dirs[0]} and {d} are not on the same cell grid")
+    case = load_case(ROOT / first.summary["case_file"])
+    return (dumps, case, Throat.from_case(case.furnace), CellGrid(first.r_edges_m, first.z_edges_m),
+            np.asarray(first.summary["radii_m"]))
 
 
 def splice(ref: dict, run: dict, inner: np.ndarray, keys) -> dict:
@@ -88,22 +107,14 @@ def splice(ref: dict, run: dict, inner: np.ndarray, keys) -> dict:
 
 
 def solves(ref_dir: Path, run_dir: Path, dump: int | None = None, edges_m=None) -> dict:
-    from cases import load_case
-    from charging.geometry import Throat
+    """The splices of the module docstring: {label: figures} and what they were made of."""
     from coupling.gas_stage import GasStage
-    from coupling.grid import CellGrid
-    s_ref, d_ref, c_ref, r_e, z_e, tops_ref, rec_ref = read_dump(ref_dir, dump)
-    _s, d_run, c_run, r_e2, z_e2, tops_run, rec_run = read_dump(run_dir, dump if dump is not None else d_ref)
-    if not (np.array_equal(r_e, r_e2) and np.array_equal(z_e, z_e2)):
-        raise SystemExit(f"{ref_dir} and {run_dir} are not on the same cell grid")
-    case = load_case(ROOT / s_ref["case_file"])
-    throat = Throat.from_case(case.furnace)
-    grid = CellGrid(r_e, z_e)
+    (ref, run), case, throat, grid, radii = read_runs([ref_dir, run_dir], dump)
+    c_ref, c_run = ref.cells, run.cells
     rc = grid.centres()[0]
     stage = GasStage(case, grid)
-    radii = np.asarray(s_ref["radii_m"])
-    surf_ref = probe_surface(throat, tops_ref, rc)
-    surf_run = probe_surface(throat, tops_run, rc)
+    surf_ref = probe_surface(throat, ref.tops_z_m, rc)
+    surf_run = probe_surface(throat, run.tops_z_m, rc)
 
     def solve(cells, surface):
         fig, _, _ = stage.solve(cells, None, surface, radii)
@@ -111,7 +122,7 @@ def solves(ref_dir: Path, run_dir: Path, dump: int | None = None, edges_m=None) 
 
     rows = {"reference as stored": solve(c_ref, surf_ref), "run as stored": solve(c_run, surf_run),
             "reference, the run's surface": solve(c_ref, surf_run)}
-    edges = [f * r_e[-1] for f in (0.1, 0.2, 0.3, 0.45, 0.6)] if edges_m is None else list(edges_m)
+    edges = [f * ref.r_edges_m[-1] for f in (0.1, 0.2, 0.3, 0.45, 0.6)] if edges_m is None else list(edges_m)
     for r_s in edges:
         inner = rc < r_s
         rows[f"run's cells r < {r_s:.3f} m"] = solve(splice(c_ref, c_run, inner, FIELDS), surf_ref)
@@ -121,8 +132,8 @@ def solves(ref_dir: Path, run_dir: Path, dump: int | None = None, edges_m=None) 
                             ("ore fraction, shape factor, density", ("ore_fraction", "shape_factor", "particle_density_kg_m3")),
                             ("bed extent (burden, interior fraction)", GEOMETRY)):
             rows[f"run's {label} r < {r_s:.3f} m"] = solve(splice(c_ref, c_run, inner, keys), surf_ref)
-    return {"reference": str(ref_dir), "run": str(run_dir), "dump": d_ref,
-            "recorded": {"reference": rec_ref, "run": rec_run},
+    return {"reference": str(ref_dir), "run": str(run_dir), "dump": ref.dump,
+            "recorded": {"reference": ref.recorded, "run": run.recorded},
             "probe_surface_m": {"r_m": rc.tolist(), "reference": surf_ref.tolist(), "run": surf_run.tolist()},
             "solves": rows}
 
@@ -131,25 +142,14 @@ def by_depth(run_dirs: list[Path], depths_m, dump: int | None = None) -> dict:
     """{depth: {run: centre flow index}} of each run's stored cells of dump N (default: the
     first run's last with a gas solution), the probe `depth` under the run's own surface."""
     import dataclasses
-    from cases import load_case
-    from charging.geometry import Throat
     from coupling.gas_stage import GasStage
-    from coupling.grid import CellGrid
-    first = read_dump(run_dirs[0], dump)
-    data = {str(d): read_dump(d, first[1]) for d in run_dirs}
-    case = load_case(ROOT / first[0]["case_file"])
-    grid = CellGrid(first[3], first[4])
-    for d, (_s, _n, _c, r_e, z_e, _t, _r) in data.items():
-        if not (np.array_equal(r_e, first[3]) and np.array_equal(z_e, first[4])):
-            raise SystemExit(f"{run_dirs[0]} and {d} are not on the same cell grid")
-    throat = Throat.from_case(case.furnace)
+    dumps, case, throat, grid, radii = read_runs(run_dirs, dump)
     rc = grid.centres()[0]
-    radii = np.asarray(first[0]["radii_m"])
     out = {}
     for depth in depths_m:
         stage = GasStage(dataclasses.replace(case, gas=dataclasses.replace(case.gas, probe_depth_m=float(depth))), grid)
-        out[float(depth)] = {d: float(stage.solve(c, None, probe_surface(throat, tops, rc), radii)[0]["centre_flow_index"])
-                             for d, (_s, _n, c, _re, _ze, tops, _r) in data.items()}
+        out[float(depth)] = {str(d): float(stage.solve(r.cells, None, probe_surface(throat, r.tops_z_m, rc), radii)[0]
+                                           ["centre_flow_index"]) for d, r in zip(run_dirs, dumps)}
     return out
 
 

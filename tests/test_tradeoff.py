@@ -9,6 +9,7 @@ import sys
 
 import pytest
 
+from cases import loads_case
 from coupling.tradeoff import LABEL_SLOTS, default_ladder, errors, label_offsets, rung_text
 
 from .conftest import ROOT, edit_case
@@ -47,6 +48,8 @@ def test_rung_text_sets_keys_and_drops_material_coarse_grain():
     text = rung_text(QUICK, "q.toml", {"dem.coarse_grain": 3.0, "dem.sector_deg": 90.0})
     assert "coarse_grain = 3" in text and "sector_deg = 90" in text
     assert text.count("coarse_grain") == 1        # the materials' own factors are gone
+    coke = rung_text(QUICK, "q.toml", {"materials.coke.coarse_grain": 5.0, "dem.coarse_grain": 3.0})
+    assert loads_case(coke).materials["coke"].coarse_grain == 5.0 and coke.count("coarse_grain") == 2   # set by the rung: kept
 
 
 def test_with_keys_sets_and_removes_keys_and_keeps_material_coarse_grain():

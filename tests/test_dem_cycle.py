@@ -102,8 +102,12 @@ def test_killed_dem_run_resumes_to_the_same_figures(one_cycle, tmp_path):
 
 def test_a_run_killed_inside_a_dump_resumes_from_its_in_dump_checkpoint(one_cycle, tmp_path):
     """Killed at the second in-dump checkpoint of dump 2: --resume continues inside dump 2
-    (not from its start) and ends with the uninterrupted run's figures, bit for bit."""
-    case, ref, s = one_cycle
+    (not from its start) and ends with the uninterrupted run's figures, bit for bit.  The run
+    checkpoints after every chunk, so the kill comes however fast the machine (at 1.2 s of wall
+    time apart, a fast machine could finish dump 2 before its second checkpoint)."""
+    case0, ref, s = one_cycle
+    case = tmp_path / "every_chunk.toml"
+    case.write_text(edit_case(case0.read_text(), "checkpoint_every_min = 0.02", "checkpoint_every_min = 1e-6"))
     out = tmp_path / "out"
     killed = bfsim(["run", str(case), "--out", str(out), "--quiet"], {"BFSIM_KILL_AT": "after_mid_checkpoint_2:2"})
     assert killed.returncode == -9, killed.stderr

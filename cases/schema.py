@@ -54,7 +54,7 @@ class Chute:
 class Material:
     kind: str = key(Str(choices=("coke", "ore"), doc="coke or ore (iron-bearing): decides Lo/Lc and O/C"))
     particle_density_kg_m3: float = key(Num(100, 10_000, unit="kg/m3", doc="apparent density of one particle"))
-    bulk_density_kg_m3: float = key(Num(50, 10_000, unit="kg/m3", doc="density of the bed (mass over bed volume)"))
+    bulk_density_kg_m3: float = key(Num(50, 9_500, unit="kg/m3", doc="density of the bed (mass over bed volume); below the particle density, so at most 9500 (10000 x (1 - 0.05))"))
     sizes_mm: tuple = key(NumList(Num(0.1, 500, unit="mm"), 1, 200, doc="size classes (diameters)"))
     mass_fractions: tuple = key(NumList(Num(0.0, 1.0, unit="-"), 1, 200, doc="mass fraction of each size class (sum 1)"))
     shape_factor: float = key(Num(0.05, 1.0, lo_open=False, unit="-", doc="sphericity"))

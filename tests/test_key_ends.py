@@ -1,0 +1,148 @@
+"""Every numeric key of the fast path at the ends of its range, and just outside (cases/ends.py).
+
+At each end a one-cycle run of cases/demo.toml (gas on) finishes with the mass balanced, a
+finite stock line and finite, converged gas figures, or the case is refused before any work
+by a cross-check that is listed below (REFUSED_ENDS: ends that no consistent case reaches
+with the partner edits of cases/ends.py, e.g. a chute too flat for the burden to leave it).
+Just outside every range the loader refuses the value naming the key and the range.  The
+DEM's keys are run by docs/make_extremes_atlas.py (20 s each) and the DEM tests; here they are
+loaded and checked just outside their ranges.  One pair of ends is checked against physics:
+the zero level of the heights is arbitrary, so throat_top_m's ends (every height moved with
+it) give the base run's figures, the stock line moved by the shift.
+"""
+
+import math
+import tomllib
+
+import pytest
+
+from cases import CaseError, loads_case
+from cases.ends import is_costly, is_dem_key, numeric_keys, place, trial_values
+from cases.schema import Case
+from coupling.cli import run_case
+from coupling.model import build_model
+from coupling.simulation import Simulation
+from coupling.tomlwrite import dumps
+
+from .conftest import DEMO
+
+# (key, end) refused by a cross-check with the message's words: ends of a range that no
+# consistent case of this furnace reaches (each message names what to change)
+REFUSED_ENDS = {
+    ("furnace.throat_radius_m", "low"): "over 6 throat radii wide",
+    ("furnace.throat_height_m", "low"): "must lie inside the vertical throat",
+    ("furnace.stockline_setpoint_m", "low"): "must lie inside the vertical throat",
+    ("furnace.stockline_setpoint_m", "high"): "must lie inside the vertical throat",
+    ("furnace.domain_bottom_m", "low"): "over 6 throat radii wide",
+    ("furnace.domain_bottom_m", "high"): "below the stock-line set point",
+    ("chute.length_m", "high"): "outside the throat",
+    ("chute.pivot_height_m", "low"): "not above the stock-line set point",
+    ("chute.rpm", "low"): "a chute at rest charges one spot",
+    ("chute.notch_angles_deg", "high"): "burden stops on the chute",
+    ("materials.coke.chute_friction", "high"): "burden stops on the chute",
+    ("materials.coke.burden_friction", "high"): "burden stops on the chute",
+    ("program.dumps[1].mass_t", "high"): "overfills the throat",
+    ("program.dumps[1].rings[1].notch", "high"): "must be a notch of chute.notch_angles_deg",
+    ("descent.stockrod_radius_m", "high"): "must be inside the throat",
+    ("descent.rod_speed_mm_s", "low"): "burden cannot rise",
+    ("descent.rod_speed_mm_s", "high"): "burden cannot rise",
+    ("initial_burden.surface_m", "low"): "must lie in the vertical throat",
+    ("initial_burden.surface_m", "high"): "must lie in the vertical throat",
+    ("initial_burden.surface_z_m", "low"): "must lie in the vertical throat",
+    ("initial_burden.surface_z_m", "high"): "must lie in the vertical throat",
+    ("output.division_width_m", "high"): "no division would fit",
+}
+
+
+def base() -> dict:
+    raw = tomllib.loads(DEMO.read_text())
+    raw["case"]["cycles"] = 1
+    return raw
+
+
+def trials(kind: str, dem: bool | None = False):
+    out = []
+    for key, spec in numeric_keys(Case):
+        if dem is not None and is_dem_key(key) != dem:
+            continue
+        for label, k, value in trial_values(spec):
+            if k == kind:
+                out.append(pytest.param(key, spec, label, value, id=f"{key}:{label}"))
+    return out
+
+
+def edited(key, label, value, partners: bool = True) -> str:
+    raw = base()
+    place(raw, key, value, label, partners)
+    return dumps(raw)
+
+
+def check_run(s: dict) -> None:
+    assert s["complete"] is not False
+    assert s["conservation"]["mass_rel_error"] <= 1e-9
+    assert s["conservation"]["volume_rel_error"] <= 1e-9
+    for d in s["dumps"]:
+        assert all(math.isfinite(z) for z in d["surface"]["z_m"])
+    gas = [c for c in s["cycles"] if "pressure_drop_pa" in c]
+    assert gas, "the demo solves the gas after its cycle"
+    for c in gas:
+        assert math.isfinite(c["pressure_drop_pa"]) and c["pressure_drop_pa"] > 0.0
+        assert math.isfinite(c["centre_flow_index"]) and math.isfinite(c["wall_flow_index"])
+
+
+@pytest.mark.parametrize("key, spec, label, value", trials("outside", dem=None))
+def test_just_outside_every_range_is_refused_naming_key_and_range(key, spec, label, value):
+    with pytest.raises(CaseError) as err:
+        loads_case(edited(key, label, value, partners=False), "demo.toml")
+    item = spec.item if hasattr(spec, "item") else spec
+    assert err.value.key == key and item.range_text() in err.value.rule, str(err.value)
+
+
+@pytest.mark.parametrize("key, spec, label, value", trials("end"))
+def test_every_end_of_the_fast_path_runs_or_is_refused_clearly(key, spec, label, value, tmp_path):
+    end = label.split()[0]
+    if is_costly(key, label):
+        build_model(loads_case(edited(key, label, value), "demo.toml"))   # loaded and built only
+        return
+    try:
+        model = build_model(loads_case(edited(key, label, value), "demo.toml"))
+    except (CaseError, ValueError) as exc:
+        expected = REFUSED_ENDS.get((key, end))
+        assert expected is not None, f"{key} {label}: refused, not listed in REFUSED_ENDS: {exc}"
+        assert expected in str(exc), str(exc)
+        return
+    assert (key, end) not in REFUSED_ENDS, f"{key} {label} now runs: take it off REFUSED_ENDS"
+    if key.startswith("output."):        # the writers read these: run as `bfsim run` does
+        s = run_case(model.case, tmp_path / "out")
+    else:
+        s = Simulation(model).run()
+    check_run(s)
+    if key == "gas.max_iterations" and end == "low":
+        assert not s["cycles"][-1]["gas_converged"]
+        assert any("did not converge" in w for w in s["dumps"][-1]["warnings"])
+    else:
+        assert all(c["gas_converged"] for c in s["cycles"] if "gas_converged" in c), f"{key} {label}"
+
+
+def test_the_refused_ends_are_ends_of_the_schema():
+    keys = {(k, label.split()[0]) for k, spec in numeric_keys(Case) for label, kind, _ in trial_values(spec)
+            if kind == "end"}
+    assert set(REFUSED_ENDS) <= keys
+
+
+def _figures(text: str):
+    s = Simulation(build_model(loads_case(text, "demo.toml"))).run()
+    c = s["cycles"][-1]
+    return c["pressure_drop_pa"], c["centre_flow_index"], c["wall_flow_index"], s["dumps"][-1]["surface"]["z_m"]
+
+
+@pytest.mark.parametrize("top_m", [-50.0, 50.0])
+def test_the_zero_level_is_arbitrary(top_m):
+    """throat_top_m at its ends with every height moved with it (cases/ends.py): the same run
+    shifted, so the same pressure drop and flow indices and the stock line moved by the shift."""
+    dp0, c0, w0, z0 = _figures(dumps(base()))
+    dp, c, w, z = _figures(edited("furnace.throat_top_m", "", top_m))
+    shift = top_m - base()["furnace"]["throat_top_m"]
+    assert dp == pytest.approx(dp0, rel=1e-9) and c == pytest.approx(c0, rel=1e-9) and w == pytest.approx(w0, rel=1e-9)
+    assert [a - shift for a in z] == pytest.approx(z0, abs=1e-9)
+

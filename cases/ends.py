@@ -132,10 +132,10 @@ def _path(key: str) -> list:
     return out
 
 
-def _default(key: str):
-    """The schema's default of `key` (None if it has none)."""
+def _default(key: str, schema=None):
+    """The default of `key` in `schema` (a case class; the cycle's `Case` if None), or None."""
     from .schema import Case
-    cls = Case
+    cls = schema or Case
     for p in _path(key):
         if isinstance(p, int):
             continue
@@ -150,14 +150,14 @@ def _default(key: str):
     return None
 
 
-def _get(raw: dict, key: str):
-    """The value of `key` in raw case `raw`, or the schema's default."""
+def _get(raw: dict, key: str, schema=None):
+    """The value of `key` in raw case `raw`, or its default in `schema` (`_default`)."""
     node = raw
     for p in _path(key):
         try:
             node = node[p]
         except (KeyError, IndexError, TypeError):
-            return _default(key)
+            return _default(key, schema)
     return node
 
 
@@ -189,9 +189,9 @@ def _two_point(raw: dict, which: str) -> None:
         _set(raw, k, list(_get(raw, k) or default))
 
 
-def _put(raw: dict, key: str, value, low: bool) -> int | None:
+def _put(raw: dict, key: str, value, low: bool, schema=None) -> int | None:
     """Set `key`; a list key's entry holding its smallest (`low`) or largest value; its index."""
-    old = _get(raw, key)
+    old = _get(raw, key, schema)
     if not isinstance(old, (list, tuple)):
         _set(raw, key, value)
         return None
@@ -256,9 +256,11 @@ def _move_heights(raw: dict, shift: float) -> None:
             _set(raw, k, [x + shift for x in z] if isinstance(z, (list, tuple)) else z + shift)
 
 
-def place(raw: dict, key: str, value, label: str = "", partners: bool = True) -> None:
+def place(raw: dict, key: str, value, label: str = "", partners: bool = True, schema=None) -> None:
     """Set `key` of raw case `raw` (in place) to `value` with the partner edits of `PARTNERS`
     (without them if not `partners`: a value outside the range is then refused by the range).
+    `schema`: the case class of `raw` (the cycle's `Case` if None); the partner edits are the
+    cycle case's, so another schema (a lab or delivery scene) takes `partners=False`.
     A scalar `value` of a list key goes to the entry holding the list's smallest value
     (`label` "low ...") or largest (otherwise), so the list keeps its length and order."""
     if isinstance(value, list) and len(value) == 1:
@@ -267,8 +269,10 @@ def place(raw: dict, key: str, value, label: str = "", partners: bool = True) ->
     if key in TWO_POINT:
         _two_point(raw, TWO_POINT[key])
     dens = re.fullmatch(r"materials\.(\w+)\.(particle_density_kg_m3|bulk_density_kg_m3|porosity)", key)
+    if schema is not None and partners:
+        raise ValueError("the partner edits are the cycle case's: use partners=False with another schema")
     if not partners:
-        _put(raw, key, value, low)
+        _put(raw, key, value, low, schema)
     elif dens:
         _densities(raw, dens.group(1), dens.group(2), value)
     elif key == "furnace.throat_top_m":

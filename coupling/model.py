@@ -10,8 +10,9 @@ no output behind.
 
 from __future__ import annotations
 
+import operator
+import re
 from dataclasses import dataclass
-
 
 from cases import Case, CaseError
 from charging.geometry import Throat
@@ -45,6 +46,18 @@ def _err(case: Case, key: str, value, msg: str) -> CaseError:
     return CaseError(msg, file=case.path, key=key, value=value)
 
 
+def _charger_err(case: Case, msg: str) -> CaseError:
+    """A charger's refusal as a case error: the key it names first ("dem.sector_deg = 1: ..."),
+    with the case's value, or else model.charging."""
+    m = re.match(r"([a-z_]+(?:\.[a-z_]+)+) = [^:]*: (.*)", msg, re.S)
+    if m:
+        try:
+            return _err(case, m.group(1), operator.attrgetter(m.group(1))(case), m.group(2))
+        except AttributeError:
+            pass
+    return _err(case, "model.charging", case.model.charging, msg)
+
+
 def _check_dem_size(case: Case, throat: Throat, charger, index) -> None:
     """Refuse a DEM case whose parcel count would exceed dem.max_particles, before any work."""
     from charging.dem_setup import estimate_parcels
@@ -63,7 +76,7 @@ def build_model(case: Case) -> ThroatModel:
     try:
         charger = CHARGERS[case.model.charging](case, throat, materials, index)
     except ValueError as exc:
-        raise _err(case, "dem", "", str(exc)) from None
+        raise _charger_err(case, str(exc)) from None
     if case.model.charging == "dem":
         _check_dem_size(case, throat, charger, index)
         if case.dem.chute == "walls":

@@ -6,7 +6,8 @@ by a cross-check that is listed below (REFUSED_ENDS: ends that no consistent cas
 with the partner edits of cases/ends.py, e.g. a chute too flat for the burden to leave it).
 Just outside every range the loader refuses the value naming the key and the range.  The
 DEM's keys are run by docs/make_extremes_atlas.py (20 s each) and the DEM tests; here they are
-loaded and checked just outside their ranges.  One pair of ends is checked against physics:
+built at their ends on cases/demo-dem-quick.toml and checked just outside their ranges, and
+so are the lab and delivery scenes' keys (loaded at their ends).  One pair of ends is checked against physics:
 the zero level of the heights is arbitrary, so throat_top_m's ends (every height moved with
 it) give the base run's figures, the stock line moved by the shift.
 """
@@ -18,13 +19,14 @@ import pytest
 
 from cases import CaseError, loads_case
 from cases.ends import is_costly, is_dem_key, numeric_keys, place, trial_values
+from cases.lab_schema import CASE_CLASSES, loads_lab_case
 from cases.schema import Case
 from coupling.cli import run_case
 from coupling.model import build_model
 from coupling.simulation import Simulation
 from coupling.tomlwrite import dumps
 
-from .conftest import DEMO
+from .conftest import DEMO, ROOT
 
 # (key, end) refused by a cross-check with the message's words: ends of a range that no
 # consistent case of this furnace reaches (each message names what to change)
@@ -52,6 +54,11 @@ REFUSED_ENDS = {
     ("initial_burden.surface_z_m", "high"): "must lie in the vertical throat",
     ("output.division_width_m", "high"): "no division would fit",
 }
+
+
+# DEM ends refused when the model is built (the parcel count; the pole a sector leaves out)
+DEM_REFUSED_ENDS = {("dem.sector_deg", "low"), ("dem.max_particles", "low")}
+DEM_QUICK = ROOT / "cases" / "demo-dem-quick.toml"
 
 
 def base() -> dict:
@@ -96,6 +103,52 @@ def test_just_outside_every_range_is_refused_naming_key_and_range(key, spec, lab
         loads_case(edited(key, label, value, partners=False), "demo.toml")
     item = spec.item if hasattr(spec, "item") else spec
     assert err.value.key == key and item.range_text() in err.value.rule, str(err.value)
+
+
+LAB_SCENES = {"pile": ROOT / "cases" / "lab" / "pile.toml", "bed": ROOT / "cases" / "lab" / "bed.toml",
+              "delivery": ROOT / "cases" / "tata" / "tata-d1-hybrid.toml"}
+
+
+def lab_trials():
+    return [pytest.param(kind, key, spec, label, value, id=f"{kind}:{key}:{label}")
+            for kind, cls in CASE_CLASSES.items() for key, spec in numeric_keys(cls)
+            for label, _, value in trial_values(spec)]
+
+
+@pytest.mark.parametrize("scene, key, spec, label, value", lab_trials())
+def test_lab_and_delivery_keys_at_their_ends_load_or_are_refused_clearly(scene, key, spec, label, value):
+    """The lab and delivery scenes' keys (DEM runs: loaded here, not run): just outside the
+    range refused naming key and range; at an end loaded, or refused by a cross-check."""
+    path = LAB_SCENES[scene]
+    raw = tomllib.loads(path.read_text())
+    place(raw, key, value, label, partners=False, schema=CASE_CLASSES[scene])
+    if label.startswith("just outside"):
+        with pytest.raises(CaseError) as err:
+            loads_lab_case(dumps(raw), str(path))
+        item = spec.item if hasattr(spec, "item") else spec
+        assert err.value.key == key and item.range_text() in err.value.rule, str(err.value)
+        return
+    try:
+        loads_lab_case(dumps(raw), str(path))
+    except CaseError as exc:        # a cross-check: it names a key of the scene and a rule
+        assert exc.key and exc.rule and str(path) in str(exc), str(exc)
+
+
+@pytest.mark.parametrize("key, spec, label, value", trials("end", dem=True))
+def test_dem_keys_at_their_ends_build_or_are_refused_naming_the_key(key, spec, label, value):
+    """The DEM path's keys at their ends on demo-dem-quick (run for 20 s each by
+    docs/make_extremes_atlas.py): the model builds, or the case is refused naming a key, its
+    value and the rule (a charger's refusal names the key it is about, not a bare "dem")."""
+    raw = tomllib.loads(DEM_QUICK.read_text())
+    raw["case"]["cycles"] = 1
+    if key == "dem.normal_stiffness_n_m":
+        place(raw, "dem.contact", "linear")
+    place(raw, key, value, label)
+    try:
+        build_model(loads_case(dumps(raw), "demo-dem-quick.toml"))
+    except CaseError as exc:
+        assert (key, label.split()[0]) in DEM_REFUSED_ENDS, str(exc)
+        assert exc.key == key and " = '':" not in str(exc), str(exc)
 
 
 @pytest.mark.parametrize("key, spec, label, value", trials("end"))

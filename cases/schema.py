@@ -199,7 +199,7 @@ class Dem:
     spout_radius_m: float = key(Num(0.01, 5.0, unit="m", doc="walls: radius of the stream leaving the feeder spout above the pivot"), 0.3)
     spout_gap_m: float = key(Num(0.0, 10.0, unit="m", doc="walls: height of the spout exit above the chute pivot"), 0.3)
     freeze: bool = key(Bool(doc="freeze parcels at rest below the surface (frozen-frozen pairs cost nothing)"), True)
-    freeze_speed_m_s: float = key(Num(1e-6, 10.0, unit="m/s", doc="a parcel slower than this ..."), 0.05)
+    freeze_speed_m_s: float = key(Num(1e-6, 1.0, unit="m/s", doc="a parcel slower than this ... (at most 1 m/s: a faster bound freezes parcels still rolling down the heap where they are, and the frozen heap grows up to the throat top)"), 0.05)
     freeze_time_s: float = key(Num(0.0, 100.0, unit="s", doc="... for this long ..."), 0.2)
     freeze_depth_m: float | None = key(Num(0.0, 100.0, unit="m", doc="... and this far below the local surface is frozen (default: 2 x the largest parcel diameter)"), None)
     settle_time_s: float = key(Num(0.0, 600.0, unit="s", doc="simulated time after the stream ends before the surface is taken"), 2.0)

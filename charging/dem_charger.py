@@ -101,6 +101,15 @@ class DemCharger(FrozenBed, Restartable, ProfileCharger):
         self.azimuth_rad = 0.0
         self.stats: list[DemDumpStats] = []
         d_big = max(c.diameter_m for cl in self.classes.values() for c in cl)
+        if d_big > 0.5 * throat.radius_m:   # fewer than two parcels across the radius: no surface to read
+            name = next(n for n, i in material_index.items() if i in self.classes
+                        and max(c.diameter_m for c in self.classes[i]) == d_big)
+            own = case.materials[name].coarse_grain
+            key, factor = (f"materials.{name}.coarse_grain", own) if own is not None else ("dem.coarse_grain",
+                                                                                           d.coarse_grain)
+            raise ValueError(f"{key} = {factor:g}: makes {name} parcels of {d_big:.3g} m, over half the throat "
+                             f"radius ({throat.radius_m:g} m): fewer than two parcels across it give no burden "
+                             "surface to read; lower the coarse-graining")
         self.freeze_depth_m = d.freeze_depth_m if d.freeze_depth_m is not None else 2.0 * d_big
         self.bank_depth_m = self.freeze_depth_m + 2.0 * d_big    # deeper than this: banked
         self.unbank_depth_m = self.freeze_depth_m + d_big        # shallower than this: back

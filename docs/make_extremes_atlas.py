@@ -5,10 +5,12 @@
 
 For each numeric key (a number, or a list of numbers) of `cases/schema.py` the script
 takes cases/demo.toml (one cycle), sets the key to each end of its allowed range and to a
-value just outside it, and records what the product does: `ran` (with the mass balance
-of the run), `refused` (exit status 2 before any work, with the message), or `stopped`
-(the model stopped the run, exit status 3, with the message).  The last column names the
-test files that mention the key.  Keys of the DEM path are tried on
+value just outside it (`cases.ends`: a list's end in its smallest or largest entry, and at
+the ends the partner edits that keep the case consistent), and records what the product
+does: `ran` (with every writer of `bfsim run`, and the mass balance of the run), `refused`
+(exit status 2 before any work, with the message), or `stopped` (the model stopped the run,
+exit status 3, with the message).  The last column names the test files that mention the
+key (tests/test_key_ends.py runs them all).  Keys of the DEM path are tried on
 cases/demo-dem-quick.toml (one cycle), each run stopped after DEM_CAP_S of wall time.
 """
 
@@ -17,6 +19,7 @@ from __future__ import annotations
 import math
 import re
 import sys
+import tempfile
 import time
 import tomllib
 from pathlib import Path
@@ -28,10 +31,10 @@ sys.path.insert(0, str(ROOT))
 
 from cases import CaseError, loads_case  # noqa: E402
 from cases.schema import Case  # noqa: E402
-from cases.spec import spec_fields, Num, NumList, Table, TableDict, TableList  # noqa: E402
+from cases.ends import PARTNERS, is_costly, is_dem_key, numeric_keys, place, trial_values  # noqa: E402
+from coupling.cli import RunStopped, run_case  # noqa: E402
 from coupling.model import build_model  # noqa: E402
 from coupling.simulation import Simulation  # noqa: E402
-from coupling.sweep import apply  # noqa: E402
 from coupling.tomlwrite import dumps  # noqa: E402
 
 DEMO = ROOT / "cases" / "demo.toml"
@@ -39,69 +42,20 @@ DEMO_DEM = ROOT / "cases" / "demo-dem-quick.toml"
 # keys of the DEM path: tried on demo-dem-quick (a model build checks the parcel count, the
 # sector, the chute, the time step), then run for DEM_CAP_S of wall time; the DEM tests
 # (tests/test_dem_extremes.py and the files named in the last column) run them to the end
-DEM_MATERIAL_KEYS = {"youngs_modulus_pa", "poisson_ratio", "restitution", "rolling_friction", "coarse_grain",
-                     "rolling_alpha_mean", "rolling_alpha_spread", "size_drift"}
-
-
-# DEM keys whose cost at an end is out of reach (parcel count, time step, settling): built only
-DEM_COST_KEYS = {"dem.max_particles", "dem.coarse_grain", "materials.coke.coarse_grain",
-                 "materials.sinter.coarse_grain", "dem.time_step_fraction", "dem.settle_time_s",
-                 "dem.initial_bed_depth_m"}
 DEM_CAP_S = 20.0
 # keys that only exist together with another setting: tried with it
 NEEDS = {"dem.normal_stiffness_n_m": {"dem.contact": "linear"}}
-
-
-def is_dem_key(key: str) -> bool:
-    return key.startswith("dem.") or (key.startswith("materials.") and key.split(".")[-1] in DEM_MATERIAL_KEYS)
-# where a key of a repeated table is tried in the demo
-# keys whose cost grows with the value: at their ends they are loaded and built, not run
-COST_KEYS = {"case.cycles", "model.radial_nodes", "grid.nr", "grid.nz", "gas.max_iterations",
-             "output.radial_stations", "output.vtk_revolve_segments"}
-INSTANCE = {"materials": "materials.coke", "program.dumps": "program.dumps[1]",
-            "program.dumps[1].rings": "program.dumps[1].rings[1]", "initial_burden.layers": None}
-
-
-def numeric_keys(cls, prefix=""):
-    for f, spec in spec_fields(cls):
-        name = prefix + f.name
-        if isinstance(spec, (Table, TableDict, TableList)):
-            where = INSTANCE.get(name, name)
-            if where is None:
-                continue
-            yield from numeric_keys(spec.cls, where + ".")
-        elif isinstance(spec, (Num, NumList)):
-            yield name, spec
-
-
-def trial_values(spec):
-    item = spec.item if isinstance(spec, NumList) else spec
-    out = []
-    span = item.hi - item.lo if math.isfinite(item.hi - item.lo) else 1.0
-    for end, open_, sign in ((item.lo, item.lo_open, -1), (item.hi, item.hi_open, +1)):
-        if not math.isfinite(end):
-            continue
-        label = "low" if sign < 0 else "high"
-        inside = end - sign * 1e-6 * span if open_ else end
-        outside = end + sign * max(1e-6 * span, 1e-9) if not open_ else end
-        if item.integer:
-            inside = int(round(end - sign)) if open_ else int(end)
-            outside = int(end + sign) if not open_ else int(end)
-        out.append((f"{label} end {inside:g}", inside))
-        out.append((f"just outside {outside:g}", outside))
-    if isinstance(spec, NumList):
-        return [(lab, [v]) for lab, v in out]
-    return out
 
 
 class _Cap(Exception):
     pass
 
 
-def outcome(text: str, run: bool = True, why: str = "the cost grows with this value",
-            cap_s: float | None = None) -> str:
-    """The result of one trial.  ``cap_s`` (DEM keys): stop the run after that much wall time
-    inside a dump (the charger's progress callback) and report how far it got, fault-free."""
+def outcome(text: str, run: bool = True, cap_s: float | None = None) -> str:
+    """The result of one trial.  A fast-path trial runs with every writer of `bfsim run`
+    (summary, checkpoints, VTK, plots) into a scratch folder.  ``cap_s`` (DEM keys): stop the
+    run after that much wall time inside a dump (the charger's progress callback) and report
+    how far it got, fault-free."""
     try:
         case = loads_case(text, "demo.toml")
         model = build_model(case)
@@ -110,10 +64,16 @@ def outcome(text: str, run: bool = True, why: str = "the cost grows with this va
     except ValueError as exc:   # refused by the model's own checks at build (before any work)
         return "refused at build: " + str(exc).splitlines()[0].replace("|", "/")
     if not run:
-        return f"accepted and built (not run here: {why})"
-    sim = Simulation(model)
-    where = {}
-    if cap_s is not None:
+        return "accepted and built (not run here: the cost grows out of reach toward this end)"
+    if cap_s is None:
+        with tempfile.TemporaryDirectory() as scratch:
+            try:
+                s = run_case(case, Path(scratch) / "out")
+            except RunStopped as exc:
+                return "stopped: " + str(exc).split(": ", 1)[-1].splitlines()[0].replace("|", "/")
+    else:
+        sim = Simulation(model)
+        where = {}
         t0 = time.perf_counter()
 
         def cap(info):
@@ -121,16 +81,16 @@ def outcome(text: str, run: bool = True, why: str = "the cost grows with this va
             if time.perf_counter() - t0 > cap_s:
                 raise _Cap
         model.charger.progress = cap
-    try:
-        s = sim.run()
-    except _Cap:
-        p = model.charger.engine.particles
-        finite = bool(np.isfinite(p.position_m).all() and np.isfinite(p.velocity_m_s).all())
-        return (f"ran {cap_s:g} s of wall time without a fault, to dump {sim.state.dumps_done + 1} at "
-                f"t = {where.get('simulated_s', 0.0):.2f} s with {len(p)} parcels "
-                f"({'all finite' if finite else 'NaN in the parcels (defect)'}); not run to the end")
-    except (RuntimeError, ValueError) as exc:
-        return "stopped: " + str(exc).replace("|", "/")
+        try:
+            s = sim.run()
+        except _Cap:
+            p = model.charger.engine.particles
+            finite = bool(np.isfinite(p.position_m).all() and np.isfinite(p.velocity_m_s).all())
+            return (f"ran {cap_s:g} s of wall time without a fault, to dump {sim.state.dumps_done + 1} at "
+                    f"t = {where.get('simulated_s', 0.0):.2f} s with {len(p)} parcels "
+                    f"({'all finite' if finite else 'NaN in the parcels (defect)'}); not run to the end")
+        except (RuntimeError, ValueError) as exc:
+            return "stopped: " + str(exc).replace("|", "/")
     bad = [v for d in s["dumps"] for v in d["surface"]["z_m"] if not math.isfinite(v)]
     if bad:
         return "ran, but NaN in the stock line (defect)"
@@ -148,9 +108,12 @@ def outcome(text: str, run: bool = True, why: str = "the cost grows with this va
 
 
 def covering_tests(key: str) -> str:
+    """The test files that name the key's leaf; tests/test_key_ends.py runs every key (the
+    fast path's at their ends, the DEM's just outside), whether it names it or not."""
     leaf = re.sub(r"\[\d+\]", "", key.split(".")[-1])
-    hits = sorted({p.name for p in (ROOT / "tests").glob("test_*.py") if leaf in p.read_text()})
-    return ", ".join(hits) if hits else "—"
+    hits = {p.name for p in (ROOT / "tests").glob("test_*.py") if leaf in p.read_text()}
+    hits.add("test_key_ends.py")
+    return ", ".join(sorted(hits))
 
 
 def main(only: tuple[str, ...] = ()) -> str:
@@ -164,12 +127,17 @@ def main(only: tuple[str, ...] = ()) -> str:
              "Generated by `docs/make_extremes_atlas.py` from `cases/schema.py`: every numeric key of a case",
              "at the ends of its range and just outside, on `cases/demo.toml` run for one cycle (gas on).",
              "`refused` = exit status 2 before any work; `stopped` = the model stopped the run (exit status 3);",
-             "`ran` = finished, with its mass balance.  Keys whose cost grows with the value (cycles, grid",
-             "sizes, radial nodes) are only loaded and built at their ends.  Keys of the DEM path",
+             "`ran` = finished (with every writer of `bfsim run`: summary, checkpoints, VTK, plots), with its",
+             "mass balance.  A list key's end goes into the entry holding the list's smallest (largest) value,",
+             "so the list keeps its length; where a key is tied to others by a cross-check, the partner edits",
+             "that keep the case consistent are named in brackets (`cases/ends.py`, `PARTNERS`), so that the",
+             "end is run rather than refused by the cross-check.  Keys of the DEM path",
              "(`dem.*` and the materials' DEM keys) are tried on `cases/demo-dem-quick.toml` (one cycle)",
              f"and run for at most {DEM_CAP_S:g} s of wall time each: `ran N s without a fault` says how far",
-             "the run got and that every parcel was finite there; the DEM keys whose cost grows without",
-             "bound at one end (the parcel count, the step) are loaded and built only.", "",
+             "the run got and that every parcel was finite there.  At the ends toward which a key's cost grows",
+             "out of reach (`cases/ends.py`, `COSTLY_END`: the cycle count's high end, the DEM's fine",
+             "coarse-graining and time step, long settling, a deep support) the case is loaded and built only.",
+             "The fast path's ends are also run by `tests/test_key_ends.py`.", "",
              "| key | value | result | tests that mention the key |", "|---|---|---|---|"]
     old_rows = {}
     if only:
@@ -180,19 +148,17 @@ def main(only: tuple[str, ...] = ()) -> str:
         if only and not key.startswith(only):
             lines += old_rows.get(key, [])
             continue
-        for label, value in trial_values(spec):
+        for label, kind, value in trial_values(spec):
             dem = is_dem_key(key)
             raw = tomllib.loads(dumps(base_dem if dem else base))
-            try:
-                for k, v in NEEDS.get(key, {}).items():
-                    apply(raw, k, "set", v)
-                apply(raw, key, "set", value)
-            except ValueError:
-                continue
-            res = outcome(dumps(raw), run=key not in COST_KEYS and key not in DEM_COST_KEYS,
-                          why="the cost grows with this value", cap_s=DEM_CAP_S if dem else None)
-            if len(res) > 160:
-                res = res[:157] + "..."
+            for k, v in NEEDS.get(key, {}).items():
+                place(raw, k, v)
+            place(raw, key, value, label, partners=kind == "end")
+            res = outcome(dumps(raw), run=not is_costly(key, label), cap_s=DEM_CAP_S if dem else None)
+            if key in PARTNERS and kind == "end":
+                res = f"{res} [with {PARTNERS[key]}]"
+            if len(res) > 220:
+                res = res[:217] + "..."
             lines.append(f"| `{key}` | {label} | {res} | {covering_tests(key)} |")
             print(lines[-1], flush=True)
     return "\n".join(lines) + "\n"

@@ -56,8 +56,10 @@ REFUSED_ENDS = {
 }
 
 
-# DEM ends refused when the model is built (the parcel count; the pole a sector leaves out)
-DEM_REFUSED_ENDS = {("dem.sector_deg", "low"), ("dem.max_particles", "low")}
+# DEM ends refused when the model is built (the parcel count; the pole a sector leaves out;
+# parcels over half the throat radius)
+DEM_REFUSED_ENDS = {("dem.sector_deg", "low"), ("dem.max_particles", "low"),
+                    ("materials.coke.coarse_grain", "high")}
 DEM_QUICK = ROOT / "cases" / "demo-dem-quick.toml"
 
 

@@ -42,6 +42,14 @@ def one_cycle(tmp_path_factory):
     return case, out, json.loads((out / "summary.json").read_text())
 
 
+def every_chunk(case, tmp_path):
+    """The one-cycle case with an in-dump checkpoint after every chunk (the figures do not
+    depend on the checkpoints' spacing), for the tests that stop a run at its N-th one."""
+    out = tmp_path / "every_chunk.toml"
+    out.write_text(edit_case(case.read_text(), "checkpoint_every_min = 0.02", "checkpoint_every_min = 1e-6"))
+    return out
+
+
 def test_parcel_mass_is_conserved_and_layers_are_made(one_cycle):
     _, _, s = one_cycle
     c = s["conservation"]
@@ -106,8 +114,7 @@ def test_a_run_killed_inside_a_dump_resumes_from_its_in_dump_checkpoint(one_cycl
     checkpoints after every chunk, so the kill comes however fast the machine (at 1.2 s of wall
     time apart, a fast machine could finish dump 2 before its second checkpoint)."""
     case0, ref, s = one_cycle
-    case = tmp_path / "every_chunk.toml"
-    case.write_text(edit_case(case0.read_text(), "checkpoint_every_min = 0.02", "checkpoint_every_min = 1e-6"))
+    case = every_chunk(case0, tmp_path)
     out = tmp_path / "out"
     killed = bfsim(["run", str(case), "--out", str(out), "--quiet"], {"BFSIM_KILL_AT": "after_mid_checkpoint_2:2"})
     assert killed.returncode == -9, killed.stderr
@@ -141,8 +148,10 @@ def test_max_wall_min_stops_at_a_checkpoint_and_resumes(one_cycle, tmp_path):
 
 def test_sigterm_inside_a_dump_stops_at_its_next_chunk_and_resumes(one_cycle, tmp_path):
     """A SIGTERM just after dump 1's first in-dump checkpoint: the dump writes another at its next
-    chunk and stops (exit 4), naming the signal; --resume ends as the whole run."""
-    case, ref, s = one_cycle
+    chunk and stops (exit 4), naming the signal; --resume ends as the whole run.  (Checkpoints
+    after every chunk: the first comes however fast the machine.)"""
+    case0, ref, s = one_cycle
+    case = every_chunk(case0, tmp_path)
     out = tmp_path / "out"
     stop = bfsim(["run", str(case), "--out", str(out), "--quiet"], {"BFSIM_KILL_AT": "after_mid_checkpoint_1:1:TERM"})
     assert stop.returncode == 4, stop.stderr

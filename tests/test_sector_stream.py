@@ -96,11 +96,12 @@ def test_a_gated_sector_releases_only_while_the_chute_is_over_it(monkeypatch):
 def test_a_gated_sector_run_killed_inside_a_dump_resumes_to_the_same_figures(tmp_path):
     """The gated stream's release times depend on the chute's azimuth at the dump's start
     (DumpProgress.stream_az0_rad, kept in the in-dump checkpoint): a 180-degree sector of the
-    one-cycle test case killed at dump 2's first in-dump checkpoint resumes inside dump 2 and
-    ends with the uninterrupted run's figures, bit for bit.  (Not the second: the checkpoints
-    come every 1.2 s of wall time, and on an idle machine dump 2 once ended before its second.)"""
+    one-cycle test case killed at dump 2's second in-dump checkpoint resumes inside dump 2 and
+    ends with the uninterrupted run's figures, bit for bit.  (The killed run checkpoints after
+    every chunk, so its kill comes however fast the machine: at 1.2 s of wall time apart, dump
+    2 once ended before its second.)"""
     from .helpers import figures
-    from .test_dem_cycle import ONE_CYCLE, bfsim
+    from .test_dem_cycle import ONE_CYCLE, bfsim, every_chunk
     case = tmp_path / "sector.toml"
     case.write_text(edit_case(ONE_CYCLE, "[dem]\n", "[dem]\nsector_deg = 180\n"))
     assert loads_case(case.read_text()).dem.sector_stream == "gated"       # the default
@@ -111,9 +112,10 @@ def test_a_gated_sector_run_killed_inside_a_dump_resumes_to_the_same_figures(tmp
     assert "gas" in last and any("sector's pole fill" in w for w in last["warnings"])
     assert "sector's pole fill" in whole.stderr
     out = tmp_path / "out"
-    killed = bfsim(["run", str(case), "--out", str(out), "--quiet"], {"BFSIM_KILL_AT": "after_mid_checkpoint_2:1"})
+    often = every_chunk(case, tmp_path)
+    killed = bfsim(["run", str(often), "--out", str(out), "--quiet"], {"BFSIM_KILL_AT": "after_mid_checkpoint_2:2"})
     assert killed.returncode == -9, killed.stderr
-    resumed = bfsim(["run", str(case), "--out", str(out), "--quiet", "--resume"])
+    resumed = bfsim(["run", str(often), "--out", str(out), "--quiet", "--resume"])
     assert resumed.returncode == 0, resumed.stderr
     assert "inside dump 2" in resumed.stderr
     ref = json.loads((tmp_path / "whole" / "summary.json").read_text())
@@ -125,9 +127,10 @@ def test_an_in_dump_checkpoint_without_the_stream_azimuth_is_refused_on_resume(t
     start azimuth (DumpProgress.stream_az0_rad): --resume refuses it with exit 2, naming the
     file and what to do, with no traceback, and leaves the checkpoint as it was."""
     import h5py
-    from .test_dem_cycle import ONE_CYCLE, bfsim
+    from .test_dem_cycle import ONE_CYCLE, bfsim, every_chunk
     case = tmp_path / "sector.toml"
     case.write_text(edit_case(ONE_CYCLE, "[dem]\n", "[dem]\nsector_deg = 180\n"))
+    case = every_chunk(case, tmp_path)          # the kill comes however fast the machine
     out = tmp_path / "out"
     killed = bfsim(["run", str(case), "--out", str(out), "--quiet"], {"BFSIM_KILL_AT": "after_mid_checkpoint_2:1"})
     assert killed.returncode == -9, killed.stderr

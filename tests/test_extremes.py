@@ -87,10 +87,9 @@ def test_three_hundred_tonne_dumps():
     # 300 t of coke is 545 m3, more than the throat above the set point: refused before any work
     with pytest.raises(CaseError, match="overfills the throat"):
         build_model(demo_case(**{"mass_t = 25": "mass_t = 300"}, **UNIFORM))
-    # 300 t of sinter (162 m3) fits the throat volume: it runs, or stops with a clear message
-    s, _ = run_or_refused(demo_case(**{"mass_t = 120": "mass_t = 300", "cycles = 10": "cycles = 2"}, **UNIFORM))
-    if s is not None:
-        assert s["dumps"][1]["volume_m3"] == pytest.approx(300e3 / 1850)
+    # 300 t of sinter (162 m3) fits the throat volume: it runs
+    s, _ = run(demo_case(**{"mass_t = 120": "mass_t = 300", "cycles = 10": "cycles = 2"}, **UNIFORM))
+    assert s["dumps"][1]["volume_m3"] == pytest.approx(300e3 / 1850)
 
 
 def test_ring_that_overfills_at_run_time_is_stopped_clearly():
@@ -117,14 +116,30 @@ def test_stock_line_at_the_throat_top_is_reported():
     assert all(max(d["surface"]["z_m"]) <= case.furnace.throat_top_m + 1e-12 for d in s["dumps"])
 
 
-@pytest.mark.parametrize("inner,outer", [(5, 5), (50, 50), (5, 50), (50, 5)])
-def test_repose_angles_5_and_50(inner, outer):
-    case = demo_case(**{"repose_inner_deg = 37": f"repose_inner_deg = {inner}",
+def repose_case(inner, outer):
+    return demo_case(**{"repose_inner_deg = 37": f"repose_inner_deg = {inner}",
                         "repose_outer_deg = 30": f"repose_outer_deg = {outer}",
                         "repose_inner_deg = 34": f"repose_inner_deg = {inner}",
                         "repose_outer_deg = 28": f"repose_outer_deg = {outer}",
                         "cycles = 10": "cycles = 3"})
-    run_or_refused(case)
+
+
+@pytest.mark.parametrize("inner,outer", [(5, 5), (50, 50), (5, 50), (50, 5)])
+def test_repose_angles_5_and_50(inner, outer):
+    s, _ = run(repose_case(inner, outer))       # all four run (mass, volume balanced; finite)
+    assert len(s["dumps"]) == 6
+
+
+@pytest.mark.parametrize("angle", [5, 50])
+def test_the_stock_line_stands_at_the_repose_angle(angle):
+    """The angles act, at both ends: after the first coke dump no slope between the output
+    stations is steeper than the repose angle, and the steepest is the angle itself (both
+    flanks at the same angle here; stations 0.54 m apart on one flank read it exactly)."""
+    s, _ = run(repose_case(angle, angle))
+    d = s["dumps"][0]["surface"]
+    r, z = np.array(d["radii_m"]), np.array(d["z_m"])
+    steepest = np.degrees(np.arctan(np.max(np.abs(np.diff(z) / np.diff(r)))))
+    assert angle - 0.5 <= steepest <= angle + 1e-6
 
 
 def test_one_hundred_cycles_without_drift():

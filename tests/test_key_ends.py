@@ -107,6 +107,52 @@ def test_just_outside_every_range_is_refused_naming_key_and_range(key, spec, lab
     assert err.value.key == key and item.range_text() in err.value.rule, str(err.value)
 
 
+# lab and delivery ends refused by a cross-check (scene, key, end): the rule's first words;
+# each names what it needs (a diameter that fits its lattice, a trough wider than the stream, ...)
+LAB_REFUSED_ENDS = {
+    ("pile", "material.diameter_m", "high"): "must exceed material.diameter_m",
+    ("pile", "contact.k_roll_n_m", "low"): "must be >",
+    ("pile", "pile.column_radius_m", "low"): "must be at least two diameters",
+    ("pile", "pile.column_radius_m", "high"): "must be at least",
+    ("pile", "pile.base_radius_m", "low"): "must be at least",
+    ("pile", "pile.lattice_spacing_m", "low"): "must exceed material.diameter_m",
+    ("pile", "pile.jitter_m", "high"): "must be below",
+    ("pile", "pile.bin_width_m", "low"): "must be at least half a diameter",
+    ("pile", "pile.flank_low", "high"): "must be below pile.flank_high",
+    ("pile", "pile.flank_high", "low"): "must be below pile.flank_high",
+    ("bed", "material.diameter_m", "high"): "must exceed material.diameter_m",
+    ("bed", "contact.k_roll_n_m", "low"): "must be >",
+    ("bed", "bed.cylinder_radius_m", "low"): "puts spheres outside the cylinder",
+    ("bed", "bed.lattice_spacing_m", "low"): "must exceed material.diameter_m",
+    ("bed", "bed.lattice_radius_m", "high"): "puts spheres outside the cylinder",
+    ("bed", "bed.lattice_z_min_m", "low"): "must be at least a radius",
+    ("bed", "bed.lattice_z_min_m", "high"): "must be above bed.lattice_z_min_m",
+    ("bed", "bed.lattice_z_max_m", "low"): "must be above bed.lattice_z_min_m",
+    ("delivery", "material.diameters_m", "high"): "must exceed the largest parcel's radius",
+    ("delivery", "material.mass_fractions", "low"): "must sum to",
+    ("delivery", "material.mass_fractions", "high"): "must sum to",
+    ("delivery", "material.coarse_graining_factor", "high"): "must exceed the largest parcel's radius",
+    ("delivery", "chute.length_m", "high"): "must lie below the lowest chute tip",
+    ("delivery", "chute.width_m", "low"): "puts the stream wider than the trough",
+    ("delivery", "chute.width_m", "high"): "must be wider than the chute's reach",
+    ("delivery", "chute.side_height_m", "low"): "must not exceed chute.side_height_m",
+    ("delivery", "chute.side_height_m", "high"): "puts the spout into the chute's path",
+    ("delivery", "chute.pivot_z_m", "low"): "must lie below the lowest chute tip",
+    ("delivery", "chute.rib_height_m", "high"): "must not exceed chute.side_height_m",
+    ("delivery", "chute.s_top_m", "low"): "puts the spout into the chute's path",
+    ("delivery", "chute.s_top_m", "high"): "must be below the tip",
+    ("delivery", "charge.angles_deg", "high"): "must be wider than the chute's reach",
+    ("delivery", "charge.weight_percent", "high"): "must sum to",
+    ("delivery", "charge.spout_radius_m", "low"): "must exceed the largest parcel's radius",
+    ("delivery", "charge.spout_radius_m", "high"): "puts the stream wider than the trough",
+    ("delivery", "charge.spout_gap_m", "low"): "puts the spout into the chute's path",
+    ("delivery", "charge.spout_height_m", "low"): "must hold the largest parcel",
+    ("delivery", "delivery.plane_z_m", "high"): "must lie below the lowest chute tip",
+    ("delivery", "delivery.throat_radius_m", "low"): "must be wider than the chute's reach",
+    ("delivery", "delivery.ring_outer_m", "high"): "must not exceed delivery.throat_radius_m",
+}
+
+
 LAB_SCENES = {"pile": ROOT / "cases" / "lab" / "pile.toml", "bed": ROOT / "cases" / "lab" / "bed.toml",
               "delivery": ROOT / "cases" / "tata" / "tata-d1-hybrid.toml"}
 
@@ -130,10 +176,15 @@ def test_lab_and_delivery_keys_at_their_ends_load_or_are_refused_clearly(scene, 
         item = spec.item if hasattr(spec, "item") else spec
         assert err.value.key == key and item.range_text() in err.value.rule, str(err.value)
         return
+    end = label.split()[0]
     try:
         loads_lab_case(dumps(raw), str(path))
     except CaseError as exc:        # a cross-check: it names a key of the scene and a rule
-        assert exc.key and exc.rule and str(path) in str(exc), str(exc)
+        expected = LAB_REFUSED_ENDS.get((scene, key, end))
+        assert expected is not None, f"{scene} {key} {label}: refused, not in LAB_REFUSED_ENDS: {exc}"
+        assert expected in exc.rule and exc.key and str(path) in str(exc), str(exc)
+        return
+    assert (scene, key, end) not in LAB_REFUSED_ENDS, f"{scene} {key} {label} now loads: take it off"
 
 
 @pytest.mark.parametrize("key, spec, label, value", trials("end", dem=True))
@@ -151,6 +202,8 @@ def test_dem_keys_at_their_ends_build_or_are_refused_naming_the_key(key, spec, l
     except CaseError as exc:
         assert (key, label.split()[0]) in DEM_REFUSED_ENDS, str(exc)
         assert exc.key == key and " = '':" not in str(exc), str(exc)
+        return
+    assert (key, label.split()[0]) not in DEM_REFUSED_ENDS, f"{key} {label} now builds: take it off"
 
 
 @pytest.mark.parametrize("key, spec, label, value", trials("end"))

@@ -325,7 +325,7 @@ def test_extreme_tilts_run(tilt):
     assert c.n_exited >= 0.9 * c.n_inserted and c.n_exited >= 5
     assert np.isfinite(c.dem_mean_m_s) and c.dem_mean_m_s > 0.0
     if tilt == 0.0:   # nothing touches the bottom: free fall, v² = v0² + 2 g L
-        assert c.rel_diff == pytest.approx(0.0, abs=0.03)
+        assert c.rel_diff == pytest.approx(0.0, abs=0.01)     # 0.0033 measured (2026-12-24)
 
 
 @jit_only

@@ -218,8 +218,11 @@ def test_frozen_particles_skip_their_wall_contacts_and_restart_them_when_thawed(
     eng = Engine(bed.particles.subset(slice(None)), bed.registry, bed.walls, dt_s=bed.dt_s, skin_m=0.002,
                  overlap_guard=0.3)
     nw = len(eng.walls)
-    touching = eng.wall_touch.reshape(-1, nw).any(axis=1)
-    assert touching.sum() > 10
+
+    def touching():     # the pids of the particles touching a wall
+        return set(eng.particles.pid[eng.wall_touch.reshape(-1, nw).any(axis=1)].tolist())
+    before = touching()
+    assert len(before) > 10
     eng.freeze(np.ones(len(eng.particles), bool))
     eng.run(10)
     assert not eng.wall_touch.any() and not eng.wall_hist.any()
@@ -227,7 +230,7 @@ def test_frozen_particles_skip_their_wall_contacts_and_restart_them_when_thawed(
     x0 = eng.particles.by_pid("position_m")
     eng.unfreeze(np.ones(len(eng.particles), bool))
     eng.run(200)
-    assert eng.wall_touch.reshape(-1, nw).any(axis=1).sum() == pytest.approx(touching.sum(), rel=0.2)
+    assert touching() == before            # the same particles touch the walls again (the bed is at rest)
     assert np.abs(eng.particles.by_pid("position_m") - x0).max() < 0.05 * R   # it stays at rest
 
 

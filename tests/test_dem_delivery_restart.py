@@ -59,13 +59,26 @@ def test_a_run_stopped_twice_and_resumed_is_the_run_in_one_go(plain, tmp_path):
     assert res["cpu_s"] > 0.0
 
 
-def test_checkpoints_on_a_schedule_leave_the_run_as_it_is(plain, tmp_path):
+def counted_saves(monkeypatch) -> list:
+    """Count the checkpoints written (rs.save deletes the older ones, so the folder cannot)."""
+    calls, save = [], rs.save
+
+    def spy(*args, **kwargs):
+        calls.append(1)
+        return save(*args, **kwargs)
+    monkeypatch.setattr(rs, "save", spy)
+    return calls
+
+
+def test_checkpoints_on_a_schedule_leave_the_run_as_it_is(plain, tmp_path, monkeypatch):
     case0, _res0, s0 = plain
     text = QUICK.read_text().replace("drain_s = 4.0", "drain_s = 4.0\ncheckpoint_every_min = 1e-6")
     case = loads_lab_case(text, str(QUICK))
     assert case.delivery.checkpoint_every_min == 1e-6          # a checkpoint after every chunk
     out = tmp_path / "out"
+    saves = counted_saves(monkeypatch)
     s = run_lab_case(case, out)
+    assert len(saves) >= 10                                   # the schedule did write them
     s0 = dict(s0, case=s["case"], case_file=s["case_file"])     # the case text differs by the key only
     _same(s0, s)
     assert not checkpoint_dir(out).exists()                   # removed once the outputs are in place
@@ -125,14 +138,15 @@ def test_a_checkpoint_interval_out_of_range_is_refused(value):
         loads_lab_case(text, str(QUICK))
 
 
-def test_no_scheduled_checkpoint_at_interval_zero_but_the_stop_still_writes_one(plain, tmp_path):
+def test_no_scheduled_checkpoint_at_interval_zero_but_the_stop_still_writes_one(plain, tmp_path, monkeypatch):
     case0, _res, _s = plain
     case = loads_lab_case(QUICK.read_text().replace("drain_s = 4.0", "drain_s = 4.0\ncheckpoint_every_min = 0"),
                           str(QUICK))
     ck = tmp_path / "ck"
+    saves = counted_saves(monkeypatch)
     with pytest.raises(rs.DeliveryStopped):
         run_delivery(case, checkpoint_dir=ck, stop_at_s=1.0)
-    assert len(list(ck.glob("ckpt-*"))) == 1
+    assert len(saves) == 1 and len(list(ck.glob("ckpt-*"))) == 1      # the stop's only
 
 
 def test_sigterm_stops_the_command_line_at_the_next_chunk_and_resumes(plain, tmp_path, capsys, monkeypatch):

@@ -789,7 +789,8 @@ def test_centre_flow_splices_find_the_field_that_moves_the_centre_flow_index(tmp
     stored solve gives its run's recorded figures back; the denser centre lowers the centre
     flow index; splicing the second run's porosity alone into the first inside 0.2 R gives the
     second run's figures, its diameter alone the first's; spliced only out to 0.1 R it is in
-    between."""
+    between.  A third copy under a lower surface: its surface spliced into the first is that
+    run (the same cells: the same pressure drop, another centre flow index)."""
     import h5py as h5
     import shutil
     mod = _load("centre_flow")
@@ -809,14 +810,23 @@ def test_centre_flow_splices_find_the_field_that_moves_the_centre_flow_index(tmp
     # not equal: the profile path solves a cell's layer stack in series, the script the cell's blend
     assert a["centre_flow_index"] == pytest.approx(res["recorded"]["reference"]["centre_flow_index"], rel=3e-3)
     assert b["centre_flow_index"] < a["centre_flow_index"] - 0.05
-    assert rows["reference, the run's surface"] == pytest.approx(a, rel=1e-12)    # the same surface
+    assert rows["reference, the run's surface"] == pytest.approx(a, rel=1e-12)    # the copy kept the surface
     edges = [k for k in rows if k.startswith("run's porosity r < ")]
     r02 = [k for k in edges if float(k.split("< ")[1].split()[0]) >= 0.2 * 5.4 * 0.999][0]
     r01 = edges[0]
     assert rows[r02] == pytest.approx(b, rel=1e-9)
     assert rows[r02.replace("porosity", "Sauter diameter")] == pytest.approx(a, rel=1e-9)
-    assert rows[r02.replace("porosity", "bed extent (burden, interior fraction)")] == pytest.approx(a, rel=1e-9)   # the same bed
     assert b["centre_flow_index"] < rows[r01]["centre_flow_index"] < a["centre_flow_index"]
+    # a copy with the same cells under a surface 0.3 m lower: the surface splice is that run
+    low = tmp_path / "low"
+    shutil.copytree(ref, low)
+    with h5.File(low / "run.h5", "a") as f:
+        f["dumps/00002/tops_z_m"][-1] -= 0.3
+    moved = mod.solves(ref, low)["solves"]
+    spliced = moved["reference, the run's surface"]
+    assert spliced == pytest.approx(moved["run as stored"], rel=1e-12)
+    assert spliced["pressure_drop_pa"] == pytest.approx(a["pressure_drop_pa"], rel=1e-12)     # the same cells
+    assert abs(spliced["centre_flow_index"] - a["centre_flow_index"]) > 1e-3                  # another probe
     # by depth: at the case's 0.5 m the stored solves again; 1 m deeper the index is another
     depth = mod.by_depth([ref, run], [0.5, 1.5])
     assert depth[0.5] == pytest.approx({str(ref): a["centre_flow_index"], str(run): b["centre_flow_index"]}, rel=1e-12)

@@ -9,17 +9,17 @@ the keys whose cost grows out of reach toward one end, that end: there a case is
 built, not run.  `place(raw, key, value)` puts a value into a raw case so that the case
 stays consistent where it can (a list keeps its length, fractions still sum to 1, a
 material keeps its porosity and its layers their volume; the partner edits are named in
-`PARTNERS`), so that an end is run rather than refused by a cross-check.  The extremes atlas (`docs/make_extremes_atlas.py`) and the tests of the
-ends (`tests/test_key_ends.py`) both read them, so what the atlas reports is what is tested.
+`PARTNERS`), so that an end is run rather than refused by a cross-check.  The extremes atlas
+(`docs/make_extremes_atlas.py`) and the tests of the ends (`tests/test_key_ends.py`) both read
+them, so what the atlas reports is what is tested.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
-from typing import Iterator
-
 import re
+from typing import Iterator
 
 from .spec import Num, NumList, Table, TableDict, TableList, spec_fields
 
@@ -67,7 +67,8 @@ def numeric_keys(cls, prefix: str = "") -> Iterator[tuple[str, Num | NumList]]:
 def trial_values(spec: Num | NumList) -> list[tuple[str, str, float | int | list]]:
     """(label, kind, value) for each finite end of the range: kind "end" for the end (or, for
     an open end, a value 1e-6 of the span inside it; integers: the nearest whole number
-    inside) and "outside" for the nearest value beyond it.  A list key gets one-item lists."""
+    inside) and "outside" for the nearest value beyond it.  A list key gets one-item lists
+    (`place` puts the item into the case's list)."""
     item = spec.item if isinstance(spec, NumList) else spec
     out = []
     span = item.hi - item.lo if math.isfinite(item.hi - item.lo) else 1.0
@@ -88,7 +89,7 @@ def trial_values(spec: Num | NumList) -> list[tuple[str, str, float | int | list
 
 
 def is_costly(key: str, label: str) -> bool:
-    """True at the end of `key`'s range toward which its cost grows without bound."""
+    """True at the end of `key`'s range toward which its cost grows out of reach (`COSTLY_END`)."""
     end = COSTLY_END.get(key)
     return end is not None and label.startswith(end + " end")
 
@@ -100,13 +101,15 @@ HEIGHTS = ("furnace.throat_top_m", "furnace.stockline_setpoint_m", "furnace.doma
            "chute.pivot_height_m", "initial_burden.surface_m", "initial_burden.surface_z_m")
 # keys that change the mean descent speed: the rod then reads the mean (uniform descent),
 # or a fixed rod reading would ask the burden to rise somewhere
-MEAN_ROD = ("furnace.throat_radius_m", "descent.production_t_hm_per_day", "descent.ore_t_per_t_hm", "descent.charges_per_day",
-            "program.dumps[1].mass_t")
+MEAN_ROD = ("furnace.throat_radius_m", "descent.production_t_hm_per_day", "descent.ore_t_per_t_hm",
+            "descent.charges_per_day", "program.dumps[1].mass_t")
 # what `place` changes besides the key itself, so that the case stays consistent
 PARTNERS = {
     "materials.coke.mass_fractions": "the other classes scaled to keep the sum 1",
-    "materials.coke.particle_density_kg_m3": "bulk density at the case's porosity, coke dumps' mass scaled to keep their volume",
-    "materials.coke.bulk_density_kg_m3": "particle density at the case's porosity where its range allows, coke dumps' mass scaled to keep their volume",
+    "materials.coke.particle_density_kg_m3": "bulk density at the case's porosity, coke dumps' mass scaled "
+                                             "to keep their volume",
+    "materials.coke.bulk_density_kg_m3": "particle density at the case's porosity where its range allows, coke "
+                                         "dumps' mass scaled to keep their volume",
     "materials.coke.porosity": "bulk density from it, coke dumps' mass scaled to keep their volume",
     "furnace.throat_radius_m": "rod reading at the mean speed",
     "furnace.throat_top_m": "every height of the case moved with it (the zero level is arbitrary)",

@@ -107,6 +107,93 @@ def outcome(text: str, run: bool = True, cap_s: float | None = None) -> str:
     return res + ")"
 
 
+LAB_SCENES = {"pile": ROOT / "cases" / "lab" / "pile.toml", "bed": ROOT / "cases" / "lab" / "bed.toml",
+              "delivery": ROOT / "cases" / "tata" / "tata-d1-hybrid.toml"}
+
+
+def _finite_h5(folder: Path) -> bool:
+    """Every float array of the HDF5 files of a delivery checkpoint (a folder) is finite."""
+    import h5py
+    ok = [True]
+
+    def visit(_name, obj):
+        if isinstance(obj, h5py.Dataset) and obj.dtype.kind == "f" and obj.size and not np.isfinite(obj[()]).all():
+            ok[0] = False
+    for path in sorted(Path(folder).glob("*.h5")):
+        with h5py.File(path, "r") as f:
+            f.visititems(visit)
+    return ok[0]
+
+
+def lab_outcome(scene: str, text: str, cap_s: float) -> str:
+    """One trial of a lab or delivery scene key: loaded (refused?), then run for at most
+    `cap_s` of wall time: a pile or bed through its progress callback, a delivery scene to a
+    checkpoint at that wall time (its every float array checked finite)."""
+    from cases.lab_schema import loads_lab_case
+    from charging.dem import delivery_restart as rs
+    from charging.dem.delivery import run_delivery
+    from charging.dem.lab import run_bed, run_pile
+    path = LAB_SCENES[scene]
+    try:
+        case = loads_lab_case(text, str(path))
+    except CaseError as exc:
+        return "refused: " + exc.rule.replace("|", "/")
+    t0, seen = time.perf_counter(), {}
+    try:
+        if scene == "delivery":
+            with tempfile.TemporaryDirectory() as scratch:
+                try:
+                    res = run_delivery(case, checkpoint_dir=Path(scratch), max_wall_min=cap_s / 60.0)
+                except rs.DeliveryStopped as stop:
+                    finite = _finite_h5(stop.path)
+                    return (f"ran {cap_s:g} s of wall time without a fault, to t = {stop.time_s:.2f} s of the "
+                            f"{case.charge.mass_t:g} t charge ({'all finite' if finite else 'NaN (defect)'}); "
+                            "not run to the end")
+            fig, m_in = res["figures"], res["inserted_kg"]
+            balance = abs(m_in - res["delivered_kg"] - res["left_kg"]) / m_in
+            return (f"ran (mass balance {balance:.0e}; delivered {res['delivered_kg'] / m_in:.3f} of the charge, "
+                    f"mean ring CoV {fig['mean_cov']:.3f})")
+
+        def cap(stage, eng):
+            seen["eng"] = eng
+            if time.perf_counter() - t0 > cap_s:
+                raise _Cap
+        res = (run_pile if scene == "pile" else run_bed)(case, progress=cap)
+    except _Cap:
+        p = seen["eng"].particles
+        finite = bool(np.isfinite(p.position_m).all() and np.isfinite(p.velocity_m_s).all())
+        return (f"ran {cap_s:g} s of wall time without a fault, to t = {seen['eng'].time_s:.3f} s with "
+                f"{len(p)} particles ({'all finite' if finite else 'NaN in the particles (defect)'}); not run to the end")
+    except (RuntimeError, ValueError) as exc:
+        return "stopped: " + str(exc).splitlines()[0].replace("|", "/")
+    finite = bool(np.isfinite(res["position_m"]).all())
+    what = (f"angle of repose {res['measure']['angle_deg']:.1f} deg" if scene == "pile"
+            else f"bed height {res['bed_height_m']:.4f} m")
+    return f"ran ({what}; {'all finite' if finite else 'NaN in the positions (defect)'})"
+
+
+def lab_rows(only: tuple[str, ...], old_rows: dict) -> list[str]:
+    """The lab and delivery scenes' rows: key column `scene: key`."""
+    from cases.lab_schema import CASE_CLASSES
+    lines = []
+    for scene, cls in CASE_CLASSES.items():
+        base = LAB_SCENES[scene].read_text()
+        for key, spec in numeric_keys(cls):
+            name = f"{scene}: {key}"
+            if only and not name.startswith(only):
+                lines += old_rows.get(name, [])
+                continue
+            for label, kind, value in trial_values(spec):
+                raw = tomllib.loads(base)
+                place(raw, key, value, label, partners=False, schema=cls)
+                res = lab_outcome(scene, dumps(raw), DEM_CAP_S)
+                if len(res) > 220:
+                    res = res[:217] + "..."
+                lines.append(f"| `{name}` | {label} | {res} | {covering_tests(key)} |")
+                print(lines[-1], flush=True)
+    return lines
+
+
 def covering_tests(key: str) -> str:
     """The test files that name the key's leaf; tests/test_key_ends.py runs every key (the
     fast path's at their ends, the DEM's just outside), whether it names it or not."""
@@ -161,6 +248,15 @@ def main(only: tuple[str, ...] = ()) -> str:
                 res = res[:217] + "..."
             lines.append(f"| `{key}` | {label} | {res} | {covering_tests(key)} |")
             print(lines[-1], flush=True)
+    lines += ["", "## Lab and delivery scenes", "",
+              "The keys of `cases/lab/pile.toml`, `cases/lab/bed.toml` and a delivery scene",
+              "(`cases/tata/tata-d1-hybrid.toml`), each at the ends of its range and just outside it (a list's",
+              f"end in its smallest or largest entry; no partner edits), each run for at most {DEM_CAP_S:g} s of wall",
+              "time: a pile or bed through its progress callback (its particles then checked finite), a",
+              "delivery scene to a checkpoint at that wall time (its every float array checked finite).",
+              "`tests/test_key_ends.py` loads them all and pins the refused ends.", "",
+              "| key | value | result | tests that mention the key |", "|---|---|---|---|"]
+    lines += lab_rows(only, old_rows)
     return "\n".join(lines) + "\n"
 
 

@@ -32,6 +32,9 @@ from .lab_schema import Contact, Output, Run, Scene
 from .spec import CaseError, Num, NumList, Str, Table, key
 
 LINERS = ("straight", "rockbox", "hybrid")
+# parcels a delivery scene may draw (refused at load above: seed 003's full scale is 7.5
+# million particles; the shipped 1x coke scenes draw 208,848)
+MAX_DELIVERY_PARCELS = 10_000_000
 
 
 def _err(msg: str, fname: str, key_: str, value) -> CaseError:
@@ -166,6 +169,12 @@ def delivery_checks(case: DeliveryCase, f: str) -> None:
     if not ch.s_top_m < ch.length_m:
         raise _err(f"must be below the tip (chute.length_m = {ch.length_m:g} m)", f, "chute.s_top_m", ch.s_top_m)
     d_max = max(m.diameters_m) * m.coarse_graining_factor
+    n = sum(1e3 * cg.mass_t * fr / (m.density_kg_m3 * math.pi / 6.0 * (d * m.coarse_graining_factor) ** 3)
+            for d, fr in zip(m.diameters_m, m.mass_fractions))
+    if n > MAX_DELIVERY_PARCELS:
+        raise _err(f"makes the {cg.mass_t:g} t charge about {n:.3g} parcels, more than {MAX_DELIVERY_PARCELS:,}: "
+                   "raise it (parcels ~ 1/l^3) or charge less", f, "material.coarse_graining_factor",
+                   m.coarse_graining_factor)
     if not cg.spout_radius_m > 0.5 * d_max:
         raise _err(f"must exceed the largest parcel's radius ({0.5 * d_max:.4g} m)", f, "charge.spout_radius_m",
                    cg.spout_radius_m)

@@ -22,6 +22,7 @@ against its range, and every error is a CaseError naming the file, key, value an
 from __future__ import annotations
 
 import dataclasses
+import math
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
@@ -32,6 +33,11 @@ from .spec import CaseError, Num, Str, Table, key
 
 POS = dict(lo=0.0, lo_open=True)
 KINDS = ("pile", "bed", "delivery")
+# what a lab scene may build before it runs (refused at load above these: a 0.1 mm sphere on a
+# 0.35 m base would be 44 million base spheres, a 0.2 mm lattice in the bed's cylinder 4·10⁹
+# grid points, and memory runs out before the first step)
+MAX_BASE_SPHERES = 2_000_000
+MAX_LATTICE_POINTS = 10_000_000
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -241,6 +247,13 @@ def _cross_checks(case, f: str) -> None:
             raise _err(f"must be at least half a diameter ({0.5 * d:g} m)", f, "pile.bin_width_m", p.bin_width_m)
         if not p.flank_low < p.flank_high:
             raise _err(f"must be below pile.flank_high ({p.flank_high:g})", f, "pile.flank_low", p.flank_low)
+        n_base = math.pi * p.base_radius_m**2 / (d * d * math.sqrt(3.0) / 2.0)    # the hexagonal base layer
+        if n_base > MAX_BASE_SPHERES:
+            raise _err(f"makes a base of about {n_base:.3g} spheres of {d:g} m (material.diameter_m), more than "
+                       f"{MAX_BASE_SPHERES:,}: a smaller base or larger spheres", f, "pile.base_radius_m",
+                       p.base_radius_m)
+        # (the column's start lattice, built a layer at a time, then has at most about 10⁶ points a
+        # layer: the base, 1.5 × the column's radius, bounds the column's radius in diameters)
     else:
         b = case.bed
         if not b.lattice_spacing_m > d:
@@ -254,3 +267,9 @@ def _cross_checks(case, f: str) -> None:
         if not b.lattice_z_max_m > b.lattice_z_min_m:
             raise _err(f"must be above bed.lattice_z_min_m ({b.lattice_z_min_m:g} m)", f, "bed.lattice_z_max_m",
                        b.lattice_z_max_m)
+        a = b.lattice_spacing_m                        # charging.dem.lab.lattice_sites builds this grid
+        grid = (2.0 * b.lattice_radius_m / a + 3.0) ** 2 * (b.lattice_z_max_m / a)
+        if grid > MAX_LATTICE_POINTS:
+            raise _err(f"makes a start lattice of {grid:.3g} grid points, more than {MAX_LATTICE_POINTS:,}: a larger "
+                       "spacing or a smaller lattice (bed.lattice_radius_m, bed.lattice_z_max_m)", f,
+                       "bed.lattice_spacing_m", a)

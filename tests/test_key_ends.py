@@ -110,11 +110,13 @@ def test_just_outside_every_range_is_refused_naming_key_and_range(key, spec, lab
 # lab and delivery ends refused by a cross-check (scene, key, end): the rule's first words;
 # each names what it needs (a diameter that fits its lattice, a trough wider than the stream, ...)
 LAB_REFUSED_ENDS = {
+    ("pile", "material.diameter_m", "low"): "makes a base of about",
     ("pile", "material.diameter_m", "high"): "must exceed material.diameter_m",
     ("pile", "contact.k_roll_n_m", "low"): "must be >",
     ("pile", "pile.column_radius_m", "low"): "must be at least two diameters",
     ("pile", "pile.column_radius_m", "high"): "must be at least",
     ("pile", "pile.base_radius_m", "low"): "must be at least",
+    ("pile", "pile.base_radius_m", "high"): "makes a base of about",
     ("pile", "pile.lattice_spacing_m", "low"): "must exceed material.diameter_m",
     ("pile", "pile.jitter_m", "high"): "must be below",
     ("pile", "pile.bin_width_m", "low"): "must be at least half a diameter",
@@ -128,6 +130,7 @@ LAB_REFUSED_ENDS = {
     ("bed", "bed.lattice_z_min_m", "low"): "must be at least a radius",
     ("bed", "bed.lattice_z_min_m", "high"): "must be above bed.lattice_z_min_m",
     ("bed", "bed.lattice_z_max_m", "low"): "must be above bed.lattice_z_min_m",
+    ("delivery", "material.diameters_m", "low"): "parcels, more than",
     ("delivery", "material.diameters_m", "high"): "must exceed the largest parcel's radius",
     ("delivery", "material.mass_fractions", "low"): "must sum to",
     ("delivery", "material.mass_fractions", "high"): "must sum to",
@@ -254,3 +257,21 @@ def test_the_zero_level_is_arbitrary(top_m):
     assert dp == pytest.approx(dp0, rel=1e-9) and c == pytest.approx(c0, rel=1e-9) and w == pytest.approx(w0, rel=1e-9)
     assert [a - shift for a in z] == pytest.approx(z0, abs=1e-9)
 
+
+
+def test_a_lab_scene_too_big_to_build_is_refused_at_load():
+    """Before anything is built: a bed lattice of 0.2 mm for 0.1 mm spheres (4·10⁹ grid points)
+    and a pile of 0.1 mm spheres on the 0.35 m base (44 million base spheres) are refused naming
+    the key, as a delivery charge of 0.1 mm parcels is (the atlas once ran into the pile's: 17 GB)."""
+    bed = tomllib.loads(LAB_SCENES["bed"].read_text())
+    bed["material"]["diameter_m"], bed["bed"]["lattice_spacing_m"] = 1e-4, 2e-4
+    bed["bed"]["lattice_z_min_m"] = 1e-4
+    with pytest.raises(CaseError, match="grid points, more than") as err:
+        loads_lab_case(dumps(bed), "bed.toml")
+    assert err.value.key == "bed.lattice_spacing_m"
+    pile = tomllib.loads(LAB_SCENES["pile"].read_text())
+    pile["material"]["diameter_m"], pile["pile"]["lattice_spacing_m"], pile["pile"]["bin_width_m"] = 1e-4, 2e-4, 1e-4
+    pile["pile"]["jitter_m"] = 0.0
+    with pytest.raises(CaseError, match="spheres of 0.0001 m") as err:
+        loads_lab_case(dumps(pile), "pile.toml")
+    assert err.value.key == "pile.base_radius_m"

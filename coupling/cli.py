@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import math
 import shutil
 import sys
 from pathlib import Path
@@ -265,7 +266,10 @@ def _run_lab(args) -> int:
         what = (f"mean ring CoV {d['mean_cov']:.3f}, centroid offset {d['centroid_offset_m']:.3f} m, "
                 f"{m['delivered_kg']:.0f} of {m['inserted_kg']:.0f} kg delivered")
     elif s["scene"] == "pile":
-        what = f"angle of repose {s['angle_of_repose_deg']:.2f} deg"
+        angle = s["angle_of_repose_deg"]
+        what = "no angle of repose" if angle is None or not math.isfinite(angle) else f"angle of repose {angle:.2f} deg"
+        for w in s.get("warnings", []):
+            print(f"bfsim: warning: {w}", file=sys.stderr)
     else:
         what = f"{s['contacts_per_particle']:.2f} contacts per particle"
     print(f"{case.scene.name}: {s['scene']} scene, seed {s['seed']}, {what} ({s['wall_s']:.0f} s) -> {out}/")

@@ -172,6 +172,18 @@ def test_quick_pile_angle_is_sensible(quick_piles):
     assert np.quantile(np.hypot(pos[:, 0], pos[:, 1]), 0.9) > 1.3 * QUICK["column_radius_m"]
 
 
+def test_quick_pile_has_no_warning_and_an_unmeasurable_one_says_why(quick_piles):
+    """A heap with a flank gives no warning; a column that has not collapsed (the quick pile
+    stopped after 200 of its collapse steps) has no angle, and its summary says why."""
+    case = quick_case()
+    assert lab.pile_warnings(case, quick_piles[0]) == []
+    short = dataclasses.replace(case, pile=dataclasses.replace(case.pile, settle_steps=0, collapse_steps=200))
+    res = lab.run_pile(short)
+    assert math.isnan(res["measure"]["angle_deg"])
+    (w,) = lab.pile_summary(short, res)["warnings"]
+    assert "no angle of repose" in w and "pile.collapse_steps" in w
+
+
 def test_quick_pile_is_deterministic_by_seed(quick_piles):
     a, b = quick_piles
     np.testing.assert_array_equal(a["position_m"], b["position_m"])

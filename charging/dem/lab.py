@@ -249,9 +249,21 @@ def _case_record(case) -> dict:
     return d
 
 
+def pile_warnings(case: PileCase, res: dict) -> list[str]:
+    """Why a pile has no angle of repose (fewer than 3 radial bins on its flank), if it has none."""
+    m = res["measure"]
+    if math.isfinite(m["angle_deg"]):
+        return []
+    p = case.pile
+    return [f"no angle of repose: fewer than 3 radial bins of {p.bin_width_m:g} m lie on the heap's flank "
+            f"(between {p.flank_low:g} and {p.flank_high:g} of its height, {m['heap_height_m']:.3g} m) after "
+            f"{res['time_s']:.3g} s simulated; a column that has not collapsed needs more pile.collapse_steps "
+            f"(at Δt = {res['dt_s']:.3g} s), a flat heap narrower bins or a wider flank"]
+
+
 def pile_summary(case: PileCase, res: dict) -> dict:
     m = res["measure"]
-    return {"scene": "pile", "name": case.scene.name, "seed": case.scene.seed, "case_file": case.path,
+    return {"warnings": pile_warnings(case, res), "scene": "pile", "name": case.scene.name, "seed": case.scene.seed, "case_file": case.path,
             "angle_of_repose_deg": m["angle_deg"], "heap_height_m": m["heap_height_m"],
             "fit": {"slope": m["fit_slope"], "intercept_m": m["fit_intercept_m"], "rms_m": m["rms_m"],
                     "bins": int(m["flank"].sum())},

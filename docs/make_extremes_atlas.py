@@ -164,11 +164,17 @@ def lab_outcome(scene: str, text: str, cap_s: float) -> str:
         finite = bool(np.isfinite(p.position_m).all() and np.isfinite(p.velocity_m_s).all())
         return (f"ran {cap_s:g} s of wall time without a fault, to t = {seen['eng'].time_s:.3f} s with "
                 f"{len(p)} particles ({'all finite' if finite else 'NaN in the particles (defect)'}); not run to the end")
+    except CaseError as exc:        # refused as the engine is built (an unsafe time step), before it runs
+        return "refused at build: " + exc.rule.replace("|", "/")
     except (RuntimeError, ValueError) as exc:
         return "stopped: " + str(exc).splitlines()[0].replace("|", "/")
     finite = bool(np.isfinite(res["position_m"]).all())
-    what = (f"angle of repose {res['measure']['angle_deg']:.1f} deg" if scene == "pile"
-            else f"bed height {res['bed_height_m']:.4f} m")
+    if scene == "pile":
+        from charging.dem.lab import pile_warnings
+        flags = [w.split(":")[0].split(" after")[0] for w in pile_warnings(case, res)]
+        what = f"angle of repose {res['measure']['angle_deg']:.1f} deg" + "".join(f", warns: {w}" for w in flags)
+    else:
+        what = f"bed height {res['bed_height_m']:.4f} m"
     return f"ran ({what}; {'all finite' if finite else 'NaN in the positions (defect)'})"
 
 

@@ -173,15 +173,20 @@ def test_quick_pile_angle_is_sensible(quick_piles):
 
 
 def test_quick_pile_has_no_warning_and_an_unmeasurable_one_says_why(quick_piles):
-    """A heap with a flank gives no warning; a column that has not collapsed (the quick pile
-    stopped after 200 of its collapse steps) has no angle, and its summary says why."""
+    """A heap at rest with a flank gives no warning; a column that has not collapsed (the quick
+    pile stopped after 200 of its collapse steps) has no angle, and one of light spheres is
+    still moving at its last step; the summary says so."""
     case = quick_case()
     assert lab.pile_warnings(case, quick_piles[0]) == []
     short = dataclasses.replace(case, pile=dataclasses.replace(case.pile, settle_steps=0, collapse_steps=200))
     res = lab.run_pile(short)
     assert math.isnan(res["measure"]["angle_deg"])
-    (w,) = lab.pile_summary(short, res)["warnings"]
-    assert "no angle of repose" in w and "pile.collapse_steps" in w
+    (no_angle,) = lab.pile_summary(short, res)["warnings"]        # it has only begun to fall
+    assert "no angle of repose" in no_angle and "pile.collapse_steps" in no_angle
+    # spheres of 100 kg/m3: Δt is 5x smaller, the same steps simulate 0.09 s, the column still falls
+    light = dataclasses.replace(case, material=dataclasses.replace(case.material, density_kg_m3=100.0))
+    warnings = lab.pile_warnings(light, lab.run_pile(light))
+    assert len(warnings) == 2 and "not at rest" in warnings[1] and "0.25 of N·m·g·d" in warnings[1]
 
 
 def test_quick_pile_is_deterministic_by_seed(quick_piles):

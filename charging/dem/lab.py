@@ -249,16 +249,35 @@ def _case_record(case) -> dict:
     return d
 
 
+#: a heap counts as at rest when its kinetic energy is below this share of N·m·g·d (the column's
+#: spheres each lifted by a diameter): cases/lab/pile.toml ends at 7·10⁻⁴ of it, the suite's
+#: 700-sphere pile at 0.033 (a few spheres of its monolayer still rolling), the pile at
+#: ρ = 100 kg/m³ (Δt 5× smaller, so its fixed steps simulate 0.19 s) at 0.40, its column
+#: still collapsing at a "51°"
+REST_ENERGY_SHARE = 0.1
+
+
 def pile_warnings(case: PileCase, res: dict) -> list[str]:
-    """Why a pile has no angle of repose (fewer than 3 radial bins on its flank), if it has none."""
-    m = res["measure"]
-    if math.isfinite(m["angle_deg"]):
-        return []
-    p = case.pile
-    return [f"no angle of repose: fewer than 3 radial bins of {p.bin_width_m:g} m lie on the heap's flank "
-            f"(between {p.flank_low:g} and {p.flank_high:g} of its height, {m['heap_height_m']:.3g} m) after "
-            f"{res['time_s']:.3g} s simulated; a column that has not collapsed needs more pile.collapse_steps "
-            f"(at Δt = {res['dt_s']:.3g} s), a flat heap narrower bins or a wider flank"]
+    """Why a pile's angle of repose is missing (fewer than 3 radial bins on its flank) or not
+    yet the heap's at rest (kinetic energy above REST_ENERGY_SHARE of N·m·g·d): the step counts
+    are fixed, so a smaller Δt (a stiffer or lighter material) simulates less time."""
+    m, p, mat = res["measure"], case.pile, case.material
+    d = mat.diameter_m
+    scale_j = res["particles"] * mat.density_kg_m3 * math.pi / 6.0 * d**3 * 9.81 * d
+    share = res["kinetic_energy_j"] / scale_j
+    when = (f"after {res['time_s']:.3g} s simulated ({p.settle_steps} + {p.collapse_steps} steps of "
+            f"Δt = {res['dt_s']:.3g} s)")
+    out = []
+    if not math.isfinite(m["angle_deg"]):
+        out.append(f"no angle of repose: fewer than 3 radial bins of {p.bin_width_m:g} m lie on the heap's flank "
+                   f"(between {p.flank_low:g} and {p.flank_high:g} of its height, {m['heap_height_m']:.3g} m) {when}; "
+                   "a column that has not collapsed needs more pile.collapse_steps, a flat heap narrower bins "
+                   "or a wider flank")
+    if share > REST_ENERGY_SHARE:
+        out.append(f"the heap is not at rest {when}: its kinetic energy, {res['kinetic_energy_j']:.3g} J, is "
+                   f"{share:.2g} of N·m·g·d (at rest: below {REST_ENERGY_SHARE:g}); its angle is not the angle "
+                   "of repose: more pile.collapse_steps")
+    return out
 
 
 def pile_summary(case: PileCase, res: dict) -> dict:

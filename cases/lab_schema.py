@@ -264,6 +264,9 @@ def _cross_checks(case, f: str) -> None:
         if b.lattice_z_min_m < 0.5 * d:
             raise _err(f"must be at least a radius ({0.5 * d:g} m) above the floor", f, "bed.lattice_z_min_m",
                        b.lattice_z_min_m)
+        if b.jitter_m > 0.5 * (b.lattice_spacing_m - d) * (1.0 + 1e-9):   # neighbours may touch, not overlap
+            raise _err(f"must be at most (lattice_spacing_m - diameter_m)/2 = {0.5 * (b.lattice_spacing_m - d):g} m: "
+                       "the start positions may not overlap", f, "bed.jitter_m", b.jitter_m)
         if not b.lattice_z_max_m > b.lattice_z_min_m:
             raise _err(f"must be above bed.lattice_z_min_m ({b.lattice_z_min_m:g} m)", f, "bed.lattice_z_max_m",
                        b.lattice_z_max_m)

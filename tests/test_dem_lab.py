@@ -189,6 +189,18 @@ def test_quick_pile_has_no_warning_and_an_unmeasurable_one_says_why(quick_piles)
     assert len(warnings) == 2 and "not at rest" in warnings[1] and "0.25 of N·m·g·d" in warnings[1]
 
 
+def test_a_bed_damped_too_hard_for_its_step_is_refused_before_it_runs():
+    """bed.viscous_kg_s = 1000 (its range's top) with bench.in's spheres: c·Δt/m = 33, the
+    explicit damping flips every velocity's sign; refused as the engine is built, naming the key
+    (it used to run into the overlap guard at step 4, 21 radii deep)."""
+    case = load_lab_case(BED)
+    hard = dataclasses.replace(case, bed=dataclasses.replace(case.bed, viscous_kg_s=1000.0))
+    with pytest.raises(CaseError, match="c·Δt/m = 32.7") as err:
+        lab.bed_engine(hard, lab.bed_start(hard))
+    assert err.value.key == "bed.viscous_kg_s"
+    lab.bed_engine(case, lab.bed_start(case))            # bench.in's 0.002 kg/s: c·Δt/m = 6.5e-5
+
+
 def test_quick_pile_is_deterministic_by_seed(quick_piles):
     a, b = quick_piles
     np.testing.assert_array_equal(a["position_m"], b["position_m"])

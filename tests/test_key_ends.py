@@ -129,6 +129,7 @@ LAB_REFUSED_ENDS = {
     ("bed", "bed.lattice_radius_m", "high"): "puts spheres outside the cylinder",
     ("bed", "bed.lattice_z_min_m", "low"): "must be at least a radius",
     ("bed", "bed.lattice_z_min_m", "high"): "must be above bed.lattice_z_min_m",
+    ("bed", "bed.jitter_m", "high"): "must be at most",
     ("bed", "bed.lattice_z_max_m", "low"): "must be above bed.lattice_z_min_m",
     ("delivery", "material.diameters_m", "low"): "parcels, more than",
     ("delivery", "material.diameters_m", "high"): "must exceed the largest parcel's radius",
@@ -265,7 +266,7 @@ def test_a_lab_scene_too_big_to_build_is_refused_at_load():
     the key, as a delivery charge of 0.1 mm parcels is (the atlas once ran into the pile's: 17 GB)."""
     bed = tomllib.loads(LAB_SCENES["bed"].read_text())
     bed["material"]["diameter_m"], bed["bed"]["lattice_spacing_m"] = 1e-4, 2e-4
-    bed["bed"]["lattice_z_min_m"] = 1e-4
+    bed["bed"]["lattice_z_min_m"], bed["bed"]["jitter_m"] = 1e-4, 0.0
     with pytest.raises(CaseError, match="grid points, more than") as err:
         loads_lab_case(dumps(bed), "bed.toml")
     assert err.value.key == "bed.lattice_spacing_m"

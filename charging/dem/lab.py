@@ -215,7 +215,15 @@ def bed_engine(case: BedCase, position_m: np.ndarray) -> Engine:
     m, b = case.material, case.bed
     parts = Particles.create(position_m, 0.5 * m.diameter_m, m.density_kg_m3)
     walls = [Plane((0.0, 0.0, 0.0), (0.0, 0.0, 1.0), material=m.name), Cylinder(b.cylinder_radius_m, material=m.name)]
-    return _engine(case, parts, walls, viscous_kg_s=b.viscous_kg_s)
+    eng = _engine(case, parts, walls, viscous_kg_s=b.viscous_kg_s)
+    # the damping −c·v is integrated explicitly: each half kick scales v by 1 − c·Δt/(2m), which
+    # flips its sign for c·Δt/m > 2 and blew the bed apart at c = 1000 kg/s (c·Δt/m = 33)
+    ratio = b.viscous_kg_s * eng.dt_s / (m.density_kg_m3 * math.pi / 6.0 * m.diameter_m**3)
+    if ratio >= 1.0:
+        raise CaseError(f"gives c·Δt/m = {ratio:.3g} for Δt = {eng.dt_s:.3g} s and the spheres' mass: the "
+                        "explicit damping is unstable; it must stay below 1", file=case.path,
+                        key="bed.viscous_kg_s", value=b.viscous_kg_s)
+    return eng
 
 
 def run_bed(case: BedCase, progress=None, chunk: int = 500) -> dict:

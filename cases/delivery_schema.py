@@ -32,9 +32,11 @@ from .lab_schema import Contact, Output, Run, Scene
 from .spec import CaseError, Num, NumList, Str, Table, key
 
 LINERS = ("straight", "rockbox", "hybrid")
-# parcels a delivery scene may draw (refused at load above: seed 003's full scale is 7.5
-# million particles; the shipped 1x coke scenes draw 208,848)
+# parcels a delivery scene may draw (refused at load outside: seed 003's full scale is 7.5
+# million particles, the shipped 1x coke scenes draw 208,848, the 3x ones 7,735; a 1 kg charge
+# of 3x coke parcels, 0.25 of one, inserted nothing and mapped "0 of 0 kg")
 MAX_DELIVERY_PARCELS = 10_000_000
+MIN_DELIVERY_PARCELS = 100
 
 
 def _err(msg: str, fname: str, key_: str, value) -> CaseError:
@@ -175,6 +177,10 @@ def delivery_checks(case: DeliveryCase, f: str) -> None:
         raise _err(f"makes the {cg.mass_t:g} t charge about {n:.3g} parcels, more than {MAX_DELIVERY_PARCELS:,}: "
                    "raise it (parcels ~ 1/l^3) or charge less", f, "material.coarse_graining_factor",
                    m.coarse_graining_factor)
+    if n < MIN_DELIVERY_PARCELS:
+        raise _err(f"is about {n:.3g} parcels of the material's classes (coarse-graining "
+                   f"{m.coarse_graining_factor:g}), fewer than the {MIN_DELIVERY_PARCELS} a delivery map needs: "
+                   "charge more or lower material.coarse_graining_factor", f, "charge.mass_t", cg.mass_t)
     if not cg.spout_radius_m > 0.5 * d_max:
         raise _err(f"must exceed the largest parcel's radius ({0.5 * d_max:.4g} m)", f, "charge.spout_radius_m",
                    cg.spout_radius_m)

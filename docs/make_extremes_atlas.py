@@ -150,6 +150,8 @@ def lab_outcome(scene: str, text: str, cap_s: float) -> str:
                             f"{case.charge.mass_t:g} t charge ({'all finite' if finite else 'NaN (defect)'}); "
                             "not run to the end")
             fig, m_in = res["figures"], res["inserted_kg"]
+            if not m_in > 0.0:
+                return "ran, but nothing was inserted (defect: the charge should have been refused)"
             balance = abs(m_in - res["delivered_kg"] - res["left_kg"]) / m_in
             return (f"ran (mass balance {balance:.0e}; delivered {res['delivered_kg'] / m_in:.3f} of the charge, "
                     f"mean ring CoV {fig['mean_cov']:.3f})")

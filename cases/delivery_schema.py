@@ -34,7 +34,7 @@ from .spec import CaseError, Num, NumList, Str, Table, key
 LINERS = ("straight", "rockbox", "hybrid")
 # parcels a delivery scene may draw (refused at load outside: seed 003's full scale is 7.5
 # million particles, the shipped 1x coke scenes draw 208,848, the 3x ones 7,735; a 1 kg charge
-# of 3x coke parcels, 0.25 of one, inserted nothing and mapped "0 of 0 kg")
+# of 3x coke parcels, 0.48 of one, inserted nothing and mapped "0 of 0 kg")
 MAX_DELIVERY_PARCELS = 10_000_000
 MIN_DELIVERY_PARCELS = 100
 

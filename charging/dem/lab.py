@@ -217,7 +217,7 @@ def bed_engine(case: BedCase, position_m: np.ndarray) -> Engine:
     walls = [Plane((0.0, 0.0, 0.0), (0.0, 0.0, 1.0), material=m.name), Cylinder(b.cylinder_radius_m, material=m.name)]
     eng = _engine(case, parts, walls, viscous_kg_s=b.viscous_kg_s)
     # the damping −c·v is integrated explicitly: each half kick scales v by 1 − c·Δt/(2m), which
-    # flips its sign for c·Δt/m > 2 and blew the bed apart at c = 1000 kg/s (c·Δt/m = 33)
+    # flips its sign for c·Δt/m > 2 and blew the bed apart at c = 1000 kg/s (c·Δt/m = 32.7)
     ratio = b.viscous_kg_s * eng.dt_s / (m.density_kg_m3 * math.pi / 6.0 * m.diameter_m**3)
     if ratio >= 1.0:
         raise CaseError(f"gives c·Δt/m = {ratio:.3g} for Δt = {eng.dt_s:.3g} s and the spheres' mass: the "
@@ -290,8 +290,8 @@ def pile_warnings(case: PileCase, res: dict) -> list[str]:
 
 def pile_summary(case: PileCase, res: dict) -> dict:
     m = res["measure"]
-    return {"warnings": pile_warnings(case, res), "scene": "pile", "name": case.scene.name, "seed": case.scene.seed, "case_file": case.path,
-            "angle_of_repose_deg": m["angle_deg"], "heap_height_m": m["heap_height_m"],
+    return {"scene": "pile", "name": case.scene.name, "seed": case.scene.seed, "case_file": case.path,
+            "warnings": pile_warnings(case, res), "angle_of_repose_deg": m["angle_deg"], "heap_height_m": m["heap_height_m"],
             "fit": {"slope": m["fit_slope"], "intercept_m": m["fit_intercept_m"], "rms_m": m["rms_m"],
                     "bins": int(m["flank"].sum())},
             "method": "repose.repose_angle: median over sectors of the highest sphere top per radial bin; "

@@ -291,7 +291,8 @@ def pile_warnings(case: PileCase, res: dict) -> list[str]:
 def pile_summary(case: PileCase, res: dict) -> dict:
     m = res["measure"]
     return {"scene": "pile", "name": case.scene.name, "seed": case.scene.seed, "case_file": case.path,
-            "warnings": pile_warnings(case, res), "angle_of_repose_deg": m["angle_deg"], "heap_height_m": m["heap_height_m"],
+            "warnings": pile_warnings(case, res),
+            "angle_of_repose_deg": m["angle_deg"], "heap_height_m": m["heap_height_m"],
             "fit": {"slope": m["fit_slope"], "intercept_m": m["fit_intercept_m"], "rms_m": m["rms_m"],
                     "bins": int(m["flank"].sum())},
             "method": "repose.repose_angle: median over sectors of the highest sphere top per radial bin; "

@@ -126,12 +126,19 @@ PARTNERS = {
 }
 
 
-def _path(key: str) -> list:
-    """'program.dumps[1].mass_t' -> ['program', 'dumps', 0, 'mass_t'] (1-based indices)."""
+_TOKEN = re.compile(r"([A-Za-z0-9_-]+)((?:\[(?:\d+|\*)\])*)")
+
+
+def parse_path(key: str) -> list:
+    """'program.dumps[2].rings[*].notch' -> ['program', 'dumps', 1, 'rings', '*', 'notch']."""
     out = []
     for part in key.split("."):
-        out.append(part.split("[")[0])
-        out += [int(i) - 1 for i in re.findall(r"\[(\d+)\]", part)]
+        m = _TOKEN.fullmatch(part)
+        if not m:
+            raise ValueError(f"not a dotted case key: {key!r}")
+        out.append(m.group(1))
+        for idx in re.findall(r"\[(\d+|\*)\]", m.group(2)):
+            out.append("*" if idx == "*" else int(idx) - 1)
     return out
 
 
@@ -139,7 +146,7 @@ def _default(key: str, schema=None):
     """The default of `key` in `schema` (a case class; the cycle's `Case` if None), or None."""
     from .schema import Case
     cls = schema or Case
-    for p in _path(key):
+    for p in parse_path(key):
         if isinstance(p, int):
             continue
         found = [(f, s) for f, s in spec_fields(cls) if f.name == p]
@@ -156,7 +163,7 @@ def _default(key: str, schema=None):
 def _get(raw: dict, key: str, schema=None):
     """The value of `key` in raw case `raw`, or its default in `schema` (`_default`)."""
     node = raw
-    for p in _path(key):
+    for p in parse_path(key):
         try:
             node = node[p]
         except (KeyError, IndexError, TypeError):
@@ -165,7 +172,7 @@ def _get(raw: dict, key: str, schema=None):
 
 
 def _set(raw: dict, key: str, value) -> None:
-    path = _path(key)
+    path = parse_path(key)
     node = raw
     for p in path[:-1]:
         if isinstance(p, str):

@@ -35,6 +35,8 @@ from pathlib import Path
 
 import numpy as np
 
+from cases.spec import CaseError
+
 from .burden import Burden, LayerInfo
 from .dem import Cone, Cylinder, Engine, Plane
 from .dem.chute import ChuteDriver, TiltProgram, UChute
@@ -52,6 +54,11 @@ from .program import dump_schedule
 from .trajectory import chute_exit
 
 G = 9.81
+
+
+def _refused(case, key: str, value, rule: str) -> CaseError:
+    """A refusal of the case's `key` (its file, key, value and rule: exit status 2)."""
+    return CaseError(rule, file=case.path, key=key, value=value)
 
 
 def spout_check(spout_radius_m: float, classes, material: str = "") -> None:
@@ -75,8 +82,8 @@ class DemCharger(FrozenBed, Restartable, ProfileCharger):
         if d.chute == "walls":
             ch = case.chute
             if d.rib_height_m > d.chute_side_height_m and ch.liner != "straight":
-                raise ValueError(f"dem.rib_height_m = {d.rib_height_m} must not exceed dem.chute_side_height_m "
-                                 f"= {d.chute_side_height_m}")
+                raise _refused(case, "dem.rib_height_m", d.rib_height_m,
+                               f"must not exceed dem.chute_side_height_m = {d.chute_side_height_m}")
             self.uchute = UChute(ch.length_m, ch.width_m, d.chute_side_height_m, ch.pivot_height_m, ch.liner,
                                  rib_height_m=d.rib_height_m, rib_spacing_m=d.rib_spacing_m,
                                  rib_fraction=ch.hybrid_rib_fraction)
@@ -84,8 +91,8 @@ class DemCharger(FrozenBed, Restartable, ProfileCharger):
         self.r_axis_m = 0.0
         if d.sector_deg < 360.0:
             if d.chute == "walls":
-                raise ValueError(f"dem.sector_deg = {d.sector_deg:g}: a periodic sector needs walls symmetric about "
-                                 "the axis; the DEM chute is not; use dem.chute = 'trajectory' or 360 deg")
+                raise _refused(case, "dem.sector_deg", d.sector_deg, "a periodic sector needs walls symmetric about "
+                               "the axis; the DEM chute is not; use dem.chute = 'trajectory' or 360 deg")
             self.sector = Sector(d.sector_deg)
         self.registry = build_registry(case)
         self.classes = parcel_classes(case, material_index, self.registry)
@@ -107,9 +114,9 @@ class DemCharger(FrozenBed, Restartable, ProfileCharger):
             own = case.materials[name].coarse_grain
             key, factor = (f"materials.{name}.coarse_grain", own) if own is not None else ("dem.coarse_grain",
                                                                                            d.coarse_grain)
-            raise ValueError(f"{key} = {factor:g}: makes {name} parcels of {d_big:.3g} m, over half the throat "
-                             f"radius ({throat.radius_m:g} m): fewer than two parcels across it give no burden "
-                             "surface to read; lower the coarse-graining")
+            raise _refused(case, key, factor, f"makes {name} parcels of {d_big:.3g} m, over half the throat "
+                           f"radius ({throat.radius_m:g} m): fewer than two parcels across it give no burden "
+                           "surface to read; lower the coarse-graining")
         self.freeze_depth_m = d.freeze_depth_m if d.freeze_depth_m is not None else 2.0 * d_big
         self.bank_depth_m = self.freeze_depth_m + 2.0 * d_big    # deeper than this: banked
         self.unbank_depth_m = self.freeze_depth_m + d_big        # shallower than this: back
@@ -118,12 +125,13 @@ class DemCharger(FrozenBed, Restartable, ProfileCharger):
             used = {ring.notch for dump in case.program.dumps for ring in dump.rings}
             tips = [case.chute.length_m * math.sin(math.radians(case.chute.notch_angles_deg[k - 1])) for k in used] or [math.inf]
             if self.r_axis_m >= 0.5 * throat.radius_m:
-                raise ValueError(f"dem.sector_deg = {d.sector_deg:g}: the axis region the sector must leave out "
-                                 f"(r < {self.r_axis_m:.2f} m, set by the largest parcel) is over half the throat "
-                                 "radius; use a wider sector or smaller parcels")
+                raise _refused(case, "dem.sector_deg", d.sector_deg, "the axis region the sector must leave out "
+                               f"(r < {self.r_axis_m:.2f} m, set by the largest parcel) is over half the throat "
+                               "radius; use a wider sector or smaller parcels")
             if min(tips) <= self.r_axis_m:
-                raise ValueError(f"dem.sector_deg = {d.sector_deg:g}: a notch puts the chute tip at r = {min(tips):.2f} m, "
-                                 f"inside the axis region the sector leaves out (r < {self.r_axis_m:.2f} m)")
+                raise _refused(case, "dem.sector_deg", d.sector_deg, f"a notch puts the chute tip at r = "
+                               f"{min(tips):.2f} m, inside the axis region the sector leaves out "
+                               f"(r < {self.r_axis_m:.2f} m)")
         #: the surface estimate leaves out the bins within the pole's radius + the largest parcel radius (dem_surface)
         self.surface_r_min_m = self.r_axis_m + 0.5 * d_big if self.sector is not None else 0.0
         #: inside this radius z(r) is a flat copy of the first bin kept (summary: surface.filled_below_m)

@@ -10,7 +10,6 @@ no output behind.
 
 from __future__ import annotations
 
-import re
 from dataclasses import dataclass
 
 from cases import Case, CaseError
@@ -46,15 +45,8 @@ def _err(case: Case, key: str, value, msg: str) -> CaseError:
 
 
 def _charger_err(case: Case, msg: str) -> CaseError:
-    """A charger's refusal as a case error: the key it names first ("dem.sector_deg = 1: ..."),
-    with the case's value, or else model.charging."""
-    m = re.match(r"([a-z_]+(?:\.[a-z_0-9]+)+) = [^:]*: (.*)", msg, re.S)
-    if m:
-        node = case
-        for part in m.group(1).split("."):    # a table of tables (materials) is a dict
-            node = node.get(part) if isinstance(node, dict) else getattr(node, part, None)
-        if node is not None:
-            return _err(case, m.group(1), node, m.group(2))
+    """A charger's ValueError (one that names no key: a refusal that does names it raises its
+    own CaseError, charging.dem_charger._refused) as a refusal of the charging model."""
     return _err(case, "model.charging", case.model.charging, msg)
 
 

@@ -43,7 +43,6 @@ import csv
 import itertools
 import json
 import math
-import re
 import sys
 import time
 import tomllib
@@ -51,11 +50,11 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from cases import CaseError, loads_case
+from cases.ends import parse_path
 
 from .atomic import atomic_write, write_json
 from .tomlwrite import dumps as toml_dumps
 
-_TOKEN = re.compile(r"([A-Za-z0-9_-]+)((?:\[(?:\d+|\*)\])*)")
 
 
 @dataclass
@@ -74,19 +73,6 @@ class Point:
 
 def _serr(file: str, key: str, value, msg: str) -> CaseError:
     return CaseError(msg, file=file, key=key, value=value)
-
-
-def parse_path(key: str) -> list:
-    """'program.dumps[2].rings[*].notch' -> ['program', 'dumps', 1, 'rings', '*', 'notch']."""
-    out = []
-    for part in key.split("."):
-        m = _TOKEN.fullmatch(part)
-        if not m:
-            raise ValueError(f"not a dotted case key: {key!r}")
-        out.append(m.group(1))
-        for idx in re.findall(r"\[(\d+|\*)\]", m.group(2)):
-            out.append("*" if idx == "*" else int(idx) - 1)
-    return out
 
 
 def apply(raw: dict, key: str, op: str, value) -> None:

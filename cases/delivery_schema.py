@@ -39,6 +39,7 @@ MAX_DELIVERY_PARCELS = 10_000_000
 MIN_DELIVERY_PARCELS = 100
 
 
+
 def _err(msg: str, fname: str, key_: str, value) -> CaseError:
     return CaseError(msg, file=fname, key=key_, value=value)
 
@@ -88,7 +89,8 @@ class DeliveryChute:
                                      doc="rate of a tilt change (seed 003: 1.5)"), 1.5)
     azimuth0_deg: float = key(Num(-360.0, 360.0, unit="deg", doc="azimuth of the chute at t = 0"), 0.0)
     max_wall_step_m: float = key(Num(0.0, 1.0, unit="m",
-                                     doc="largest chute motion per run chunk; 0: 0.1 × skin (ChuteDriver)"), 0.0)
+                                     doc="largest chute motion per run chunk; 0: 0.04 × the largest parcel "
+                                         "radius (delivery.wall_step_m)"), 0.0)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -190,6 +192,13 @@ def delivery_checks(case: DeliveryCase, f: str) -> None:
     if not cg.spout_radius_m + 0.5 * d_max <= 0.5 * ch.width_m:
         raise _err(f"puts the stream wider than the trough (chute.width_m/2 = {0.5 * ch.width_m:g} m, less a "
                    f"parcel radius)", f, "charge.spout_radius_m", cg.spout_radius_m)
+    r_min = 0.5 * min(m.diameters_m) * m.coarse_graining_factor   # the bound: charging.dem.delivery.wall_step_m
+    bound = 0.5 * case.run.overlap_guard * r_min
+    if ch.max_wall_step_m > bound:
+        raise _err(f"lets the chute's plates jump more than half the overlap the guard allows the smallest "
+                   f"parcel between run chunks (0.5 × run.overlap_guard {case.run.overlap_guard:g} × its radius "
+                   f"{r_min:.4g} m = {bound:.3g} m): lower it, or set 0 for the default", f,
+                   "chute.max_wall_step_m", ch.max_wall_step_m)
     used = [a for a, w in zip(cg.angles_deg, cg.weight_percent) if w > 0.0] or list(cg.angles_deg)
     span = [a for a in cg.angles_deg if min(used) <= a <= max(used)]
     top = max(chute_top_z_m(ch, a) for a in span)

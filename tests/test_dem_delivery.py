@@ -152,6 +152,36 @@ def test_drain_ends_off_the_step_grid():
     assert run["simulated_s"] == pytest.approx(run["stream_end_s"] + 0.25, abs=0.5 * run["dt_s"] + 1e-12)
     assert run["delivered_kg"] + run["left_kg"] == pytest.approx(run["inserted_kg"], rel=1e-9)
 
+# ---- the chute's motion per run chunk ---------------------------------------------------------------
+def test_the_chute_step_does_not_follow_the_neighbour_skin():
+    """The plates jump by up to the wall step at a chunk boundary.  That step used to be 0.1 ×
+    the skin, so at run.skin_m = 1 m (its range's top) the plates jumped 0.1 m a chunk, and
+    the quick scene stopped at the overlap guard at t = 0.92 s (tata-d1-hybrid at 2.6 s).  The
+    step is now 0.04 × the largest radius whatever the skin: the scene runs to its end, the
+    straight chute emptied (its drain ends when no parcel is left)."""
+    case = loads_lab_case(QUICK_TEXT.replace("[run]", "[run]\nskin_m = 1.0", 1), str(QUICK))
+    assert case.run.skin_m == 1.0
+    run = run_delivery(case)
+    assert run["simulated_s"] < run["stream_end_s"] + case.delivery.drain_s
+    assert run["left_kg"] == 0.0 and run["inserted_kg"] > 0.95 * 1e3 * case.charge.mass_t
+    assert run["delivered_kg"] == pytest.approx(run["inserted_kg"], rel=1e-9)
+
+
+def test_the_chute_step_default_and_its_bound():
+    """Default 0.04·R_max, the ChuteDriver's 0.1·skin at the engine's default skin (so the
+    shipped scenes' chunks are unchanged), capped at 0.5·guard·r_min; a set key is used as it is."""
+    from charging.dem.delivery import build, wall_step_m
+    case = loads_lab_case(QUICK_TEXT, str(QUICK))
+    eng = build(case)[0]
+    r = 0.5 * np.asarray(case.material.diameters_m) * case.material.coarse_graining_factor
+    assert wall_step_m(case, r) == 0.1 * eng.skin_m                     # the old default, to the bit
+    assert wall_step_m(case, r) == pytest.approx(0.04 * 0.09375)
+    wide = np.array([0.005, 0.1])                                        # R_max/r_min = 20
+    assert wall_step_m(case, wide) == pytest.approx(0.5 * 0.3 * 0.005)   # the bound, below 0.04·R_max
+    set_ = loads_lab_case(edit(QUICK_TEXT, "chute", r"^rpm = .*$", "rpm = 8.0\nmax_wall_step_m = 0.007"), str(QUICK))
+    assert wall_step_m(set_, r) == 0.007
+
+
 # ---- the command line ---------------------------------------------------------------------------
 def test_cli_runs_a_delivery_scene(tmp_path, capsys):
     out = tmp_path / "out"
@@ -214,6 +244,8 @@ BAD = [
     (lambda t: edit(t, "material", r"^coarse_graining_factor = .*$", "coarse_graining_factor = 0.5"),
      "material.coarse_graining_factor", "[1, 50]"),
     (lambda t: edit(t, "run", r"^dt_s = .*$", "dt_s = 1.0e-3"), "run.dt_s", "safe"),
+    (lambda t: edit(t, "chute", r"^rpm = .*$", "rpm = 8.0\nmax_wall_step_m = 0.01"), "chute.max_wall_step_m",
+     "0.00731 m"),
     (lambda t: t.replace("[delivery]", "[pile]\nparticles = 10\n\n[delivery]"), "pile", "'pile'"),
 ]
 

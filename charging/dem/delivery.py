@@ -83,6 +83,24 @@ def parcels_of(case):
     return coarse_grain(m.diameters_m, m.mass_fractions, m.coarse_graining_factor)
 
 
+def wall_step_m(case, radius_m: np.ndarray) -> float:
+    """Largest chute motion per run chunk [m] (chute.ChuteDriver's max_wall_step_m), for
+    parcels of radii ``radius_m`` (the insertion's classes, as its template).
+
+    The plates are held at a chunk's mid-time position, so at a chunk boundary they jump by
+    up to this step, and the jump's normal part is overlap added at once to a parcel lying on
+    them.  The bound, checked at load (delivery_schema.delivery_checks), is half the overlap
+    the guard allows the smallest parcel, 0.5·run.overlap_guard·r_min.  The default (key 0)
+    is 0.04·R_max, the ChuteDriver's 0.1·skin at the engine's default skin 0.4·R_max, capped
+    at the bound.  It does not follow ``run.skin_m``: with the skin at 1 m the plates jumped
+    0.1 m a chunk, and tata-d1-hybrid stopped at the overlap guard at 2.6 s; with the step
+    pinned at 0.00375 m it ran on past 57 s.
+    """
+    if case.chute.max_wall_step_m:
+        return float(case.chute.max_wall_step_m)
+    return min(0.1 * (0.4 * float(radius_m.max())), 0.5 * case.run.overlap_guard * float(radius_m.min()))
+
+
 def registry_of(case) -> ContactRegistry:
     """Burden and wall materials; one PairModel ([contact]) for burden–burden and burden–wall
     (seed 003 Table 1 gives the same coefficients for both), with the coarse-graining's
@@ -170,7 +188,7 @@ def run_delivery(case, progress=None, checkpoint_dir=None, resume: bool = False,
                                                   StreamInsertion.template(ins.sizes, ins.density, ins.material))
         state["resumed_at_s"] = state.get("resumed_at_s", []) + [eng.time_s]
     drv = ChuteDriver(eng, chute, prog, ch.rpm, azimuth0_deg=ch.azimuth0_deg, first_wall=0,
-                      max_wall_step_m=ch.max_wall_step_m or None)
+                      max_wall_step_m=wall_step_m(case, 0.5 * np.asarray(ins.sizes.diameters_m, float)))
     drv.t0_s = t0_driver
     last_report = [0.0]
     every_s = 60.0 * dl.checkpoint_every_min

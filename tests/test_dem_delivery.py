@@ -182,6 +182,27 @@ def test_the_chute_step_default_and_its_bound():
     assert wall_step_m(set_, r) == 0.007
 
 
+def test_a_parcel_bouncing_above_the_spout_stays_in_the_throat():
+    """The throat wall used to end at the spout's top.  At contact.restitution = 1 a parcel
+    bounced over it near the wall in tata-d1-hybrid (t = 19.5 s), landed outside, and read as
+    6.5 radii of overlap with the wall: the run stopped at the guard, "too soft".  Here a
+    parcel leaves the wall's neighbourhood 0.2 m above the spout's top, outward and up (19 radii
+    of overlap with the old wall); it must bounce back and stay inside."""
+    from charging.dem.delivery import build
+    from charging.dem.particles import Particles
+    case = loads_lab_case(QUICK_TEXT, str(QUICK))
+    eng = build(case)[0]
+    R, r = case.delivery.throat_radius_m, 0.04875
+    top = case.chute.pivot_z_m + case.charge.spout_gap_m + case.charge.spout_height_m
+    eng.add_particles(Particles.create([[R - 2 * r, 0.0, top + 0.2]], r, 1150.0, velocity_m_s=[[3.0, 0.0, 1.0]]))
+    rho_max = 0.0
+    for _ in range(10):                    # 1 s: out, up, back off the wall, down past the top
+        eng.run(500)
+        rho_max = max(rho_max, float(np.hypot(*eng.particles.position_m[0, :2])))
+    assert rho_max < R and eng.particles.position_m[0, 2] < top
+    assert eng.particles.velocity_m_s[0, 0] < 0.0            # rebounded off the wall
+
+
 # ---- the command line ---------------------------------------------------------------------------
 def test_cli_runs_a_delivery_scene(tmp_path, capsys):
     out = tmp_path / "out"

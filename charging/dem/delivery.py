@@ -12,8 +12,8 @@ The scene (seed 003 §3, Fig. 8; case schema ``cases/delivery_schema.py``):
 * a horizontal plane z = ``delivery.plane_z_m`` under the chute tips
   (``sampling.SamplingPlane``) records every parcel crossing it downwards (x, y of the
   crossing, mass) and removes it; only the parcels in flight and on the chute are alive;
-* a vertical throat wall of radius ``delivery.throat_radius_m`` (above the plane) stops the
-  parcels thrown furthest.
+* a vertical throat wall of radius ``delivery.throat_radius_m``, from the plane to 50 m above
+  the spout, stops the parcels thrown furthest.
 
 The charging table gives w_k % of the weight at angle α_k (from the vertical; charged from
 higher to lower angles).  The angle follows the mass discharged (seed 003 assumption 4: "the
@@ -77,6 +77,9 @@ def charge_program(angles_deg, weight_percent, charge_time_s: float, tilt_rate_d
 
 
 # ---- the scene ------------------------------------------------------------------------------
+THROAT_ABOVE_SPOUT_M = 50.0    # the throat wall's top above the spout's (build)
+
+
 def parcels_of(case):
     """costs.CoarseGraining of the case's size classes (parcels of ℓ·d, same mass fractions)."""
     m = case.material
@@ -143,9 +146,12 @@ def build(case):
     T = q.mass_t / q.rate_t_s
     prog = charge_program(q.angles_deg, q.weight_percent, T, ch.tilt_rate_deg_s)
     az0 = ch.azimuth0_deg
+    # the throat wall reaches 50 m above the spout (the furnace top closes it; finite, as the
+    # checkpoint's arrays are): ending it at the spout's top let a parcel bouncing at
+    # contact.restitution = 1 fly over it, and one landing outside read as 6.5 radii of overlap
     walls = chute.plates(prog.tilts_deg[0], az0, ch.rpm) + [
         Cylinder(dl.throat_radius_m, material=case.wall.name, z_min_m=dl.plane_z_m,
-                 z_max_m=ch.pivot_z_m + q.spout_gap_m + q.spout_height_m)]
+                 z_max_m=ch.pivot_z_m + q.spout_gap_m + q.spout_height_m + THROAT_ABOVE_SPOUT_M)]
     try:
         eng = Engine(Particles.empty(), registry_of(case), walls=walls, dt_s=run.dt_s or None,
                      skin_m=run.skin_m or None, overlap_guard=run.overlap_guard,

@@ -22,6 +22,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import math
+import os
 import shutil
 import sys
 from pathlib import Path
@@ -72,10 +73,29 @@ def _check_resumable(cp: Path, b, out: Path) -> None:
 
 def _output_dir(case, args) -> Path:
     if args.out:
-        return Path(args.out)
+        return usable_output(Path(args.out))
     if case.output.dir:
-        return Path(case.output.dir)
-    return Path("results") / case.case.name
+        return usable_output(Path(case.output.dir))
+    return usable_output(Path("results") / case.case.name)
+
+
+def usable_output(out: Path) -> Path:
+    """`out`, refused (UsageError) before any work where no output folder can be made there:
+    it is a file, a folder above it is a file, or the nearest existing folder above it cannot
+    be written."""
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"{out}: is a file, not an output folder")
+    up = out
+    while not up.exists():
+        if up.parent == up:
+            break
+        up = up.parent
+    if up.exists() and not up.is_dir():
+        raise UsageError(f"{out}: cannot be made, {up} is a file")
+    if up.exists() and not os.access(up, os.W_OK | os.X_OK):
+        raise UsageError(f"{out}: cannot be made or written, {up} is not writable")
+    return out
 
 
 def cmd_check(args) -> int:
@@ -217,7 +237,7 @@ def _run_lab(args) -> int:
     from charging.dem.delivery_restart import CheckpointError, DeliveryStopped, latest
     from charging.dem.lab import checkpoint_dir, run_lab_case
     case = load_lab_case(args.case)
-    out = Path(args.out or case.output.dir or Path("results") / "lab" / case.scene.name)
+    out = usable_output(Path(args.out or case.output.dir or Path("results") / "lab" / case.scene.name))
     delivery = case.scene.kind == "delivery"
     if (args.resume or args.max_wall_min is not None) and not delivery:
         what = "--resume" if args.resume else "--max-wall-min"
@@ -225,8 +245,6 @@ def _run_lab(args) -> int:
                          f"(--force to replace {out})")
     if args.max_wall_min is not None and not args.max_wall_min > 0:
         raise UsageError(f"--max-wall-min {args.max_wall_min}: must be > 0 (minutes)")
-    if out.exists() and not out.is_dir():
-        raise UsageError(f"{out}: is a file, not an output folder")
     if out.exists() and any(out.iterdir()) and not (args.force or args.resume):
         raise UsageError(f"{out}: the output folder is not empty; use --force to replace it, or --out for another")
     ckdir = checkpoint_dir(out)
@@ -281,7 +299,7 @@ def cmd_sweep(args) -> int:
     sw = load_sweep(Path(args.sweep))  # refuses a bad sweep before any work
     if args.workers is not None and not 1 <= args.workers <= 256:
         raise UsageError(f"--workers {args.workers}: must be in [1, 256]")
-    out = Path(args.out) if args.out else Path("results") / sw["name"]
+    out = usable_output(Path(args.out) if args.out else Path("results") / sw["name"])
     if args.retry_failed:
         for err in (out / "points").glob("p*/error.json"):
             err.unlink()
@@ -298,7 +316,7 @@ def cmd_tradeoff(args) -> int:
         if not (v > 0 and v < float("inf")):
             raise UsageError(f"--{name.replace('_', '-')} {v}: must be > 0")
     ladder, ref = load_ladder(Path(args.ladder)) if args.ladder else default_ladder(args.with_cg1)
-    out = Path(args.out) if args.out else Path("results") / f"{case.case.name}-tradeoff"
+    out = usable_output(Path(args.out) if args.out else Path("results") / f"{case.case.name}-tradeoff")
     res = run_tradeoff(Path(args.case), out, ladder, ref, args.tolerance_m, args.tolerance_lolc, quiet=args.quiet,
                        cost=args.cost)
     print(f"tradeoff {case.case.name}: {len(res['rows'])} rungs -> {out}/tradeoff.md; "

@@ -335,3 +335,40 @@ def test_missing_file_error_names_the_file(tmp_path):
     with pytest.raises(CaseError) as info:
         load_case(path)
     assert info.value.file == str(path) and info.value.key == ""
+
+
+OUTPUT_COMMANDS = [
+    ("run", lambda: [str(DEMO)]),
+    ("run", lambda: [str(CASES_DIR / "lab" / "pile.toml")]),
+    ("tradeoff", lambda: [str(DEMO)]),
+    ("sweep", lambda: [str(CASES_DIR / "sweeps" / "demo-notch-coke.toml")]),
+]
+
+
+@pytest.mark.parametrize("cmd, args", OUTPUT_COMMANDS, ids=["run", "run-lab", "tradeoff", "sweep"])
+@pytest.mark.parametrize("where", ["a file", "under a file"])
+def test_an_output_path_that_cannot_be_a_folder_is_refused_before_any_work(cmd, args, where, tmp_path, capsys):
+    """--out naming a file (or a path under one) is refused with exit status 2 and its words,
+    no traceback and nothing written: `bfsim run demo.toml --out afile` was a NotADirectoryError
+    traceback from the output-folder check (exit 1), after the model was built."""
+    blocker = tmp_path / "afile"
+    blocker.write_text("not a folder")
+    out = blocker if where == "a file" else blocker / "sub"
+    assert cli.main([cmd, *args(), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "Traceback" not in err
+    assert (f"{out}: is a file, not an output folder" if where == "a file"
+            else f"{out}: cannot be made, {blocker} is a file") in err, err
+    assert blocker.read_text() == "not a folder" and sorted(tmp_path.iterdir()) == [blocker]
+
+
+def test_an_unwritable_output_folder_is_refused(tmp_path, monkeypatch, capsys):
+    """Where the nearest existing folder cannot be written (root ignores the mode bits, so
+    os.access is stubbed to say so for it), the run is refused before any work."""
+    ro = tmp_path / "ro"
+    ro.mkdir()
+    real = os.access
+    monkeypatch.setattr(cli.os, "access", lambda p, mode: False if Path(p) == ro else real(p, mode))
+    assert cli.main(["run", str(DEMO), "--out", str(ro / "x")]) == 2
+    assert f"{ro / 'x'}: cannot be made or written, {ro} is not writable" in capsys.readouterr().err
+    assert list(ro.iterdir()) == []

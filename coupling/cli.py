@@ -121,7 +121,7 @@ def run_case(case, out: Path, *, resume: bool = False, force: bool = False, quie
     from .model import build_model
     from .simulation import Simulation
     from .writers import (CheckpointWriter, PlotWriter, ProgressWriter, SummaryWriter, VtkWriter, WarningWriter,
-                          latest_checkpoint, mid_checkpoint_stem)
+                          mid_checkpoint_stem, resumable_checkpoint)
 
     model = build_model(case)
     out = Path(out)
@@ -130,7 +130,13 @@ def run_case(case, out: Path, *, resume: bool = False, force: bool = False, quie
         if resume:
             for stale in out.rglob(".*.tmp*"):  # half-written files of the killed run
                 stale.unlink()
-            cp = latest_checkpoint(out)
+            cp, skipped = resumable_checkpoint(out, dem=case.model.charging == "dem")
+            if cp is None and skipped:
+                raise UsageError(f"{out}: no checkpoint there can be read ({skipped[0][0].name}: "
+                                 f"{skipped[0][1]}); use --force to start over")
+            for path, why in skipped:
+                print(f"bfsim: warning: {path} cannot be read ({why}); resuming from the checkpoint before it",
+                      file=sys.stderr)
             if cp is not None:
                 _check_resumable(cp, case, out)
                 state = restored_state(model, out, cp)
@@ -138,6 +144,7 @@ def run_case(case, out: Path, *, resume: bool = False, force: bool = False, quie
             mid = mid_checkpoint_stem(out)
             if hasattr(model.charger, "load_mid"):
                 model.charger.mid_stem = mid
+                _drop_unreadable_mid(model.charger)
                 if cp is None and model.charger.mid_paths()[1].exists():
                     _check_resumable(model.charger.mid_paths()[1], case, out)
                 nxt = (state.dumps_done if state is not None else 0) + 1
@@ -177,6 +184,19 @@ def run_case(case, out: Path, *, resume: bool = False, force: bool = False, quie
                     "--resume (the run is then the one made with the higher guard from the start), or " + what)
         raise RunStopped(f"{case.path}: the run stopped at dump {sim.state.dumps_done + 1}: {exc}\n"
                          f"  dumps 1..{sim.state.dumps_done} are saved in {out}; {what}") from None
+
+
+def _drop_unreadable_mid(charger) -> None:
+    """An in-dump checkpoint that cannot be read in full is removed with a warning: its dump
+    then starts again from the dump checkpoint before it (the same run, only longer)."""
+    from charging.dem.atomic import unreadable_h5
+    paths = [p for p in charger.mid_paths() if p.exists()]
+    bad = [(p, why) for p in paths if (why := unreadable_h5(p)) is not None]
+    if bad:
+        print(f"bfsim: warning: the in-dump checkpoint {bad[0][0]} cannot be read ({bad[0][1]}); its dump "
+              "starts again from its beginning", file=sys.stderr)
+        for p in paths:
+            p.unlink()
 
 
 def _use_threads(args) -> None:

@@ -37,6 +37,33 @@ def latest_checkpoint(out: Path) -> Path | None:
     return found[-1] if found else None
 
 
+def resumable_checkpoint(out: Path, dem: bool) -> tuple[Path | None, list[tuple[Path, str]]]:
+    """(checkpoint, skipped): the newest checkpoint a run in `out` can resume from, and
+    (path, why) of each file passed over as unreadable (charging.dem.atomic.unreadable_h5).
+
+    A checkpoint qualifies if it and every checkpoint before it read in full (run.h5 is
+    consolidated from them all at the end), and, for a DEM run (`dem`), its DEM state
+    (dem_NNNNN.h5) too.  The run then goes on from the last good one and writes the later
+    ones again; a deterministic run writes them as they were."""
+    from charging.dem.atomic import unreadable_h5
+    good: list[Path] = []
+    skipped: list[tuple[Path, str]] = []
+    for cp in sorted((out / CHECKPOINTS).glob("dump_*.h5")):
+        why = unreadable_h5(cp)
+        if why is not None:
+            skipped.append((cp, why))
+            break
+        good.append(cp)
+    while good and dem:
+        state = dem_state_path(out, int(good[-1].stem.split("_")[1]))
+        why = unreadable_h5(state) if state.exists() else "missing"
+        if why is None:
+            break
+        skipped.append((state, why))
+        good.pop()
+    return (good[-1] if good else None), skipped
+
+
 class Writer:
     def start(self, sim):
         pass

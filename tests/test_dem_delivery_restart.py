@@ -105,6 +105,24 @@ def test_a_checkpoint_of_another_case_or_none_is_refused(plain, tmp_path):
         run_delivery(case, checkpoint_dir=ck, resume=True)
 
 
+@pytest.mark.parametrize("name", ["scene.h5", "engine.h5"])
+def test_an_unreadable_delivery_checkpoint_is_refused_by_name(plain, tmp_path, capsys, name):
+    """A delivery scene keeps one checkpoint (each save removes the older), so a damaged one
+    leaves nothing to fall back on: --resume is refused naming the file (exit 2), where it was
+    an h5py traceback."""
+    case, _res, _s = plain
+    ck = checkpoint_dir(tmp_path / "out")        # where the command line looks
+    with pytest.raises(rs.DeliveryStopped):
+        run_delivery(case, checkpoint_dir=ck, stop_at_s=0.1)
+    bad = rs.latest(ck) / name
+    bad.write_bytes(bad.read_bytes()[:1000])
+    with pytest.raises(rs.CheckpointError, match=f"{name}: the checkpoint cannot be read"):
+        run_delivery(case, checkpoint_dir=ck, resume=True)
+    assert cli.main(["run", str(QUICK), "--out", str(tmp_path / "out"), "--resume", "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert "cannot be read" in err and "--force" in err and "Traceback" not in err
+
+
 def test_the_command_line_stops_at_the_wall_limit_and_resumes(plain, tmp_path, capsys):
     _case, _res, s0 = plain
     out = tmp_path / "out"

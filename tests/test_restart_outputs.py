@@ -206,3 +206,91 @@ def test_resume_extends_a_finished_run(reference, tmp_path):
     assert res.returncode == 0, res.stderr
     s = json.loads((out / "summary.json").read_text())
     assert len(s["cycles"]) == 4 and s["complete"]
+
+
+@pytest.mark.parametrize("damage", ["truncated", "empty"])
+def test_an_unreadable_checkpoint_is_passed_over_on_resume(reference, tmp_path, damage):
+    """A checkpoint cut short (a copy that stopped, a damaged disk: our own writes are atomic)
+    used to end --resume in an h5py traceback.  The run now warns, resumes from the checkpoint
+    before it, writes the rest again, and ends with the figures of the run in one go."""
+    import shutil
+    case, ref_out = reference
+    out = tmp_path / "out"
+    shutil.copytree(ref_out, out)
+    bad = out / "checkpoints" / "dump_00004.h5"
+    bad.write_bytes(bad.read_bytes()[:2000] if damage == "truncated" else b"")
+    res = bfsim(["run", str(case), "--out", str(out), "--quiet", "--resume"])
+    assert res.returncode == 0, res.stderr
+    assert f"{bad} cannot be read" in res.stderr and "resuming demo after dump 3" in res.stderr
+    assert "Traceback" not in res.stderr
+    assert figures(json.loads((ref_out / "summary.json").read_text())) == \
+        figures(json.loads((out / "summary.json").read_text()))
+    with h5py.File(bad) as f:                       # written again, whole
+        assert json.loads(f.attrs["record"])["dump"] == 4
+
+
+def test_no_readable_checkpoint_is_refused_on_resume(reference, tmp_path):
+    import shutil
+    case, ref_out = reference
+    out = tmp_path / "out"
+    shutil.copytree(ref_out, out)
+    (out / "checkpoints" / "dump_00001.h5").write_bytes(b"")
+    res = bfsim(["run", str(case), "--out", str(out), "--quiet", "--resume"])
+    assert res.returncode == 2 and "Traceback" not in res.stderr
+    assert "no checkpoint there can be read (dump_00001.h5:" in res.stderr and "--force" in res.stderr
+
+
+def _h5(path, **attrs):
+    with h5py.File(path, "w") as f:
+        f.attrs.update(attrs)
+        f["x"] = np.arange(3.0)
+
+
+def test_resumable_checkpoint_needs_the_ones_before_it_and_its_dem_state(tmp_path):
+    """The selection rule on small files: the newest checkpoint whose predecessors all read
+    (run.h5 is consolidated from them) and, for a DEM run, whose DEM state reads too."""
+    from coupling.writers import resumable_checkpoint
+    ck = tmp_path / "checkpoints"
+    ck.mkdir()
+    for n in (1, 2, 3):
+        _h5(ck / f"dump_{n:05d}.h5")
+        _h5(ck / f"dem_{n:05d}.h5")
+    assert resumable_checkpoint(tmp_path, dem=True) == (ck / "dump_00003.h5", [])
+    (ck / "dem_00003.h5").write_bytes(b"junk")
+    cp, skipped = resumable_checkpoint(tmp_path, dem=True)
+    assert cp == ck / "dump_00002.h5" and [p for p, _ in skipped] == [ck / "dem_00003.h5"]
+    assert resumable_checkpoint(tmp_path, dem=False)[0] == ck / "dump_00003.h5"   # no DEM state needed
+    (ck / "dem_00002.h5").unlink()
+    cp, skipped = resumable_checkpoint(tmp_path, dem=True)
+    assert cp == ck / "dump_00001.h5" and skipped[-1] == (ck / "dem_00002.h5", "missing")
+    (ck / "dump_00002.h5").write_bytes(b"")                 # a broken one hides the later good ones
+    assert resumable_checkpoint(tmp_path, dem=False)[0] == ck / "dump_00001.h5"
+
+
+def test_unreadable_h5_reads_every_dataset(tmp_path):
+    """A file whose header opens but whose data cannot be read counts as unreadable."""
+    from charging.dem.atomic import unreadable_h5
+    good = tmp_path / "g.h5"
+    with h5py.File(good, "w") as f:
+        f["big"] = np.arange(200_000.0)
+    assert unreadable_h5(good) is None
+    data = good.read_bytes()
+    cut = tmp_path / "c.h5"
+    cut.write_bytes(data[: len(data) // 2])
+    assert unreadable_h5(cut) is not None and unreadable_h5(tmp_path / "none.h5").startswith("FileNotFoundError")
+
+
+def test_an_unreadable_in_dump_checkpoint_is_dropped_with_a_warning(tmp_path, capsys):
+    from types import SimpleNamespace
+
+    from coupling.cli import _drop_unreadable_mid
+    eng, ch = tmp_path / "dem_mid_engine.h5", tmp_path / "dem_mid_charger.h5"
+    _h5(eng)
+    _h5(ch)
+    charger = SimpleNamespace(mid_paths=lambda: (eng, ch))
+    _drop_unreadable_mid(charger)
+    assert eng.exists() and ch.exists() and capsys.readouterr().err == ""
+    ch.write_bytes(b"")
+    _drop_unreadable_mid(charger)
+    assert not eng.exists() and not ch.exists()
+    assert "cannot be read" in capsys.readouterr().err

@@ -52,5 +52,25 @@ def fault_point(name: str) -> None:
         os.kill(os.getpid(), getattr(signal, f"SIG{sig}"))
 
 
+def unreadable_h5(path: str | os.PathLike) -> str | None:
+    """Why the HDF5 file at `path` cannot be read in full (every attribute and dataset), or
+    None if it can.  Atomic writes leave no partial file, but a copy cut short, a full disk
+    under a tool that is not atomic, or a damaged disk can; a resuming run checks with this
+    before it restores anything (coupling.writers.resumable_checkpoint)."""
+    import h5py
+
+    def visit(_name, obj):
+        dict(obj.attrs)
+        if isinstance(obj, h5py.Dataset):
+            obj[()]
+    try:
+        with h5py.File(path, "r") as f:
+            dict(f.attrs)
+            f.visititems(visit)
+    except (OSError, KeyError, RuntimeError, ValueError, TypeError) as exc:   # h5py's read errors
+        return f"{type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else 'unreadable'}"
+    return None
+
+
 def atomic_write_text(path: str | os.PathLike, text: str) -> Path:
     return atomic_write(path, lambda tmp: tmp.write_text(text, encoding="utf-8"))

@@ -114,6 +114,11 @@ def restore(path: Path, case, eng, ins, plane, template) -> tuple:
     from ``delivery.build``) take their saved state, ``eng`` (fresh too) gives the registry and
     the walls the saved engine is restored into, ``template`` the stream's particles."""
     path = Path(path)
+    from .atomic import unreadable_h5
+    for name in ("scene.h5", "engine.h5"):
+        why = unreadable_h5(path / name)
+        if why is not None:        # the older checkpoints are removed as each is written: none to fall back on
+            raise CheckpointError(f"{path / name}: the checkpoint cannot be read ({why}); start over with --force")
     with h5py.File(path / "scene.h5", "r") as f:
         if f.attrs.get("format") != FORMAT or int(f.attrs.get("format_version", -1)) != FORMAT_VERSION:
             raise CheckpointError(f"{path}: not a delivery checkpoint of this version")

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import errno
 import math
 import os
 import shutil
@@ -447,6 +448,19 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("bfsim: interrupted; resume with --resume", file=sys.stderr)
         return 130
+    except OSError as exc:
+        if exc.errno not in WRITE_ERRNOS:
+            raise
+        where = f" {exc.filename}" if exc.filename else ""
+        print(f"bfsim: cannot write{where}: {exc.strerror or exc}.  Every file written before is complete (each is "
+              "replaced whole, never in part); free space (or fix the permissions) and continue with --resume",
+              file=sys.stderr)
+        return 5
+
+
+# the errors of a full disk, a quota, a read-only or forbidden folder met while writing (exit 5)
+WRITE_ERRNOS = frozenset(getattr(errno, n) for n in ("ENOSPC", "EDQUOT", "EROFS", "EACCES", "EPERM", "EFBIG")
+                         if hasattr(errno, n))
 
 
 if __name__ == "__main__":

@@ -104,12 +104,20 @@ class _AtomicH5:
         return self.f
 
     def __exit__(self, exc_type, exc, tb):
-        self.f.close()
+        try:
+            self.f.close()             # a full disk can fail here, at the last flush
+        except BaseException:
+            self.tmp.unlink(missing_ok=True)
+            raise
         if exc_type is not None:
             self.tmp.unlink(missing_ok=True)
             return False
         fault_point("before_rename")
-        os.replace(self.tmp, self.path)
+        try:
+            os.replace(self.tmp, self.path)
+        except BaseException:
+            self.tmp.unlink(missing_ok=True)
+            raise
         return False
 
 

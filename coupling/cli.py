@@ -225,7 +225,7 @@ def cmd_run(args) -> int:
     if args.max_wall_min is not None and not args.max_wall_min > 0:
         raise UsageError(f"--max-wall-min {args.max_wall_min}: must be > 0 (minutes)")
     try:
-        with stop_request.on_signals():        # SIGTERM / a first Ctrl-C: stop at the next checkpoint
+        with _one_writer(out), stop_request.on_signals():   # SIGTERM / a first Ctrl-C: stop at the next checkpoint
             summary = run_case(case, out, resume=args.resume, force=args.force, quiet=args.quiet,
                                max_wall_min=args.max_wall_min, log_every_min=args.log_every_min)
             why = "" if summary["complete"] else _stop_words(args)
@@ -246,6 +246,18 @@ def cmd_run(args) -> int:
     return 0
 
 
+def _one_writer(out: Path) -> contextlib.ExitStack:
+    """The output folder's lock for the command (coupling.outlock), as a context manager: a
+    second run into the same folder is refused (exit 2) before it writes anything."""
+    from .outlock import FolderBusy, hold
+    stack = contextlib.ExitStack()
+    try:
+        stack.enter_context(hold(out))
+    except FolderBusy as exc:
+        raise UsageError(str(exc)) from None
+    return stack
+
+
 def _stop_words(args) -> str:
     """Why a run stopped before its end: a stop request (a signal) or the --max-wall-min limit."""
     if stop_request.requested():
@@ -254,9 +266,6 @@ def _stop_words(args) -> str:
 
 
 def _run_lab(args) -> int:
-    from charging.dem.engine import OverlapError
-    from charging.dem.delivery_restart import CheckpointError, DeliveryStopped, latest
-    from charging.dem.lab import checkpoint_dir, run_lab_case
     case = load_lab_case(args.case)
     out = usable_output(Path(args.out or case.output.dir or Path("results") / "lab" / case.scene.name))
     delivery = case.scene.kind == "delivery"
@@ -266,6 +275,15 @@ def _run_lab(args) -> int:
                          f"(--force to replace {out})")
     if args.max_wall_min is not None and not args.max_wall_min > 0:
         raise UsageError(f"--max-wall-min {args.max_wall_min}: must be > 0 (minutes)")
+    with _one_writer(out):
+        return _run_lab_in(args, case, out, delivery)
+
+
+def _run_lab_in(args, case, out: Path, delivery: bool) -> int:
+    """_run_lab with the output folder's lock held."""
+    from charging.dem.engine import OverlapError
+    from charging.dem.delivery_restart import CheckpointError, DeliveryStopped, latest
+    from charging.dem.lab import checkpoint_dir, run_lab_case
     if out.exists() and any(out.iterdir()) and not (args.force or args.resume):
         raise UsageError(f"{out}: the output folder is not empty; use --force to replace it, or --out for another")
     ckdir = checkpoint_dir(out)
@@ -321,10 +339,11 @@ def cmd_sweep(args) -> int:
     if args.workers is not None and not 1 <= args.workers <= 256:
         raise UsageError(f"--workers {args.workers}: must be in [1, 256]")
     out = usable_output(Path(args.out) if args.out else Path("results") / sw["name"])
-    if args.retry_failed:
-        for err in (out / "points").glob("p*/error.json"):
-            err.unlink()
-    run_sweep(Path(args.sweep), out, scheduler=args.scheduler, workers=args.workers, progress=not args.quiet)
+    with _one_writer(out):
+        if args.retry_failed:
+            for err in (out / "points").glob("p*/error.json"):
+                err.unlink()
+        run_sweep(Path(args.sweep), out, scheduler=args.scheduler, workers=args.workers, progress=not args.quiet)
     print(f"sweep {sw['name']}: {len(sw['points'])} points -> {out}/results.csv")
     return 0
 
@@ -338,8 +357,9 @@ def cmd_tradeoff(args) -> int:
             raise UsageError(f"--{name.replace('_', '-')} {v}: must be > 0")
     ladder, ref = load_ladder(Path(args.ladder)) if args.ladder else default_ladder(args.with_cg1)
     out = usable_output(Path(args.out) if args.out else Path("results") / f"{case.case.name}-tradeoff")
-    res = run_tradeoff(Path(args.case), out, ladder, ref, args.tolerance_m, args.tolerance_lolc, quiet=args.quiet,
-                       cost=args.cost)
+    with _one_writer(out):
+        res = run_tradeoff(Path(args.case), out, ladder, ref, args.tolerance_m, args.tolerance_lolc,
+                           quiet=args.quiet, cost=args.cost)
     print(f"tradeoff {case.case.name}: {len(res['rows'])} rungs -> {out}/tradeoff.md; "
           f"recommended: {res['recommended'] or 'the reference only'}")
     return 0

@@ -372,3 +372,41 @@ def test_an_unwritable_output_folder_is_refused(tmp_path, monkeypatch, capsys):
     assert cli.main(["run", str(DEMO), "--out", str(ro / "x")]) == 2
     assert f"{ro / 'x'}: cannot be made or written, {ro} is not writable" in capsys.readouterr().err
     assert list(ro.iterdir()) == []
+
+
+@pytest.mark.parametrize("cmd, args", OUTPUT_COMMANDS, ids=["run", "run-lab", "tradeoff", "sweep"])
+def test_a_second_run_into_a_busy_output_folder_is_refused(cmd, args, tmp_path, capsys):
+    """Two runs into one folder would interleave their files: while one holds the folder's
+    lock (coupling.outlock), another is refused with exit 2, naming the holder, and writes
+    nothing; once the lock is released the folder is free again."""
+    import os as os_
+
+    from coupling.outlock import hold, lock_path
+    out = tmp_path / "out"
+    with hold(out):
+        assert cli.main([cmd, *args(), "--out", str(out)]) == 2
+        err = capsys.readouterr().err
+        assert f"{out}: another bfsim run is writing there (pid {os_.getpid()})" in err and "Traceback" not in err
+        assert not out.exists()
+    assert not lock_path(out).exists() and list(tmp_path.iterdir()) == []     # removed by its holder
+
+
+def test_the_output_lock_is_released_when_its_holder_dies(tmp_path):
+    """flock belongs to the process: a killed holder leaves no stale lock."""
+    import signal
+
+    from coupling.outlock import hold
+    out = tmp_path / "out"
+    code = f"from coupling.outlock import hold\nimport time\nwith hold({str(out)!r}):\n    print('held', flush=True)\n    time.sleep(60)\n"
+    child = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True, cwd=ROOT,
+                             env=dict(os.environ, PYTHONPATH=str(ROOT)))
+    try:
+        assert child.stdout.readline().strip() == "held"
+        with pytest.raises(Exception, match="another bfsim run"):
+            with hold(out):
+                pass
+    finally:
+        child.send_signal(signal.SIGKILL)
+        child.wait(timeout=30)
+    with hold(out):                       # free again
+        pass

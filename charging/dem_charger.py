@@ -326,6 +326,11 @@ class DemCharger(FrozenBed, Restartable, ProfileCharger):
                 pre.advance(move.duration_s())
                 self.azimuth_rad = math.radians(pre.state(eng.time_s)[2]) % (2.0 * math.pi)
             pg.driver_t0_s, pg.driver_az0_deg = eng.time_s, math.degrees(self.azimuth_rad)
+        # the chute's step per chunk: the driver's 0.1·skin = 0.1·R_max (skin = R_max here), not capped
+        # at chute.wall_step_bound_m as a delivery scene's is: that bound follows dem.overlap_guard, and a
+        # run resumed with a raised guard must be the run made with it from the start (coupling.cli).
+        # With dem.chute = "walls", mio-1to3's and yu-1to10's parcels step 1.3 and 1.5 times the bound,
+        # where tata-d1-hybrid still ran at twice it (docs/dem-chute.md)
         driver = ChuteDriver(eng, self.uchute, prog, ch.rpm, azimuth0_deg=pg.driver_az0_deg)
         driver.t0_s = pg.driver_t0_s
         per = driver.chunk_steps()

@@ -242,6 +242,14 @@ class TiltProgram:
 
 
 # ---- the driver ---------------------------------------------------------------------------
+def wall_step_bound_m(radius_m, overlap_guard: float) -> float:
+    """The largest chute motion per run chunk that keeps a plate's jump at a chunk boundary
+    (overlap added at once to a parcel lying on it) to half the guard's overlap of the
+    smallest parcel: 0.5·overlap_guard·r_min [m].  Measured on tata-d1-hybrid at 3× (docs/
+    dem-chute.md): twice the bound ran, four times it stopped at the guard."""
+    return 0.5 * float(overlap_guard) * float(np.min(radius_m))
+
+
 class ChuteDriver:
     """Moves the chute's plates of an engine along a tilt program and a rotation.
 

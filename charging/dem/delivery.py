@@ -45,7 +45,7 @@ import numpy as np
 from cases.spec import CaseError
 
 from .atomic import fault_point
-from .chute import ChuteDriver, TiltProgram, UChute
+from .chute import ChuteDriver, TiltProgram, UChute, wall_step_bound_m
 from .costs import coarse_grain
 from .engine import Engine
 from .insertion import SizeClasses, StreamInsertion
@@ -101,7 +101,7 @@ def wall_step_m(case, radius_m: np.ndarray) -> float:
     """
     if case.chute.max_wall_step_m:
         return float(case.chute.max_wall_step_m)
-    return min(0.1 * (0.4 * float(radius_m.max())), 0.5 * case.run.overlap_guard * float(radius_m.min()))
+    return min(0.1 * (0.4 * float(radius_m.max())), wall_step_bound_m(radius_m, case.run.overlap_guard))
 
 
 def registry_of(case) -> ContactRegistry:

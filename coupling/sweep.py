@@ -164,6 +164,9 @@ def load_sweep(path: Path):
                 vals = [a + (b - a) * k / max(n - 1, 1) for k in range(n)]
             if not isinstance(vals, list) or not vals:
                 raise _serr(f, where + "." + kind, vals, "must be a non-empty list")
+            twice = [v for i, v in enumerate(vals) if v in vals[:i]]
+            if twice:       # the same point run twice: a cost, and a table with a repeated row
+                raise _serr(f, where + "." + kind, vals, f"gives {twice[0]!r} more than once: each value once")
             params.append(Parameter(p["key"], "shift" if kind == "shift" else "set", vals))
         if not params:
             raise _serr(f, "sweep.parameters", [], "a grid sweep needs at least one parameter")
@@ -177,6 +180,10 @@ def load_sweep(path: Path):
                            for k, v in pt.items()])
         if not combos:
             raise _serr(f, "sweep.points", [], "a points sweep needs at least one [[sweep.points]] table")
+        for i, c in enumerate(combos):
+            if c in combos[:i]:
+                raise _serr(f, f"sweep.points[{i + 1}]", sw["points"][i],
+                            f"repeats sweep.points[{combos.index(c) + 1}]: each point once")
     points = []
     for n, settings in enumerate(combos):
         raw_pt = copy.deepcopy(base_raw)

@@ -83,6 +83,32 @@ def test_a_point_outside_the_schema_refuses_the_sweep(sweep_file):
     assert not (sweep_file.parent / "out").exists()
 
 
+@pytest.mark.parametrize("edit, key, words", [
+    (("values = [20.0, 25.0, 30.0]", "values = [20.0, 25.0, 20.0]"), "sweep.parameters[2].values",
+     "gives 20.0 more than once"),
+    (("shift = [0, 1, 2]", "shift = [0, 1, 1]"), "sweep.parameters[1].shift", "gives 1 more than once"),
+    (("values = [20.0, 25.0, 30.0]", "range = { start = 20.0, stop = 20.0, num = 3 }"),
+     "sweep.parameters[2].range", "gives 20.0 more than once"),
+])
+def test_a_value_given_twice_refuses_the_sweep(sweep_file, edit, key, words):
+    """A repeated value ran the same point twice (a cost, and a table with a repeated row)."""
+    sweep_file.write_text(SWEEP.replace(*edit))
+    with pytest.raises(CaseError, match=words) as info:
+        load_sweep(sweep_file)
+    assert info.value.key == key
+    assert bfsim(["sweep", str(sweep_file), "--out", str(sweep_file.parent / "out")]) == 2
+    assert not (sweep_file.parent / "out").exists()
+
+
+def test_a_point_given_twice_refuses_a_points_sweep(sweep_file):
+    sweep_file.write_text('[sweep]\nname = "t"\nbase = "base.toml"\nmode = "points"\n'
+                          '[[sweep.points]]\n"chute.rpm" = 8.0\n[[sweep.points]]\n"chute.rpm" = 9.0\n'
+                          '[[sweep.points]]\n"chute.rpm" = 8.0\n')
+    with pytest.raises(CaseError, match=r"repeats sweep.points\[1\]") as info:
+        load_sweep(sweep_file)
+    assert info.value.key == "sweep.points[3]"
+
+
 def test_local_and_dask_give_identical_tables(sweep_file, tmp_path):
     distributed = pytest.importorskip("distributed")
     local = run_sweep(sweep_file, tmp_path / "local", workers=2, progress=False)

@@ -29,6 +29,7 @@ import math
 from dataclasses import dataclass
 
 from .lab_schema import Contact, Output, Run, Scene
+from .schema import MAX_RIBS
 from .spec import CaseError, Num, NumList, Str, Table, key
 
 LINERS = ("straight", "rockbox", "hybrid")
@@ -192,7 +193,16 @@ def delivery_checks(case: DeliveryCase, f: str) -> None:
     if not cg.spout_radius_m + 0.5 * d_max <= 0.5 * ch.width_m:
         raise _err(f"puts the stream wider than the trough (chute.width_m/2 = {0.5 * ch.width_m:g} m, less a "
                    f"parcel radius)", f, "charge.spout_radius_m", cg.spout_radius_m)
-    r_min = 0.5 * min(m.diameters_m) * m.coarse_graining_factor   # the bound: charging.dem.delivery.wall_step_m
+    if ch.liner != "straight":
+        d_par = max(m.diameters_m) * m.coarse_graining_factor
+        if ch.rib_spacing_m < d_par:
+            raise _err(f"must be at least the largest parcel's diameter ({d_par:.4g} m): a rock box narrower than a "
+                       "parcel holds none, and each rib is one more wall", f, "chute.rib_spacing_m", ch.rib_spacing_m)
+        ribbed = ch.length_m if ch.liner == "rockbox" else ch.rib_fraction * ch.length_m
+        if ribbed / ch.rib_spacing_m > MAX_RIBS:
+            raise _err(f"puts about {ribbed / ch.rib_spacing_m:.3g} ribs on the chute, more than {MAX_RIBS}: each is "
+                       "a wall every parcel is checked against", f, "chute.rib_spacing_m", ch.rib_spacing_m)
+    r_min = 0.5 * min(m.diameters_m) * m.coarse_graining_factor   # charging.dem.chute.wall_step_bound_m
     bound = 0.5 * case.run.overlap_guard * r_min
     if ch.max_wall_step_m > bound:
         raise _err(f"lets the chute's plates jump more than half the overlap the guard allows the smallest "

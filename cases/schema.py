@@ -11,6 +11,11 @@ from dataclasses import dataclass
 
 from .spec import Bool, Num, NumList, Str, Table, TableDict, TableList, key
 
+# ribs on a DEM chute (dem.chute = "walls", and a delivery scene's): each is a plate wall with a
+# history slot per parcel.  The shipped rock boxes have 14; a delivery scene at a 5 um spacing
+# (its range's end) made 700,000 and ran 0.02 s in 20 s of wall time
+MAX_RIBS = 200
+
 POS = dict(lo=0.0, lo_open=True)
 
 

@@ -35,6 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
+from cases.schema import MAX_RIBS
 from cases.spec import CaseError
 
 from .burden import Burden, LayerInfo
@@ -117,6 +118,15 @@ class DemCharger(FrozenBed, Restartable, ProfileCharger):
             raise _refused(case, key, factor, f"makes {name} parcels of {d_big:.3g} m, over half the throat "
                            f"radius ({throat.radius_m:g} m): fewer than two parcels across it give no burden "
                            "surface to read; lower the coarse-graining")
+        if self.uchute is not None and case.chute.liner != "straight":
+            if d.rib_spacing_m < d_big:
+                raise _refused(case, "dem.rib_spacing_m", d.rib_spacing_m,
+                               f"must be at least the largest parcel's diameter ({d_big:.4g} m): a rock box narrower "
+                               "than a parcel holds none, and each rib is one more wall")
+            if len(self.uchute.rib_positions_m()) > MAX_RIBS:
+                raise _refused(case, "dem.rib_spacing_m", d.rib_spacing_m,
+                               f"puts {len(self.uchute.rib_positions_m())} ribs on the chute, more than {MAX_RIBS}: "
+                               "each is a wall every parcel is checked against")
         self.freeze_depth_m = d.freeze_depth_m if d.freeze_depth_m is not None else 2.0 * d_big
         self.bank_depth_m = self.freeze_depth_m + 2.0 * d_big    # deeper than this: banked
         self.unbank_depth_m = self.freeze_depth_m + d_big        # shallower than this: back

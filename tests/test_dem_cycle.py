@@ -227,6 +227,25 @@ def test_a_dem_case_too_large_is_refused_before_work():
     assert "coarse_grain" in str(e.value)
 
 
+@pytest.mark.parametrize("spacing, max_ribs, words", [
+    (0.1, None, "must be at least the largest parcel's diameter (0.18 m)"),
+    (0.2, 2, "puts 3 ribs on the chute, more than 2"),
+])
+def test_a_walls_chute_with_ribs_too_close_is_refused_at_build(spacing, max_ribs, words, monkeypatch):
+    """Ribs closer than a parcel make rock boxes that hold none, and each rib is a wall; the
+    count's limit (200) is lowered here to 2, as the quick case's 0.8 m chute cannot carry
+    200 ribs a parcel apart."""
+    import charging.dem_charger as dc
+    if max_ribs is not None:
+        monkeypatch.setattr(dc, "MAX_RIBS", max_ribs)
+    text = edit_case(QUICK, "[dem]\n", f'[dem]\nchute = "walls"\nchute_side_height_m = 0.2\nrib_height_m = 0.08\n'
+                     f"rib_spacing_m = {spacing}\nspout_radius_m = 0.2\n")
+    text = edit_case(text, 'liner = "straight"', 'liner = "rockbox"')
+    with pytest.raises(CaseError, match="dem.rib_spacing_m") as e:
+        build_model(loads_case(text, "ribs.toml"))
+    assert words in str(e.value)
+
+
 def test_unsupported_dem_options_are_refused_clearly(tmp_path):
     case = tmp_path / "c.toml"
     case.write_text(edit_case(QUICK, "[dem]\n", "[dem]\nchute = \"nozzle\"\n"))

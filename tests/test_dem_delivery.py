@@ -227,6 +227,17 @@ def test_cli_runs_a_delivery_scene(tmp_path, capsys):
     assert not list(tmp_path.glob(".out*"))                         # no temporary folder left
 
 
+def fine_rock_box(text: str) -> str:
+    """5 mm particles, not coarse-grained, in a rock box of 1 cm ribs: 350 ribs."""
+    for table, pattern, value in (("chute", r"^rib_spacing_m = .*$", "rib_spacing_m = 0.01"),
+                                  ("chute", r"^liner = .*$", 'liner = "rockbox"'),
+                                  ("material", r"^diameters_m = .*$", "diameters_m = [0.005]"),
+                                  ("material", r"^mass_fractions = .*$", "mass_fractions = [1.0]"),
+                                  ("material", r"^coarse_graining_factor = .*$", "coarse_graining_factor = 1.0")):
+        text = edit(text, table, pattern, value)
+    return text
+
+
 def edit(text: str, table: str, pattern: str, new: str) -> str:
     """Replace the first match of `pattern` inside [table] (its header line up to the next header)."""
     head = re.search(r"^\[" + re.escape(table) + r"\][ \t]*(#.*)?$", text, re.M)
@@ -265,6 +276,9 @@ BAD = [
     (lambda t: edit(t, "material", r"^coarse_graining_factor = .*$", "coarse_graining_factor = 0.5"),
      "material.coarse_graining_factor", "[1, 50]"),
     (lambda t: edit(t, "run", r"^dt_s = .*$", "dt_s = 1.0e-3"), "run.dt_s", "safe"),
+    (lambda t: edit(edit(t, "chute", r"^rib_spacing_m = .*$", "rib_spacing_m = 0.1"), "chute", r"^liner = .*$",
+                    'liner = "rockbox"'), "chute.rib_spacing_m", "largest parcel's diameter (0.1875 m)"),
+    (fine_rock_box, "chute.rib_spacing_m", "ribs on the chute, more than 200"),
     (lambda t: edit(t, "chute", r"^rpm = .*$", "rpm = 8.0\nmax_wall_step_m = 0.01"), "chute.max_wall_step_m",
      "0.00731 m"),
     (lambda t: t.replace("[delivery]", "[pile]\nparticles = 10\n\n[delivery]"), "pile", "'pile'"),

@@ -145,6 +145,7 @@ LAB_REFUSED_ENDS = {
     ("delivery", "chute.rib_height_m", "high"): "must not exceed chute.side_height_m",
     ("delivery", "chute.s_top_m", "low"): "puts the spout into the chute's path",
     ("delivery", "chute.s_top_m", "high"): "must be below the tip",
+    ("delivery", "chute.rib_spacing_m", "low"): "must be at least the largest parcel's diameter",
     ("delivery", "chute.max_wall_step_m", "high"): "lets the chute's plates jump more than half the overlap",
     ("delivery", "charge.mass_t", "low"): "is about",
     ("delivery", "charge.angles_deg", "high"): "must be wider than the chute's reach",

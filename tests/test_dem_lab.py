@@ -189,6 +189,25 @@ def test_quick_pile_has_no_warning_and_an_unmeasurable_one_says_why(quick_piles)
     assert len(warnings) == 2 and "not at rest" in warnings[1] and "0.25 of N·m·g·d" in warnings[1]
 
 
+def test_sectors_too_narrow_for_the_heap_are_warned_of(quick_piles):
+    """The surface profile takes each sector's highest sphere: a sector narrower than about two
+    diameters where the flank begins may hold only spheres under the surface.  Re-measured on
+    the quick pile's heap: the shipped 8 sectors give no warning, 360 give one naming the key,
+    the width and the largest usable count, and that count gives none."""
+    case = quick_case()
+    pos = quick_piles[0]["position_m"]
+
+    def warned(sectors):
+        c = dataclasses.replace(case, pile=dataclasses.replace(case.pile, sectors=sectors))
+        res = dict(quick_piles[0], measure=lab.measure_pile(c, pos), kinetic_energy_j=0.0)
+        return [w for w in lab.pile_warnings(c, res) if w.startswith("pile.sectors")]
+    assert warned(case.pile.sectors) == []
+    (w,) = warned(360)
+    assert "pile.sectors = 360 is too many" in w and "sphere diameters wide" in w
+    most = int(re.search(r"use at most (\d+)", w).group(1))
+    assert 1 <= most < 360 and warned(most) == []
+
+
 def test_a_bed_damped_too_hard_for_its_step_is_refused_before_it_runs():
     """bed.viscous_kg_s = 1000 (its range's top) with bench.in's spheres: c·Δt/m = 33, the
     explicit damping flips every velocity's sign; refused as the engine is built, naming the key

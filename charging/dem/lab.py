@@ -263,12 +263,18 @@ def _case_record(case) -> dict:
 #: ρ = 100 kg/m³ (Δt 5× smaller, so its fixed steps simulate 0.19 s) at 0.40, its column
 #: still collapsing at a "51°"
 REST_ENERGY_SHARE = 0.1
+# the narrowest sector (its arc at the flank's innermost bin, in sphere diameters) the surface
+# profile reads right: measured on cases/lab/pile.toml's final heap, the angle stays within
+# 24.3-25.2 deg from 1 to 16 sectors (arcs of 47 to 2.9 diameters), is 26.1 at 32 (1.7), 22.1 at
+# 128 (0.47) and 15.7 at 360 (0.1)
+MIN_SECTOR_ARC_D = 2.0
 
 
 def pile_warnings(case: PileCase, res: dict) -> list[str]:
-    """Why a pile's angle of repose is missing (fewer than 3 radial bins on its flank) or not
-    yet the heap's at rest (kinetic energy above REST_ENERGY_SHARE of N·m·g·d): the step counts
-    are fixed, so a smaller Δt (a stiffer or lighter material) simulates less time."""
+    """Why a pile's angle of repose is missing (fewer than 3 radial bins on its flank), biased
+    (sectors narrower than MIN_SECTOR_ARC_D diameters where the flank begins), or not yet the
+    heap's at rest (kinetic energy above REST_ENERGY_SHARE of N·m·g·d): the step counts are
+    fixed, so a smaller Δt (a stiffer or lighter material) simulates less time."""
     m, p, mat = res["measure"], case.pile, case.material
     d = mat.diameter_m
     scale_j = res["particles"] * mat.density_kg_m3 * math.pi / 6.0 * d**3 * 9.81 * d
@@ -281,6 +287,16 @@ def pile_warnings(case: PileCase, res: dict) -> list[str]:
                    f"(between {p.flank_low:g} and {p.flank_high:g} of its height, {m['heap_height_m']:.3g} m) {when}; "
                    "a column that has not collapsed needs more pile.collapse_steps, a flat heap narrower bins "
                    "or a wider flank")
+    if math.isfinite(m["angle_deg"]):
+        r_in = float(m["r_m"][m["flank"]].min())
+        arc_d = 2.0 * math.pi * r_in / p.sectors / d
+        if arc_d < MIN_SECTOR_ARC_D:
+            most = max(1, int(2.0 * math.pi * r_in / (MIN_SECTOR_ARC_D * d)))
+            out.append(f"pile.sectors = {p.sectors} is too many for this heap: at the flank's innermost bin (r = "
+                       f"{r_in:.3g} m) a sector is {arc_d:.2g} sphere diameters wide, and in a sector narrower than "
+                       f"{MIN_SECTOR_ARC_D:g} the highest sphere may lie under the surface, which biases the angle "
+                       f"(cases/lab/pile.toml's heap: 24.3-25.2 deg with 1-16 sectors, 22.1 with 128, 15.7 with 360); "
+                       f"use at most {most}")
     if share > REST_ENERGY_SHARE:
         out.append(f"the heap is not at rest {when}: its kinetic energy, {res['kinetic_energy_j']:.3g} J, is "
                    f"{share:.2g} of N·m·g·d (at rest: below {REST_ENERGY_SHARE:g}); its angle is not the angle "

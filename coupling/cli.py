@@ -102,7 +102,9 @@ def usable_output(out: Path) -> Path:
 def cmd_check(args) -> int:
     from .model import build_model
     if is_lab_file(args.case):
+        from charging.dem.lab import build_lab
         lab = load_lab_case(args.case)
+        build_lab(lab)               # what a run refuses as its engine is built (an unsafe Δt, ...)
         print(f"{args.case}: ok ({lab.scene.kind} lab scene, seed {lab.scene.seed})")
         return 0
     case = load_case(args.case)

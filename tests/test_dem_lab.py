@@ -267,3 +267,26 @@ def test_cli_runs_a_lab_bed(tmp_path):
     s = json.loads((out / "summary.json").read_text())
     assert s["scene"] == "bed" and s["seed"] == 4512871 and s["particles"] == 300 and s["steps"] == 600
     assert (out / "bed_profile.png").exists()
+
+
+@pytest.mark.parametrize("scene, table, line, new, key", [
+    ("pile", "run", "dt_s = ", "dt_s = 1.0e-2", "run.dt_s"),
+    ("bed", "bed", "viscous_kg_s = ", "viscous_kg_s = 1000.0", "bed.viscous_kg_s"),
+    ("bed", "bed", "particles = ", "particles = 10000000", "bed.particles"),
+    ("delivery", "run", "dt_s = ", "dt_s = 1.0e-2", "run.dt_s"),
+])
+def test_check_refuses_what_run_refuses_as_the_engine_is_built(scene, table, line, new, key, tmp_path, capsys):
+    """`bfsim check` on a lab scene said "ok" for a case that `bfsim run` then refused as its
+    engine was built (an unsafe Δt, a damping the step cannot hold, more spheres than lattice
+    sites); it now builds the engine too, and both refuse with the same words, exit 2."""
+    src = {"pile": PILE, "bed": BED, "delivery": ROOT / "tests" / "data" / "delivery-quick.toml"}[scene]
+    text = re.sub(rf"(?m)^{re.escape(line)}.*$", new, src.read_text(encoding="utf-8"), count=1)
+    assert new in text
+    f = tmp_path / f"{scene}.toml"
+    f.write_text(text)
+    assert cli.main(["check", str(f)]) == 2
+    checked = capsys.readouterr().err
+    assert cli.main(["run", str(f), "--out", str(tmp_path / "out"), "--quiet"]) == 2
+    ran = capsys.readouterr().err
+    assert f"{key} = " in checked and checked == ran and "Traceback" not in checked
+    assert cli.main(["check", str(src)]) == 0

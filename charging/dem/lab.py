@@ -371,6 +371,18 @@ def checkpoint_dir(out: Path) -> Path:
     return out.with_name(f".{out.name}.checkpoints")
 
 
+def build_lab(case) -> Engine:
+    """The scene's engine as a run builds it, before its first step (`bfsim check`): the
+    refusals that wait for the engine come here, an unsafe run.dt_s, a bed damping its step
+    cannot hold, a bed with more particles than its lattice has sites."""
+    if case.scene.kind == "delivery":
+        from .delivery import build
+        return build(case)[0]
+    if isinstance(case, PileCase):
+        return pile_engine(case, *pile_start(case))
+    return bed_engine(case, bed_start(case))
+
+
 def run_lab_case(case, out: Path, replace: bool = False, progress=None, resume: bool = False,
                  max_wall_min: float | None = None) -> dict:
     """Run a loaded lab case and put its outputs into ``out`` atomically; returns the summary.

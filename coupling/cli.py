@@ -23,7 +23,6 @@ import argparse
 import contextlib
 import errno
 import math
-import os
 import shutil
 import sys
 from pathlib import Path
@@ -32,7 +31,7 @@ from cases import CaseError, load_case, loads_case
 from cases.lab_schema import is_lab_file, load_lab_case
 from charging import stop_request
 
-from . import __version__
+from . import __version__, outfolder
 
 
 class UsageError(Exception):
@@ -74,29 +73,10 @@ def _check_resumable(cp: Path, b, out: Path) -> None:
 
 def _output_dir(case, args) -> Path:
     if args.out:
-        return usable_output(Path(args.out))
+        return outfolder.usable(Path(args.out))
     if case.output.dir:
-        return usable_output(Path(case.output.dir))
-    return usable_output(Path("results") / case.case.name)
-
-
-def usable_output(out: Path) -> Path:
-    """`out`, refused (UsageError) before any work where no output folder can be made there:
-    it is a file, a folder above it is a file, or the nearest existing folder above it cannot
-    be written."""
-    out = Path(out)
-    if out.exists() and not out.is_dir():
-        raise UsageError(f"{out}: is a file, not an output folder")
-    up = out
-    while not up.exists():
-        if up.parent == up:
-            break
-        up = up.parent
-    if up.exists() and not up.is_dir():
-        raise UsageError(f"{out}: cannot be made, {up} is a file")
-    if up.exists() and not os.access(up, os.W_OK | os.X_OK):
-        raise UsageError(f"{out}: cannot be made or written, {up} is not writable")
-    return out
+        return outfolder.usable(Path(case.output.dir))
+    return outfolder.usable(Path("results") / case.case.name)
 
 
 def cmd_check(args) -> int:
@@ -124,7 +104,7 @@ def run_case(case, out: Path, *, resume: bool = False, force: bool = False, quie
     from .model import build_model
     from .simulation import Simulation
     from .writers import (CheckpointWriter, PlotWriter, ProgressWriter, SummaryWriter, VtkWriter, WarningWriter,
-                          mid_checkpoint_stem, resumable_checkpoint)
+                          drop_unreadable_mid, mid_checkpoint_stem, resumable_checkpoint)
 
     model = build_model(case)
     out = Path(out)
@@ -147,7 +127,9 @@ def run_case(case, out: Path, *, resume: bool = False, force: bool = False, quie
             mid = mid_checkpoint_stem(out)
             if hasattr(model.charger, "load_mid"):
                 model.charger.mid_stem = mid
-                _drop_unreadable_mid(model.charger)
+                dropped = drop_unreadable_mid(model.charger)
+                if dropped:
+                    print(f"bfsim: warning: {dropped}", file=sys.stderr)
                 if cp is None and model.charger.mid_paths()[1].exists():
                     _check_resumable(model.charger.mid_paths()[1], case, out)
                 nxt = (state.dumps_done if state is not None else 0) + 1
@@ -189,19 +171,6 @@ def run_case(case, out: Path, *, resume: bool = False, force: bool = False, quie
                          f"  dumps 1..{sim.state.dumps_done} are saved in {out}; {what}") from None
 
 
-def _drop_unreadable_mid(charger) -> None:
-    """An in-dump checkpoint that cannot be read in full is removed with a warning: its dump
-    then starts again from the dump checkpoint before it (the same run, only longer)."""
-    from charging.dem.atomic import unreadable_h5
-    paths = [p for p in charger.mid_paths() if p.exists()]
-    bad = [(p, why) for p in paths if (why := unreadable_h5(p)) is not None]
-    if bad:
-        print(f"bfsim: warning: the in-dump checkpoint {bad[0][0]} cannot be read ({bad[0][1]}); its dump "
-              "starts again from its beginning", file=sys.stderr)
-        for p in paths:
-            p.unlink()
-
-
 def _use_threads(args) -> None:
     """--threads N: the DEM kernels' thread count (charging.dem.threads), refused before any work."""
     from charging.dem import threads as dem_threads
@@ -227,7 +196,7 @@ def cmd_run(args) -> int:
     if args.max_wall_min is not None and not args.max_wall_min > 0:
         raise UsageError(f"--max-wall-min {args.max_wall_min}: must be > 0 (minutes)")
     try:
-        with _one_writer(out), stop_request.on_signals():   # SIGTERM / a first Ctrl-C: stop at the next checkpoint
+        with outfolder.hold(out), stop_request.on_signals():   # SIGTERM / a first Ctrl-C: stop at the next checkpoint
             summary = run_case(case, out, resume=args.resume, force=args.force, quiet=args.quiet,
                                max_wall_min=args.max_wall_min, log_every_min=args.log_every_min)
             why = "" if summary["complete"] else _stop_words(args)
@@ -248,18 +217,6 @@ def cmd_run(args) -> int:
     return 0
 
 
-def _one_writer(out: Path) -> contextlib.ExitStack:
-    """The output folder's lock for the command (coupling.outlock), as a context manager: a
-    second run into the same folder is refused (exit 2) before it writes anything."""
-    from .outlock import FolderBusy, hold
-    stack = contextlib.ExitStack()
-    try:
-        stack.enter_context(hold(out))
-    except FolderBusy as exc:
-        raise UsageError(str(exc)) from None
-    return stack
-
-
 def _stop_words(args) -> str:
     """Why a run stopped before its end: a stop request (a signal) or the --max-wall-min limit."""
     if stop_request.requested():
@@ -269,7 +226,7 @@ def _stop_words(args) -> str:
 
 def _run_lab(args) -> int:
     case = load_lab_case(args.case)
-    out = usable_output(Path(args.out or case.output.dir or Path("results") / "lab" / case.scene.name))
+    out = outfolder.usable(Path(args.out or case.output.dir or Path("results") / "lab" / case.scene.name))
     delivery = case.scene.kind == "delivery"
     if (args.resume or args.max_wall_min is not None) and not delivery:
         what = "--resume" if args.resume else "--max-wall-min"
@@ -277,7 +234,7 @@ def _run_lab(args) -> int:
                          f"(--force to replace {out})")
     if args.max_wall_min is not None and not args.max_wall_min > 0:
         raise UsageError(f"--max-wall-min {args.max_wall_min}: must be > 0 (minutes)")
-    with _one_writer(out):
+    with outfolder.hold(out):
         return _run_lab_in(args, case, out, delivery)
 
 
@@ -340,8 +297,8 @@ def cmd_sweep(args) -> int:
     sw = load_sweep(Path(args.sweep))  # refuses a bad sweep before any work
     if args.workers is not None and not 1 <= args.workers <= 256:
         raise UsageError(f"--workers {args.workers}: must be in [1, 256]")
-    out = usable_output(Path(args.out) if args.out else Path("results") / sw["name"])
-    with _one_writer(out):
+    out = outfolder.usable(Path(args.out) if args.out else Path("results") / sw["name"])
+    with outfolder.hold(out):
         if args.retry_failed:
             for err in (out / "points").glob("p*/error.json"):
                 err.unlink()
@@ -358,8 +315,8 @@ def cmd_tradeoff(args) -> int:
         if not (v > 0 and v < float("inf")):
             raise UsageError(f"--{name.replace('_', '-')} {v}: must be > 0")
     ladder, ref = load_ladder(Path(args.ladder)) if args.ladder else default_ladder(args.with_cg1)
-    out = usable_output(Path(args.out) if args.out else Path("results") / f"{case.case.name}-tradeoff")
-    with _one_writer(out):
+    out = outfolder.usable(Path(args.out) if args.out else Path("results") / f"{case.case.name}-tradeoff")
+    with outfolder.hold(out):
         res = run_tradeoff(Path(args.case), out, ladder, ref, args.tolerance_m, args.tolerance_lolc,
                            quiet=args.quiet, cost=args.cost)
     print(f"tradeoff {case.case.name}: {len(res['rows'])} rungs -> {out}/tradeoff.md; "
@@ -464,7 +421,7 @@ def main(argv=None) -> int:
     args = p.parse_args(argv)
     try:
         return {"run": cmd_run, "check": cmd_check, "sweep": cmd_sweep, "tradeoff": cmd_tradeoff}[args.cmd](args)
-    except (CaseError, UsageError) as exc:
+    except (CaseError, UsageError, outfolder.FolderError) as exc:
         print(f"bfsim: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

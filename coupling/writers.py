@@ -64,6 +64,20 @@ def resumable_checkpoint(out: Path, dem: bool) -> tuple[Path | None, list[tuple[
     return (good[-1] if good else None), skipped
 
 
+def drop_unreadable_mid(charger) -> str | None:
+    """Remove the DEM's in-dump checkpoint if it cannot be read in full, and say so (None if
+    there is none, or it reads): its dump then starts again from the dump checkpoint before
+    it, the same run, only longer."""
+    from charging.dem.atomic import unreadable_h5
+    paths = [p for p in charger.mid_paths() if p.exists()]
+    bad = [(p, why) for p in paths if (why := unreadable_h5(p)) is not None]
+    if not bad:
+        return None
+    for p in paths:
+        p.unlink()
+    return f"the in-dump checkpoint {bad[0][0]} cannot be read ({bad[0][1]}); its dump starts again from its beginning"
+
+
 class Writer:
     def start(self, sim):
         pass

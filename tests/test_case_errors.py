@@ -367,8 +367,9 @@ def test_an_unwritable_output_folder_is_refused(tmp_path, monkeypatch, capsys):
     os.access is stubbed to say so for it), the run is refused before any work."""
     ro = tmp_path / "ro"
     ro.mkdir()
+    from coupling import outfolder
     real = os.access
-    monkeypatch.setattr(cli.os, "access", lambda p, mode: False if Path(p) == ro else real(p, mode))
+    monkeypatch.setattr(outfolder.os, "access", lambda p, mode: False if Path(p) == ro else real(p, mode))
     assert cli.main(["run", str(DEMO), "--out", str(ro / "x")]) == 2
     assert f"{ro / 'x'}: cannot be made or written, {ro} is not writable" in capsys.readouterr().err
     assert list(ro.iterdir()) == []
@@ -377,11 +378,11 @@ def test_an_unwritable_output_folder_is_refused(tmp_path, monkeypatch, capsys):
 @pytest.mark.parametrize("cmd, args", OUTPUT_COMMANDS, ids=["run", "run-lab", "tradeoff", "sweep"])
 def test_a_second_run_into_a_busy_output_folder_is_refused(cmd, args, tmp_path, capsys):
     """Two runs into one folder would interleave their files: while one holds the folder's
-    lock (coupling.outlock), another is refused with exit 2, naming the holder, and writes
+    lock (coupling.outfolder), another is refused with exit 2, naming the holder, and writes
     nothing; once the lock is released the folder is free again."""
     import os as os_
 
-    from coupling.outlock import hold, lock_path
+    from coupling.outfolder import hold, lock_path
     out = tmp_path / "out"
     with hold(out):
         assert cli.main([cmd, *args(), "--out", str(out)]) == 2
@@ -395,9 +396,9 @@ def test_the_output_lock_is_released_when_its_holder_dies(tmp_path):
     """flock belongs to the process: a killed holder leaves no stale lock."""
     import signal
 
-    from coupling.outlock import hold
+    from coupling.outfolder import hold
     out = tmp_path / "out"
-    code = f"from coupling.outlock import hold\nimport time\nwith hold({str(out)!r}):\n    print('held', flush=True)\n    time.sleep(60)\n"
+    code = f"from coupling.outfolder import hold\nimport time\nwith hold({str(out)!r}):\n    print('held', flush=True)\n    time.sleep(60)\n"
     child = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True, cwd=ROOT,
                              env=dict(os.environ, PYTHONPATH=str(ROOT)))
     try:
@@ -410,3 +411,17 @@ def test_the_output_lock_is_released_when_its_holder_dies(tmp_path):
         child.wait(timeout=30)
     with hold(out):                       # free again
         pass
+
+
+def test_a_refused_run_leaves_no_folder_it_made_for_its_lock(tmp_path, capsys):
+    """The lock file's folder is made for the run; a run refused after taking the lock (here
+    by a DEM charger's refusal as the model is built) leaves none of it behind."""
+    text = (CASES_DIR / "demo-dem-quick.toml").read_text(encoding="utf-8").replace(
+        "[dem]\n", '[dem]\nchute = "walls"\nspout_radius_m = 0.05\n', 1)
+    text = re.sub(r"(?m)^sector_deg = .*$", "sector_deg = 360.0", text)
+    case = tmp_path / "c.toml"
+    case.write_text(text)
+    out = tmp_path / "new" / "deep" / "out"
+    assert cli.main(["run", str(case), "--out", str(out), "--quiet"]) == 2
+    assert "dem.spout_radius_m" in capsys.readouterr().err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["c.toml"]

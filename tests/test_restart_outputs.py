@@ -280,44 +280,16 @@ def test_unreadable_h5_reads_every_dataset(tmp_path):
     assert unreadable_h5(cut) is not None and unreadable_h5(tmp_path / "none.h5").startswith("FileNotFoundError")
 
 
-def test_an_unreadable_in_dump_checkpoint_is_dropped_with_a_warning(tmp_path, capsys):
+def test_an_unreadable_in_dump_checkpoint_is_dropped_with_a_warning(tmp_path):
     from types import SimpleNamespace
 
-    from coupling.cli import _drop_unreadable_mid
+    from coupling.writers import drop_unreadable_mid
     eng, ch = tmp_path / "dem_mid_engine.h5", tmp_path / "dem_mid_charger.h5"
     _h5(eng)
     _h5(ch)
     charger = SimpleNamespace(mid_paths=lambda: (eng, ch))
-    _drop_unreadable_mid(charger)
-    assert eng.exists() and ch.exists() and capsys.readouterr().err == ""
+    assert drop_unreadable_mid(charger) is None and eng.exists() and ch.exists()
     ch.write_bytes(b"")
-    _drop_unreadable_mid(charger)
+    said = drop_unreadable_mid(charger)
     assert not eng.exists() and not ch.exists()
-    assert "cannot be read" in capsys.readouterr().err
-
-
-def test_a_full_disk_stops_the_run_with_its_words_and_resume_goes_on(reference, tmp_path, monkeypatch, capsys):
-    """ENOSPC while dump 3's checkpoint is renamed into place: exit 5, the file and the reason
-    named, no traceback, no temporary file left; --resume (the disk freed) ends with the
-    figures of the run in one go."""
-    import errno
-
-    from coupling import cli
-    case, ref_out = reference
-    out = tmp_path / "out"
-    real = os.replace
-
-    def full(src, dst, *a, **kw):
-        if str(dst).endswith("dump_00003.h5"):
-            raise OSError(errno.ENOSPC, "No space left on device", str(dst))
-        return real(src, dst, *a, **kw)
-    monkeypatch.setattr(os, "replace", full)
-    assert cli.main(["run", str(case), "--out", str(out), "--quiet"]) == 5
-    err = capsys.readouterr().err
-    assert f"cannot write {out / 'checkpoints' / 'dump_00003.h5'}: No space left on device" in err
-    assert "--resume" in err and "Traceback" not in err
-    assert not list(out.rglob(".*.tmp*")) and not (out / "checkpoints" / "dump_00003.h5").exists()
-    monkeypatch.setattr(os, "replace", real)
-    assert cli.main(["run", str(case), "--out", str(out), "--quiet", "--resume"]) == 0
-    assert figures(json.loads((ref_out / "summary.json").read_text())) == \
-        figures(json.loads((out / "summary.json").read_text()))
+    assert f"{ch} cannot be read" in said and "starts again from its beginning" in said

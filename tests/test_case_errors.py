@@ -425,3 +425,25 @@ def test_a_refused_run_leaves_no_folder_it_made_for_its_lock(tmp_path, capsys):
     assert cli.main(["run", str(case), "--out", str(out), "--quiet"]) == 2
     assert "dem.spout_radius_m" in capsys.readouterr().err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["c.toml"]
+
+
+def test_the_lock_follows_its_file_when_the_holder_removed_it_meanwhile(tmp_path, monkeypatch):
+    """A run that opened the lock file just before its holder ended (and removed it) locks a
+    file no name leads to: hold() sees the name lead elsewhere (or nowhere) and locks anew."""
+    from coupling import outfolder
+    out = tmp_path / "out"
+    real, calls = outfolder._open, []
+
+    def racing(path):
+        fd = real(path)
+        calls.append(path)
+        if len(calls) == 1:
+            os.unlink(path)          # the holder, ending, removes the file this run has just opened
+        return fd
+    monkeypatch.setattr(outfolder, "_open", racing)
+    with outfolder.hold(out) as path:
+        assert len(calls) == 2 and path.exists()
+        monkeypatch.setattr(outfolder, "_open", real)
+        with pytest.raises(outfolder.FolderBusy):    # and it is the lock others see
+            with outfolder.hold(out):
+                pass

@@ -267,8 +267,9 @@ def test_resumable_checkpoint_needs_the_ones_before_it_and_its_dem_state(tmp_pat
     assert resumable_checkpoint(tmp_path, dem=False)[0] == ck / "dump_00001.h5"
 
 
-def test_unreadable_h5_reads_every_dataset(tmp_path):
-    """A file whose header opens but whose data cannot be read counts as unreadable."""
+def test_unreadable_h5_says_why(tmp_path):
+    """A whole file reads; one cut in half (its datasets past the cut) or a missing one does not.
+    (Raw data damaged in place, not cut, cannot be told from data: the files carry no checksums.)"""
     from charging.dem.atomic import unreadable_h5
     good = tmp_path / "g.h5"
     with h5py.File(good, "w") as f:

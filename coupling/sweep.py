@@ -42,6 +42,7 @@ import copy
 import csv
 import itertools
 import json
+import shutil
 import math
 import sys
 import time
@@ -226,6 +227,13 @@ def run_point(folder: str, case_text: str) -> dict:
     folder.mkdir(parents=True, exist_ok=True)
     case_path = folder / "case.toml"
     if not case_path.exists() or case_path.read_text() != case_text:
+        # the point's case changed since it ran (the base case or the sweep file was edited):
+        # its run there is another case's, so it starts over (it could not resume)
+        for stale in ("run", "row.json", "error.json"):
+            if (folder / stale).is_dir():
+                shutil.rmtree(folder / stale)
+            else:
+                (folder / stale).unlink(missing_ok=True)
         atomic_write(case_path, lambda tmp: tmp.write_text(case_text))
     t0 = time.perf_counter()
     try:

@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import csv
 import json
+import shutil
 import math
 import time
 import tomllib
@@ -173,8 +174,10 @@ def run_tradeoff(case_path: Path, out: Path, ladder: list[dict], reference: str,
     results = {}
     for r in ladder:
         folder = out / "rungs" / r["name"]
-        folder.mkdir(parents=True, exist_ok=True)
         done = folder / "rung.json"
+        if (folder / "case.toml").exists() and (folder / "case.toml").read_text() != texts[r["name"]]:
+            shutil.rmtree(folder)      # the rung of another base case (edited since): run it again
+        folder.mkdir(parents=True, exist_ok=True)
         if done.exists():
             results[r["name"]] = json.loads(done.read_text())
             continue

@@ -166,3 +166,26 @@ workers = 1
     err = rows[2][rows[0].index("error")]
     assert "run stopped at dump 1" in err and "buried" in err
     assert (out / "points" / "p001" / "error.json").exists()
+
+
+def test_points_of_an_edited_base_case_run_again(sweep_file, tmp_path):
+    """After the base case was edited, a rerun used to stop at the first point ('the run there
+    was made from a different case'), having rewritten the points' case files first, so that a
+    later rerun took the old rows as done.  A point whose case changed now starts over: the
+    table is that of a fresh sweep of the edited case."""
+    sw_text = SWEEP.replace("shift = [0, 1, 2]", "shift = [0]").replace("values = [20.0, 25.0, 30.0]",
+                                                                      "values = [20.0, 25.0]")
+    sweep_file.write_text(sw_text)
+    out = tmp_path / "out"
+    run_sweep(sweep_file, out, workers=1, progress=False)
+    before = table(out / "results.csv")
+    base = sweep_file.parent / "base.toml"
+    base.write_text(base.read_text().replace("rpm = 8.0", "rpm = 9.0"))
+    run_sweep(sweep_file, out, workers=1, progress=False)
+    again = table(out / "results.csv")
+    fresh_dir = tmp_path / "fresh"
+    fresh_dir.mkdir()
+    (fresh_dir / "base.toml").write_text(base.read_text())
+    (fresh_dir / "s.toml").write_text(sw_text)
+    run_sweep(fresh_dir / "s.toml", tmp_path / "fresh_out", workers=1, progress=False)
+    assert again == table(tmp_path / "fresh_out" / "results.csv") and again != before

@@ -222,3 +222,25 @@ def test_plot_marks_the_error_outside_a_sectors_filled_region(tmp_path, monkeypa
     _write(tmp_path, rows, "ref", None, 0.05, 0.1, Path("c.toml"), key="cpu_s")
     assert hollow == [(50.0, 0.05)]
     assert (tmp_path / "pareto.png").stat().st_size > 1000
+
+
+def test_a_rung_of_an_edited_base_case_is_run_again(tmp_path):
+    """A finished rung was reused by a rerun whatever the base case had become, so an edited
+    case kept the old figures.  A rung whose case text changed is now run again: the rerun's
+    figures are those of a fresh tradeoff of the edited case."""
+    from coupling.cli import main
+    ladder = tmp_path / "ladder.toml"
+    ladder.write_text('reference = "fine"\n[[rung]]\nname = "coarse"\nset = { "model.charging" = "profile", '
+                      '"model.radial_nodes" = 21 }\n[[rung]]\nname = "fine"\nset = { "model.charging" = "profile" }\n')
+    case = tmp_path / "c.toml"
+    case.write_text(SMALL)
+    args = ["tradeoff", str(case), "--ladder", str(ladder), "--quiet", "--tolerance-m", "10", "--tolerance-lolc", "100"]
+    def surface(out):       # the reference rung's last stock line, from its record
+        rec = json.loads((out / "rungs" / "fine" / "rung.json").read_text())
+        return rec["summary"]["dumps"][-1]["surface"]["z_m"]
+    assert main([*args, "--out", str(tmp_path / "t")]) == 0
+    before = surface(tmp_path / "t")
+    case.write_text(edit_case(SMALL, "rpm = 15.0", "rpm = 11.0"))
+    assert main([*args, "--out", str(tmp_path / "t")]) == 0
+    assert main([*args, "--out", str(tmp_path / "fresh")]) == 0
+    assert surface(tmp_path / "t") == surface(tmp_path / "fresh") != before

@@ -38,6 +38,7 @@ two-parameter grid `heatmap_*.png`.
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import csv
 import itertools
@@ -260,6 +261,29 @@ def run_sweep(sweep_file: Path, out: Path | None = None, scheduler: str | None =
               progress: bool = True) -> Path:
     sw = load_sweep(sweep_file)
     out = Path(out) if out else Path("results") / sw["name"]
+    with contextlib.ExitStack() as stack:
+        client = stack.enter_context(_connect(scheduler)) if scheduler else None   # before anything is written
+        return _run_sweep(sw, out, client, workers, progress)
+
+
+CONNECT_TIMEOUT_S = 30.0    # how long a sweep waits for its Dask scheduler to answer
+
+
+def _connect(address: str):
+    """A dask.distributed Client of the scheduler at `address`; a CaseError (exit 2) naming it
+    when dask.distributed is missing or no scheduler answers there in CONNECT_TIMEOUT_S."""
+    try:
+        from distributed import Client
+    except ImportError:
+        raise CaseError("--scheduler needs dask.distributed: pip install 'dask[distributed]'") from None
+    try:
+        return Client(address, timeout=f"{CONNECT_TIMEOUT_S:g}s")
+    except (OSError, TimeoutError, ValueError) as exc:
+        raise CaseError(f"--scheduler {address}: no Dask scheduler answers there ({str(exc).splitlines()[0]}); "
+                        "start one (`dask scheduler`) or leave --scheduler out for local workers") from None
+
+
+def _run_sweep(sw: dict, out: Path, client, workers: int | None, progress: bool) -> Path:
     (out / "points").mkdir(parents=True, exist_ok=True)
     todo, records = [], {}
     for pt in sw["points"]:
@@ -272,8 +296,8 @@ def run_sweep(sweep_file: Path, out: Path | None = None, scheduler: str | None =
     if todo:
         print(f"sweep {sw['name']}: {len(todo)} of {len(sw['points'])} points to run", file=sys.stderr)
     t0 = time.perf_counter()
-    if todo and scheduler:
-        records.update(_run_dask(scheduler, out, todo, progress))
+    if todo and client is not None:
+        records.update(_run_dask(client, out, todo, progress))
     elif todo:
         records.update(_run_local(workers or sw["workers"], out, todo, progress))
     elapsed = time.perf_counter() - t0
@@ -328,27 +352,23 @@ def _run_local(workers: int, out: Path, todo: list, progress: bool) -> dict:
     return records
 
 
-def _run_dask(address: str, out: Path, todo: list, progress: bool) -> dict:
-    try:
-        from distributed import Client, as_completed
-    except ImportError:
-        raise CaseError("--scheduler needs dask.distributed: pip install 'dask[distributed]'") from None
+def _run_dask(client, out: Path, todo: list, progress: bool) -> dict:
+    from distributed import as_completed
     records = {}
     bar = _bar(len(todo), progress)
-    with Client(address, timeout="30s") as client:
-        futures = {client.submit(run_point, str((out / "points" / pt.label).resolve()), pt.case_text,
-                                 key=f"bfsim-{out.name}-{pt.label}-{abs(hash(pt.case_text))}", pure=False): pt
-                   for pt in todo}
-        for fut in as_completed(list(futures)):
-            pt = futures[fut]
-            try:
-                records[pt.label] = fut.result()
-            except Exception as exc:  # a worker lost for good: that point only
-                rec = {"status": "failed", "error": f"dask: {exc}", "figures": {}, "summary": {}, "wall_s": 0.0}
-                write_json(out / "points" / pt.label / "error.json", rec)
-                records[pt.label] = rec
-            if bar:
-                bar.update(1)
+    futures = {client.submit(run_point, str((out / "points" / pt.label).resolve()), pt.case_text,
+                             key=f"bfsim-{out.name}-{pt.label}-{abs(hash(pt.case_text))}", pure=False): pt
+               for pt in todo}
+    for fut in as_completed(list(futures)):
+        pt = futures[fut]
+        try:
+            records[pt.label] = fut.result()
+        except Exception as exc:  # a worker lost for good: that point only
+            rec = {"status": "failed", "error": f"dask: {exc}", "figures": {}, "summary": {}, "wall_s": 0.0}
+            write_json(out / "points" / pt.label / "error.json", rec)
+            records[pt.label] = rec
+        if bar:
+            bar.update(1)
     if bar:
         bar.close()
     return records

@@ -189,3 +189,16 @@ def test_points_of_an_edited_base_case_run_again(sweep_file, tmp_path):
     (fresh_dir / "s.toml").write_text(sw_text)
     run_sweep(fresh_dir / "s.toml", tmp_path / "fresh_out", workers=1, progress=False)
     assert again == table(tmp_path / "fresh_out" / "results.csv") and again != before
+
+
+def test_a_scheduler_that_does_not_answer_refuses_the_sweep_before_it_writes(sweep_file, tmp_path, monkeypatch):
+    """--scheduler naming an address where no scheduler listens ended, after 30 s, in a
+    traceback from distributed, the points folder already made; now a refusal naming the
+    address (exit 2), nothing written.  The wait is cut to 2 s here."""
+    pytest.importorskip("distributed")
+    import coupling.sweep as sweep_mod
+    monkeypatch.setattr(sweep_mod, "CONNECT_TIMEOUT_S", 2.0)
+    out = tmp_path / "out"
+    with pytest.raises(CaseError, match=r"--scheduler tcp://127.0.0.1:1: no Dask scheduler answers there"):
+        run_sweep(sweep_file, out, scheduler="tcp://127.0.0.1:1", progress=False)
+    assert not out.exists()

@@ -154,6 +154,22 @@ def test_repose_angle_ignores_perched_sphere_and_toe():
     assert abs(res["angle_deg"] - 30.0) < 0.5
 
 
+def test_repose_angle_stops_at_the_toe_before_strewn_spheres():
+    """Spheres strewn on the base beyond the toe, each one sphere up (a heap of elastic
+    spheres throws some 0.3 m out), lay in the flank's height window: the fit took them and
+    read a 30° cone as a few degrees (3.1° for the shipped pile at e = 1).  The flank now ends
+    at the toe, the first bin outward under the window."""
+    rng = np.random.default_rng(5)
+    pos = cone_spheres(30.0, 0.3, 0.005, 60_000, rng)
+    base_z = 0.0                       # the strewn tops 0.05 m up: in the 0.17 m heap's window, 0.035-0.14
+    r = rng.uniform(0.4, 0.6, 3000)
+    phi = rng.uniform(-math.pi, math.pi, 3000)
+    strewn = np.column_stack([r * np.cos(phi), r * np.sin(phi), np.full(3000, base_z + 0.045)])
+    res = repose_angle(np.concatenate([pos, strewn]), 0.005, base_z_m=base_z, bin_width_m=0.01, sectors=8)
+    assert abs(res["angle_deg"] - 30.0) < 0.5, res["angle_deg"]
+    assert res["r_m"][res["flank"]].max() < 0.3
+
+
 # ---- a small pile ------------------------------------------------------------------------
 @pytest.fixture(scope="module")
 def quick_piles():

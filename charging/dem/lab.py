@@ -296,7 +296,7 @@ def pile_warnings(case: PileCase, res: dict) -> list[str]:
                        f"{r_in:.3g} m) a sector is {arc_d:.2g} sphere diameters wide, and in a sector narrower than "
                        f"{MIN_SECTOR_ARC_D:g} the highest sphere may lie under the surface, which biases the angle "
                        f"(cases/lab/pile.toml's heap: 24.3-25.2 deg with 1-16 sectors, 22.1 with 128, 15.7 with 360); "
-                       f"use at most {most}")
+                       f"use at most {most} sectors, or start the flank further out (a lower pile.flank_high)")
     if share > REST_ENERGY_SHARE:
         out.append(f"the heap is not at rest {when}: its kinetic energy, {res['kinetic_energy_j']:.3g} J, is "
                    f"{share:.2g} of N·m·g·d (at rest: below {REST_ENERGY_SHARE:g}); its angle is not the angle "

@@ -15,7 +15,9 @@ Method (applied unchanged to bfsim's and LAMMPS's final positions, benchmarks/pi
 2. Flank.  With the base level z_b (the top of the rough base) and the heap height
    H = max_k h_k − z_b, the flank is the bins outward of the highest bin whose height lies
    in [z_b + f_lo·H, z_b + f_hi·H] (default the middle 60 %, f_lo = 0.2, f_hi = 0.8):
-   the rounded crest and the toe are left out.  (For the 7.5 cm heap of cases/lab/pile.toml
+   the rounded crest and the toe are left out.  It ends at the toe, the first bin outward
+   that lies below z_b + f_lo·H: spheres strewn on the base beyond it (a heap of elastic
+   spheres, e = 1, throws some 0.3 m out) are not fitted.  (For the 7.5 cm heap of cases/lab/pile.toml
    with bins of one diameter the middle half held 7–8 bins, and which bins entered moved with
    the crest height, a scatter of 1.3–1.7° between seeds; the middle 60 % holds 9–10 and
    scatters by 0.8–1.3°, docs/validation.md.)
@@ -78,6 +80,9 @@ def repose_angle(position_m: np.ndarray, radius_m, *, base_z_m: float, bin_width
     lo, hi = base_z_m + flank_low * height, base_z_m + flank_high * height
     flank = np.zeros(len(r), bool)
     flank[peak:] = np.isfinite(h[peak:]) & (h[peak:] >= lo) & (h[peak:] <= hi)
+    toe = np.nonzero(np.isfinite(h[peak:]) & (h[peak:] < lo))[0]
+    if len(toe):            # the flank ends at the toe: spheres strewn beyond it are not the heap
+        flank[peak + toe[0]:] = False
     res["flank"] = flank
     if flank.sum() < 3:
         return res

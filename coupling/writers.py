@@ -43,8 +43,9 @@ def resumable_checkpoint(out: Path, dem: bool) -> tuple[Path | None, list[tuple[
 
     A checkpoint qualifies if it and every checkpoint before it read in full (run.h5 is
     consolidated from them all at the end), and, for a DEM run (`dem`), its DEM state
-    (dem_NNNNN.h5) too.  The run then goes on from the last good one and writes the later
-    ones again; a deterministic run writes them as they were."""
+    (dem_NNNNN.h5) too where there is one (a checkpoint from before the engine started has
+    none).  The run then goes on from the last good one and writes the later ones again; a
+    deterministic run writes them as they were."""
     from charging.dem.atomic import unreadable_h5
     good: list[Path] = []
     skipped: list[tuple[Path, str]] = []
@@ -56,7 +57,7 @@ def resumable_checkpoint(out: Path, dem: bool) -> tuple[Path | None, list[tuple[
         good.append(cp)
     while good and dem:
         state = dem_state_path(out, int(good[-1].stem.split("_")[1]))
-        why = unreadable_h5(state) if state.exists() else "missing"
+        why = unreadable_h5(state) if state.exists() else None
         if why is None:
             break
         skipped.append((state, why))

@@ -260,9 +260,11 @@ def test_resumable_checkpoint_needs_the_ones_before_it_and_its_dem_state(tmp_pat
     cp, skipped = resumable_checkpoint(tmp_path, dem=True)
     assert cp == ck / "dump_00002.h5" and [p for p, _ in skipped] == [ck / "dem_00003.h5"]
     assert resumable_checkpoint(tmp_path, dem=False)[0] == ck / "dump_00003.h5"   # no DEM state needed
-    (ck / "dem_00002.h5").unlink()
+    (ck / "dem_00002.h5").write_bytes(b"")
     cp, skipped = resumable_checkpoint(tmp_path, dem=True)
-    assert cp == ck / "dump_00001.h5" and skipped[-1] == (ck / "dem_00002.h5", "missing")
+    assert cp == ck / "dump_00001.h5" and [p for p, _ in skipped] == [ck / "dem_00003.h5", ck / "dem_00002.h5"]
+    (ck / "dem_00001.h5").unlink()          # before the engine started there is no DEM state: none needed
+    assert resumable_checkpoint(tmp_path, dem=True)[0] == ck / "dump_00001.h5"
     (ck / "dump_00002.h5").write_bytes(b"")                 # a broken one hides the later good ones
     assert resumable_checkpoint(tmp_path, dem=False)[0] == ck / "dump_00001.h5"
 

@@ -38,13 +38,12 @@ two-parameter grid `heatmap_*.png`.
 
 from __future__ import annotations
 
-import contextlib
 import copy
 import csv
 import itertools
 import json
-import shutil
 import math
+import shutil
 import sys
 import time
 import tomllib
@@ -71,6 +70,9 @@ class Point:
     label: str
     settings: list  # [(key, op, value)]
     case_text: str
+
+
+CONNECT_TIMEOUT_S = 30.0    # how long a sweep waits for its Dask scheduler to answer (--scheduler)
 
 
 def _serr(file: str, key: str, value, msg: str) -> CaseError:
@@ -261,12 +263,10 @@ def run_sweep(sweep_file: Path, out: Path | None = None, scheduler: str | None =
               progress: bool = True) -> Path:
     sw = load_sweep(sweep_file)
     out = Path(out) if out else Path("results") / sw["name"]
-    with contextlib.ExitStack() as stack:
-        client = stack.enter_context(_connect(scheduler)) if scheduler else None   # before anything is written
+    if not scheduler:
+        return _run_sweep(sw, out, None, workers, progress)
+    with _connect(scheduler) as client:            # before anything is written
         return _run_sweep(sw, out, client, workers, progress)
-
-
-CONNECT_TIMEOUT_S = 30.0    # how long a sweep waits for its Dask scheduler to answer
 
 
 def _connect(address: str):

@@ -32,8 +32,8 @@ from __future__ import annotations
 
 import csv
 import json
-import shutil
 import math
+import shutil
 import time
 import tomllib
 from pathlib import Path

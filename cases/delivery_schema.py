@@ -90,8 +90,9 @@ class DeliveryChute:
                                      doc="rate of a tilt change (seed 003: 1.5)"), 1.5)
     azimuth0_deg: float = key(Num(-360.0, 360.0, unit="deg", doc="azimuth of the chute at t = 0"), 0.0)
     max_wall_step_m: float = key(Num(0.0, 1.0, unit="m",
-                                     doc="largest chute motion per run chunk; 0: 0.04 × the largest parcel "
-                                         "radius (delivery.wall_step_m)"), 0.0)
+                                     doc="largest chute motion per run chunk, at most 0.5 × run.overlap_guard "
+                                         "× the smallest parcel radius; 0: 0.04 × the largest radius, capped "
+                                         "there (delivery.wall_step_m)"), 0.0)
 
 
 @dataclass(frozen=True, kw_only=True)

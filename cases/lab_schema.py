@@ -170,7 +170,7 @@ def is_lab_text(raw: dict) -> bool:
 def is_lab_file(path: str | Path) -> bool:
     """True for a readable TOML file with a [scene] table (anything else goes to the process loader)."""
     try:
-        return is_lab_text(tomllib.loads(Path(path).read_text(encoding="utf-8")))
+        return is_lab_text(tomllib.loads(Path(path).read_text(encoding="utf-8-sig")))
     except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError):
         return False
 
@@ -179,7 +179,7 @@ def load_lab_case(path: str | Path) -> PileCase | BedCase | DeliveryCase:
     """Read, parse and validate a lab case file; raise CaseError on any user error."""
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        text = path.read_text(encoding="utf-8-sig")
     except FileNotFoundError:
         raise CaseError("case file not found", file=str(path)) from None
     except (OSError, UnicodeDecodeError) as exc:

@@ -27,7 +27,7 @@ def load_case(path: str | Path) -> Case:
     path = Path(path)
     fname = str(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        text = path.read_text(encoding="utf-8-sig")
     except FileNotFoundError:
         raise CaseError("case file not found", file=fname) from None
     except (OSError, UnicodeDecodeError) as exc:

@@ -114,9 +114,11 @@ def load_sweep(path: Path):
     path = Path(path)
     f = str(path)
     try:
-        raw = tomllib.loads(path.read_text())
+        raw = tomllib.loads(path.read_text(encoding="utf-8-sig"))
     except FileNotFoundError:
         raise CaseError("sweep file not found", file=f) from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise CaseError(f"cannot read the sweep file ({exc})", file=f) from None
     except tomllib.TOMLDecodeError as exc:
         raise CaseError(f"not valid TOML: {exc}", file=f) from None
     sw = raw.get("sweep")
@@ -132,7 +134,10 @@ def load_sweep(path: Path):
     base = path.parent / str(sw.get("base", ""))
     if not sw.get("base") or not base.is_file():
         raise _serr(f, "sweep.base", sw.get("base"), "must name the base case file (relative to the sweep file)")
-    base_text = base.read_text()
+    try:
+        base_text = base.read_text(encoding="utf-8-sig")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise CaseError(f"cannot read the case file ({exc})", file=str(base)) from None
     loads_case(base_text, str(base))  # the base must be valid itself
     mode = sw.get("mode", "grid")
     if mode not in ("grid", "points"):

@@ -63,8 +63,8 @@ def load_ladder(path: Path) -> tuple[list[dict], str]:
     """A ladder file: reference = "name"; [[rung]] name = "...", set = { "dotted.key" = value }
     [, noise = true: the reference's fidelity with another seed, its errors the noise floor]."""
     try:
-        raw = tomllib.loads(path.read_text())
-    except (OSError, tomllib.TOMLDecodeError) as exc:
+        raw = tomllib.loads(path.read_text(encoding="utf-8-sig"))
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
         raise CaseError(f"cannot read the ladder: {exc}", file=str(path)) from None
     rungs = raw.get("rung")
     if not isinstance(rungs, list) or not rungs:
@@ -169,7 +169,7 @@ def run_tradeoff(case_path: Path, out: Path, ladder: list[dict], reference: str,
     if cost not in ("wall", "cpu"):
         raise ValueError(f"cost must be 'wall' or 'cpu', got {cost!r}")
     from .cli import RunStopped, run_case
-    base = case_path.read_text()
+    base = case_path.read_text(encoding="utf-8-sig")
     texts = {r["name"]: rung_text(base, str(case_path), r["set"]) for r in ladder}   # all refused up front
     results = {}
     for r in ladder:

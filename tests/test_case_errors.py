@@ -447,3 +447,37 @@ def test_the_lock_follows_its_file_when_the_holder_removed_it_meanwhile(tmp_path
         with pytest.raises(outfolder.FolderBusy):    # and it is the lock others see
             with outfolder.hold(out):
                 pass
+
+
+def test_a_case_file_saved_with_a_byte_order_mark_is_read(tmp_path, capsys):
+    """Windows editors save UTF-8 with a byte-order mark; it read as 'not valid TOML: Invalid
+    statement (at line 1, column 1)'.  Case, lab, sweep and ladder files are now read past it,
+    to the same case as without it."""
+    bom = tmp_path / "bom.toml"
+    bom.write_bytes(b"\xef\xbb\xbf" + DEMO.read_bytes())
+    assert load_case(bom).case == load_case(DEMO).case
+    assert cli.main(["check", str(bom)]) == 0
+    lab = tmp_path / "pile.toml"
+    lab.write_bytes(b"\xef\xbb\xbf" + (CASES_DIR / "lab" / "pile.toml").read_bytes())
+    assert cli.main(["check", str(lab)]) == 0
+    from coupling.sweep import load_sweep
+    from coupling.tradeoff import load_ladder
+    (tmp_path / "demo.toml").write_bytes(b"\xef\xbb\xbf" + DEMO.read_bytes())
+    sweep = tmp_path / "s.toml"
+    sweep.write_bytes(b"\xef\xbb\xbf" + b'[sweep]\nname = "t"\nbase = "demo.toml"\n[[sweep.parameters]]\n'
+                      b'key = "chute.rpm"\nvalues = [8.0, 9.0]\n')
+    assert len(load_sweep(sweep)["points"]) == 2
+    ladder = tmp_path / "l.toml"
+    ladder.write_bytes(b"\xef\xbb\xbf" + (ROOT / "cases" / "ladders" / "quick.toml").read_bytes())
+    assert load_ladder(ladder)[1]
+
+
+def test_a_sweep_or_ladder_file_not_in_utf8_is_refused_by_name(tmp_path):
+    from coupling.sweep import load_sweep
+    from coupling.tradeoff import load_ladder
+    bad = tmp_path / "bad.toml"
+    bad.write_bytes(b"\xff\xfe[sweep]\n")
+    with pytest.raises(CaseError, match="cannot read the sweep file"):
+        load_sweep(bad)
+    with pytest.raises(CaseError, match="cannot read the ladder"):
+        load_ladder(bad)

@@ -40,7 +40,6 @@ MAX_DELIVERY_PARCELS = 10_000_000
 MIN_DELIVERY_PARCELS = 100
 
 
-
 def _err(msg: str, fname: str, key_: str, value) -> CaseError:
     return CaseError(msg, file=fname, key=key_, value=value)
 
@@ -195,9 +194,8 @@ def delivery_checks(case: DeliveryCase, f: str) -> None:
         raise _err(f"puts the stream wider than the trough (chute.width_m/2 = {0.5 * ch.width_m:g} m, less a "
                    f"parcel radius)", f, "charge.spout_radius_m", cg.spout_radius_m)
     if ch.liner != "straight":
-        d_par = max(m.diameters_m) * m.coarse_graining_factor
-        if ch.rib_spacing_m < d_par:
-            raise _err(f"must be at least the largest parcel's diameter ({d_par:.4g} m): a rock box narrower than a "
+        if ch.rib_spacing_m < d_max:
+            raise _err(f"must be at least the largest parcel's diameter ({d_max:.4g} m): a rock box narrower than a "
                        "parcel holds none, and each rib is one more wall", f, "chute.rib_spacing_m", ch.rib_spacing_m)
         ribbed = ch.length_m if ch.liner == "rockbox" else ch.rib_fraction * ch.length_m
         if ribbed / ch.rib_spacing_m > MAX_RIBS:

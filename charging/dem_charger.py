@@ -123,9 +123,10 @@ class DemCharger(FrozenBed, Restartable, ProfileCharger):
                 raise _refused(case, "dem.rib_spacing_m", d.rib_spacing_m,
                                f"must be at least the largest parcel's diameter ({d_big:.4g} m): a rock box narrower "
                                "than a parcel holds none, and each rib is one more wall")
-            if len(self.uchute.rib_positions_m()) > MAX_RIBS:
+            n_ribs = len(self.uchute.rib_positions_m())
+            if n_ribs > MAX_RIBS:
                 raise _refused(case, "dem.rib_spacing_m", d.rib_spacing_m,
-                               f"puts {len(self.uchute.rib_positions_m())} ribs on the chute, more than {MAX_RIBS}: "
+                               f"puts {n_ribs} ribs on the chute, more than {MAX_RIBS}: "
                                "each is a wall every parcel is checked against")
         self.freeze_depth_m = d.freeze_depth_m if d.freeze_depth_m is not None else 2.0 * d_big
         self.bank_depth_m = self.freeze_depth_m + 2.0 * d_big    # deeper than this: banked

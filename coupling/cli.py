@@ -72,11 +72,7 @@ def _check_resumable(cp: Path, b, out: Path) -> None:
 
 
 def _output_dir(case, args) -> Path:
-    if args.out:
-        return outfolder.usable(Path(args.out))
-    if case.output.dir:
-        return outfolder.usable(Path(case.output.dir))
-    return outfolder.usable(Path("results") / case.case.name)
+    return outfolder.usable(Path(args.out or case.output.dir or Path("results") / case.case.name))
 
 
 def cmd_check(args) -> int:

@@ -287,7 +287,7 @@ def pile_warnings(case: PileCase, res: dict) -> list[str]:
                    f"(between {p.flank_low:g} and {p.flank_high:g} of its height, {m['heap_height_m']:.3g} m) {when}; "
                    "a column that has not collapsed needs more pile.collapse_steps, a flat heap narrower bins "
                    "or a wider flank")
-    if math.isfinite(m["angle_deg"]):
+    else:
         r_in = float(m["r_m"][m["flank"]].min())
         arc_d = 2.0 * math.pi * r_in / p.sectors / d
         if arc_d < MIN_SECTOR_ARC_D:

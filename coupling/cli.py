@@ -158,6 +158,8 @@ def run_case(case, out: Path, *, resume: bool = False, force: bool = False, quie
     try:
         return sim.run(None if max_wall_min is None else 60.0 * max_wall_min)
     except (RuntimeError, ValueError) as exc:
+        for w in writers:      # summary.json and the .pvd collections up to the last dump done
+            w.flush(sim)
         what = "fix the case and start over with --force"
         engine = sys.modules.get("charging.dem.engine")   # loaded if the run used the DEM; not imported for this
         if engine is not None and isinstance(exc, engine.OverlapGuardError):
@@ -325,9 +327,15 @@ def restored_state(model, out: Path, cp: Path):
     DEM's parcels, frozen and banked) restored to it."""
     from . import h5io
     from .simulation import RunState
-    from .writers import dem_state_path
+    from .writers import checkpoint_history, dem_state_path
 
-    state = RunState.from_dict(model, h5io.read_checkpoint(cp)["state"])
+    d = h5io.read_checkpoint(cp)["state"]
+    if "dump_records" not in d:       # the checkpoint holds only its new records
+        try:
+            d["dump_records"], d["cycle_records"] = checkpoint_history(out, int(d["dumps_done"]))
+        except ValueError as exc:
+            raise UsageError(f"{out}: cannot resume from {cp.name}: {exc}; use --force to start over") from None
+    state = RunState.from_dict(model, d)
     restore = getattr(model.charger, "restore", None)
     if restore is not None and state.charger_state:
         restore(dem_state_path(out, state.dumps_done), state.charger_state)

@@ -23,7 +23,7 @@ from matplotlib.figure import Figure  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 from matplotlib.patches import Patch  # noqa: E402
 
-__all__ = ["material_colors", "plot_burden_section", "plot_curves", "plot_stock_lines"]
+__all__ = ["material_colors", "plot_burden_section", "plot_curves", "plot_cycle_curves", "plot_stock_lines"]
 
 DPI = 120
 _COKE = ["#262626", "#595959", "#0d0d0d", "#808080"]
@@ -160,6 +160,47 @@ def plot_curves(
         ax.set_title(title)
     if curves or ref is not None:
         ax.legend(loc="best", fontsize="small")
+    return _save_png(fig, path)
+
+
+def plot_cycle_curves(
+    path: str | os.PathLike,
+    radii_m,
+    cycles: Sequence[int],
+    values,
+    ylabel: str,
+    title: str = "",
+) -> Path:
+    """Radial profiles of many cycles (``values``: one row per cycle over ``radii_m``; NaN a
+    gap): every cycle a thin line coloured by its number on a colour bar, the last one bold
+    black in the legend.  For a run of more cycles than a legend can name (plot_curves), so
+    that the approach to the periodic state is seen and the figure's cost is one LineCollection
+    however many cycles."""
+    from matplotlib.collections import LineCollection
+    from matplotlib.colors import Normalize
+    r = np.asarray(radii_m, dtype=float)
+    y = np.asarray(values, dtype=float)
+    c = np.asarray(cycles, dtype=float)
+    if y.ndim != 2 or y.shape != (len(c), len(r)):
+        raise ValueError(f"values of shape {y.shape}: expected ({len(c)}, {len(r)}), a row per cycle")
+    fig, ax = _new_axes()
+    norm = Normalize(c.min(), max(c.max(), c.min() + 1))
+    lines = LineCollection([np.column_stack([r, row]) for row in y], cmap="viridis", norm=norm, lw=0.7, alpha=0.8)
+    lines.set_array(c)
+    ax.add_collection(lines)
+    ax.plot(r, y[-1], color="k", lw=2.0, marker="o", ms=3, label=f"cycle {int(c[-1])} (last)")
+    finite = y[np.isfinite(y)]
+    if finite.size:
+        pad = 0.05 * max(float(np.ptp(finite)), 1e-9)
+        ax.set_ylim(float(finite.min()) - pad, float(finite.max()) + pad)
+    ax.set_xlim(float(r.min()), float(r.max()))
+    fig.colorbar(lines, ax=ax, label="cycle")
+    ax.set_xlabel("radius r (m)")
+    ax.set_ylabel(ylabel)
+    ax.grid(True, alpha=0.3)
+    if title:
+        ax.set_title(title)
+    ax.legend(loc="best", fontsize="small")
     return _save_png(fig, path)
 
 

@@ -54,12 +54,16 @@ class RunState:
     rng_state: dict | None = None
     charger_state: dict | None = None   # the DEM charger's arrays and scalars (dem_*)
 
-    def to_dict(self) -> dict:
+    def to_dict(self, history: bool = True) -> dict:
+        """The state as arrays and JSON-able values.  ``history=False`` leaves out the dump and
+        cycle records (a dump checkpoint holds only its new ones: CheckpointWriter), so that a
+        checkpoint's size does not grow with the run's length."""
         d = self.burden.to_arrays()
         d.update(self.charger_state or {})
         d.update(cycle=self.cycle, next_dump=self.next_dump, dumps_done=self.dumps_done, time_s=self.time_s,
-                 initial_mass_kg=self.initial_kg, charged_mass_kg=self.charged_kg, dump_records=self.dumps,
-                 cycle_records=self.cycles, rng_state=self.rng_state)
+                 initial_mass_kg=self.initial_kg, charged_mass_kg=self.charged_kg, rng_state=self.rng_state)
+        if history:
+            d.update(dump_records=self.dumps, cycle_records=self.cycles)
         return d
 
     @classmethod
@@ -83,6 +87,7 @@ class Simulation:
         self.stopped_at_wall_limit = False
         self.stop_reason = None        # "the wall-time limit", "SIGTERM", "Ctrl-C": why an incomplete run stopped
         self.interrupted_dump = None   # the dump a wall-time stop left inside (its in-dump checkpoint)
+        self._volume_checked = (0, 0.0)   # (dumps checked, largest volume error): conservation()
 
     def _fresh_state(self) -> RunState:
         burden = self.model.new_burden()
@@ -201,7 +206,7 @@ class Simulation:
         cycle_record = None
         if last_of_cycle:
             cycle_record = records.cycle_record(st.burden, st.cycle, self.radii)
-            cycle_record["wall_s"] = sum(d["wall_s"] for d in st.dumps if d["cycle"] == st.cycle)
+            cycle_record["wall_s"] = sum(d["wall_s"] for d in st.dumps[-len(dumps):] if d["cycle"] == st.cycle)
             if gas_fig is not None:
                 cycle_record.update(gas_fig)
             st.cycles.append(cycle_record)
@@ -273,10 +278,11 @@ class Simulation:
         st = self.state
         supplied = math.fsum(st.initial_kg) + math.fsum(st.charged_kg)
         held = math.fsum(st.burden.mass_by_material()) + math.fsum(st.burden.removed_mass_kg)
-        vol_err = 0.0
-        for d in st.dumps:
+        checked, vol_err = self._volume_checked   # the dumps already checked: O(1) a dump, not O(n)
+        for d in st.dumps[checked:]:
             expect = d["volume_m3"] - d["mixed_layer_ore_volume_m3"]
             vol_err = max(vol_err, abs(d["layer_volume_m3"] - expect) / d["volume_m3"])
+        self._volume_checked = (len(st.dumps), vol_err)
         out = {"mass_rel_error": abs(held - supplied) / supplied, "volume_rel_error": vol_err,
                "mass_supplied_kg": supplied, "mass_in_burden_kg": math.fsum(st.burden.mass_by_material()),
                "mass_removed_kg": math.fsum(st.burden.removed_mass_kg)}

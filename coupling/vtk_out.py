@@ -17,7 +17,7 @@ import pyvista as pv
 
 from .atomic import atomic_write as _atomic
 
-__all__ = ["write_cells", "write_polylines", "write_pvd", "append_pvd", "write_points"]
+__all__ = ["write_cells", "write_polylines", "write_pvd", "append_pvd", "PvdSeries", "write_points"]
 
 _VTK_EXTS = {".vtk", ".vtu", ".vts", ".vtp", ".vtr", ".vti", ".pvd", ""}
 
@@ -235,12 +235,32 @@ def read_pvd(path: str | os.PathLike) -> list[tuple[float, str]]:
     return [(float(d.get("timestep", "0")), d.get("file", "")) for d in root.iter("DataSet")]
 
 
+class PvdSeries:
+    """A ``.pvd`` held in memory: entries are added as files are written and the collection is
+    rewritten (atomically) when its writer chooses, not after every entry: a rewrite costs
+    O(entries), so rewriting after each would cost O(n^2) over a run (coupling/schedule.py)."""
+
+    def __init__(self, path: str | os.PathLike):
+        self.path = _with_ext(path, ".pvd")
+        self.entries = {f: t for t, f in read_pvd(self.path)}   # file (relative) -> time_s
+        self.dirty = False
+
+    def add(self, time: float, file: str | os.PathLike) -> None:
+        """Add (time, file), replacing an entry with the same file name."""
+        name = _rel(self.path, file)
+        self.entries.pop(name, None)
+        self.entries[name] = float(time)
+        self.dirty = True
+
+    def write(self) -> Path:
+        """Rewrite the collection, entries sorted by time."""
+        self.dirty = False
+        return write_pvd(self.path, sorted(((t, f) for f, t in self.entries.items()), key=lambda e: e[0]))
+
+
 def append_pvd(path: str | os.PathLike, time: float, file: str | os.PathLike) -> Path:
     """Add (time, file) to the pvd (created if missing), replacing an entry with the same
     file name; entries are kept sorted by time. Rewritten atomically."""
-    path = _with_ext(path, ".pvd")
-    name = _rel(path, file)
-    entries = [(t, f) for t, f in read_pvd(path) if f != name]
-    entries.append((float(time), name))
-    entries.sort(key=lambda e: e[0])
-    return write_pvd(path, entries)
+    series = PvdSeries(path)
+    series.add(time, file)
+    return series.write()

@@ -14,6 +14,7 @@ import numpy as np
 from . import h5io, records
 from .atomic import write_json
 from .grid import layer_groups
+from .schedule import WallShare
 
 CHECKPOINTS = "checkpoints"
 
@@ -89,16 +90,63 @@ class Writer:
     def after_static(self, sim, cycle_record, cells):
         """A run without dumps (a given bed): called once with its cell fields."""
 
+    def flush(self, sim):
+        """Write now what a schedule has put off (the model stopped the run: coupling.cli)."""
+
     def finish(self, sim, summary):
         pass
 
 
+def checkpoint_history(out: Path, dumps_done: int) -> tuple[list, list]:
+    """(dump records, cycle records) of the run in ``out`` up to dump ``dumps_done``, gathered
+    from its checkpoints in order.
+
+    A checkpoint holds only the records made since the checkpoint before it (state attributes
+    ``new_dump_records``, ``new_cycle_records``), so that writing one costs the same at dump
+    20,000 as at dump 2; one written before 2026-12-24 holds them all (``dump_records``,
+    ``cycle_records``) and is taken whole.  A record already held (a dump written again after a
+    resume) is kept once.  Raises ValueError if a dump's record is missing."""
+    import h5py
+    import json
+    dumps: list = []
+    cycles: list = []
+
+    def take(held: list, new: list, key: str):
+        for rec in new:
+            if rec[key] == len(held) + 1:
+                held.append(rec)
+            elif rec[key] > len(held) + 1:
+                raise ValueError(f"no checkpoint holds the record of {key} {len(held) + 1}")
+
+    for cp in sorted((out / CHECKPOINTS).glob("dump_*.h5")):
+        if int(cp.stem.split("_")[1]) > dumps_done:
+            break
+        with h5py.File(cp, "r") as f:
+            a = f["state"].attrs
+            if "dump_records" in a:
+                dumps, cycles = json.loads(a["dump_records"]), json.loads(a["cycle_records"])
+            else:
+                take(dumps, json.loads(a["new_dump_records"]), "dump")
+                take(cycles, json.loads(a["new_cycle_records"]), "cycle")
+    if len(dumps) != dumps_done:
+        raise ValueError(f"the checkpoints hold the records of {len(dumps)} dumps, not {dumps_done}")
+    return dumps, cycles
+
+
 class CheckpointWriter(Writer):
-    """checkpoints/dump_NNNNN.h5 after every dump; run.h5 (consolidated, restartable) at the end."""
+    """checkpoints/dump_NNNNN.h5 after every dump; run.h5 (consolidated, restartable) at the end.
+
+    Each checkpoint holds the run's state and the dump and cycle records made since the
+    checkpoint before it (checkpoint_history gathers them on --resume), so a checkpoint's size
+    and the time to write it do not grow with the run's length."""
 
     def __init__(self, out: Path, every: str = "dump"):
         self.out = out
         self.every = every     # "dump"; "cycle": only after a cycle's last dump; "end": the last dump only (sweep points)
+        self.saved_dumps = self.saved_cycles = 0   # records already in a checkpoint
+
+    def start(self, sim):
+        self.saved_dumps, self.saved_cycles = len(sim.state.dumps), len(sim.state.cycles)
 
     def after_dump(self, sim, record, cells, cycle_record):
         from . import __version__
@@ -110,8 +158,12 @@ class CheckpointWriter(Writer):
         save = getattr(sim.model.charger, "save", None)
         if save is not None:   # the DEM engine first: a checkpoint never names a missing engine file
             sim.state.charger_state = save(dem_state_path(self.out, record["dump"]))
+        st = sim.state
+        state = st.to_dict(history=False)
+        state.update(new_dump_records=st.dumps[self.saved_dumps:], new_cycle_records=st.cycles[self.saved_cycles:])
         h5io.write_checkpoint(checkpoint_path(self.out, record["dump"]), sim.model.case, __version__, record,
-                              sim.state.to_dict(), cells, (g.r_edges_m, g.z_edges_m))
+                              state, cells, (g.r_edges_m, g.z_edges_m))
+        self.saved_dumps, self.saved_cycles = len(st.dumps), len(st.cycles)
         drop = getattr(sim.model.charger, "drop_mid", None)
         if drop is not None:   # the dump is checkpointed: its in-dump checkpoint is stale
             drop()
@@ -127,31 +179,77 @@ class CheckpointWriter(Writer):
 
 
 class SummaryWriter(Writer):
+    """summary.json: after a dump when its WallShare schedule says so (coupling/schedule.py;
+    after every dump of a short run), and always at the end and at a stop."""
+
     def __init__(self, out: Path, every: str = "dump"):
         self.out = out
         self.every = every     # "dump", or "end": only the final summary (sweep points)
+        self.schedule = WallShare()
+        self.pending = None    # the summary after the last dump, not yet written
 
     def after_dump(self, sim, record, cells, cycle_record):
         if self.every == "end":
             return
-        write_json(self.out / "summary.json", sim.summary())
+        self.pending = sim.summary()     # O(1) but for the JSON: the lists are the run's own
+        if self.schedule.due():
+            with self.schedule.timed():
+                write_json(self.out / "summary.json", self.pending)
+            self.pending = None
+
+    def flush(self, sim):
+        """The summary as of the last dump done (the model stopped the run inside the next)."""
+        if self.pending is not None:
+            write_json(self.out / "summary.json", self.pending)
+            self.pending = None
 
     def finish(self, sim, summary):
         write_json(self.out / "summary.json", summary)
 
 
+VTK_SERIES = ("cells", "stocklines", "particles")
+
+
 class VtkWriter(Writer):
-    """vtk/cells_NNNNN.vtu (or .vts revolved), vtk/stocklines_NNNNN.vtp, and cells.pvd / stocklines.pvd."""
+    """vtk/cells_NNNNN.vtu (or .vts revolved), vtk/stocklines_NNNNN.vtp, vtk/particles_NNNNN.vtp
+    after each dump, and their collections cells.pvd, stocklines.pvd, particles.pvd, rewritten
+    when a WallShare schedule says so (after every dump of a short run) and at the end."""
 
     def __init__(self, out: Path, revolve_segments: int = 0):
         self.out = out
         self.revolve = revolve_segments
+        self.schedule = WallShare()
+        self.series = {}
+
+    def start(self, sim):
+        from . import vtk_out
+        self.series = {k: vtk_out.PvdSeries(self.out / f"{k}.pvd") for k in VTK_SERIES}
+        vdir = self.out / "vtk"
+        if sim.state.dumps and vdir.is_dir():
+            # a resumed run: every file of its dumps, whether a killed run's last .pvd lists it or not
+            files = {f.stem: f for f in vdir.iterdir()}
+            for rec in sim.state.dumps:
+                for k, series in self.series.items():
+                    f = files.get(f"{k}_{rec['dump']:05d}")
+                    if f is not None:
+                        series.add(rec["time_s"], f.resolve())
 
     def after_dump(self, sim, record, cells, cycle_record):
         self._write(sim, record["dump"], record["time_s"], cells)
+        if self.schedule.due():
+            with self.schedule.timed():
+                self.flush(sim)
 
     def after_static(self, sim, cycle_record, cells):
         self._write(sim, 0, 0.0, cells)
+
+    def flush(self, sim):
+        for series in self.series.values():
+            if series.dirty:
+                series.write()
+
+    def finish(self, sim, summary):
+        self.flush(sim)
 
     def _write(self, sim, n: int, t: float, cells):
         from . import vtk_out
@@ -160,7 +258,7 @@ class VtkWriter(Writer):
             g = sim.model.grid
             path = vtk_out.write_cells(vdir / f"cells_{n:05d}.vtu", g.r_edges_m, g.z_edges_m, cells,
                                        revolve_segments=self.revolve)
-            vtk_out.append_pvd(self.out / "cells.pvd", t, path.resolve())  # stored relative to the .pvd
+            self.series["cells"].add(t, path.resolve())  # stored relative to the .pvd
         b = sim.state.burden
         lines, mat, dump, cyc = [], [], [], []
         for first, last in layer_groups(b):
@@ -173,12 +271,12 @@ class VtkWriter(Writer):
         if eng is not None and sim.model.case.dem.particle_output:
             from charging.dem.output import write_vtp
             ppath = write_vtp(vdir / f"particles_{n:05d}.vtp", sim.model.charger.all_particles(), t, eng.steps_done)
-            vtk_out.append_pvd(self.out / "particles.pvd", t, ppath.resolve())
+            self.series["particles"].add(t, ppath.resolve())
         path = vtk_out.write_polylines(vdir / f"stocklines_{n:05d}.vtp", lines,
                                        line_data={"material": np.array(mat, np.int32),
                                                   "dump": np.array(dump, np.int32),
                                                   "cycle": np.array(cyc, np.int32)})
-        vtk_out.append_pvd(self.out / "stocklines.pvd", t, path.resolve())
+        self.series["stocklines"].add(t, path.resolve())
 
 
 class ProgressWriter(Writer):
@@ -271,6 +369,9 @@ class WarningWriter(Writer):
             print(f"bfsim: warning: the given bed: {w}", file=sys.stderr)
 
 
+LEGEND_CYCLES = 12    # more cycles than this are drawn against a colour bar (plots.plot_cycle_curves)
+
+
 class PlotWriter(Writer):
     """section.png, stock_lines.png, lo_lc.png and o_c.png at the end of the run."""
 
@@ -306,8 +407,11 @@ class PlotWriter(Writer):
             plotted.append(("gas_velocity_m_s", f"gas velocity {sim.model.case.gas.probe_depth_m:g} m under the "
                                                 "surface (m/s)"))
         for key, label in plotted:
-            curves = {f"cycle {c['cycle']}": np.array([np.nan if v is None else v for v in c[key]])
-                      for c in summary["cycles"]}
-            if curves:
-                png = "gas_distribution.png" if key == "gas_velocity_m_s" else f"{key}.png"
-                plots.plot_curves(self.out / png, radii, curves, label, title=f"{name}: {label} by cycle")
+            curves = {c["cycle"]: np.array([np.nan if v is None else v for v in c[key]]) for c in summary["cycles"]}
+            png = self.out / ("gas_distribution.png" if key == "gas_velocity_m_s" else f"{key}.png")
+            if len(curves) > LEGEND_CYCLES:   # a colour bar, not a legend of hundreds
+                plots.plot_cycle_curves(png, radii, list(curves), np.array(list(curves.values())), label,
+                                        title=f"{name}: {label} by cycle")
+            elif curves:
+                plots.plot_curves(png, radii, {f"cycle {k}": v for k, v in curves.items()}, label,
+                                  title=f"{name}: {label} by cycle")

@@ -57,6 +57,18 @@ def test_curves_with_gaps_and_ref(tmp_path):
         plots.plot_curves(tmp_path / "bad.png", r, {"x": a[:5]}, ylabel="x (-)")
 
 
+def test_cycle_curves_of_many_cycles(tmp_path):
+    """A run of 500 cycles gets one figure of normal size with a colour bar, not a legend of 500."""
+    r = np.linspace(0, 3, 11)
+    y = np.array([np.sin(r) * (1 + 1 / k) for k in range(1, 501)])
+    y[3, 2:4] = np.nan
+    out = plots.plot_cycle_curves(tmp_path / "lo_lc", r, list(range(1, 501)), y, "Lo/Lc (-)", title="by cycle")
+    _check_png(out)
+    assert mpimg.imread(out).shape[0] < 1000     # the legend of 500 made it 3,491 px tall at 160 cycles
+    with pytest.raises(ValueError):
+        plots.plot_cycle_curves(tmp_path / "bad", r, [1, 2], y[:3], "x (-)")
+
+
 def test_stock_lines(tmp_path):
     r = np.linspace(0, 2.5, 20)
     lines = [(r, 1.0 + 0.2 * r + 0.3 * j, "coke" if j % 2 else "sinter") for j in range(6)]

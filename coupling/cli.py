@@ -435,15 +435,20 @@ def main(argv=None) -> int:
         if exc.errno not in WRITE_ERRNOS:
             raise
         where = f" {exc.filename}" if exc.filename else ""
-        print(f"bfsim: cannot write{where}: {exc.strerror or exc}.  Every file written before is complete (each is "
-              "replaced whole, never in part); free space (or fix the permissions) and continue with --resume",
-              file=sys.stderr)
+        if exc.errno in ACCESS_ERRNOS:   # met in a write or a read: the file is named, not the act
+            said, fix = f"access refused{where and ' to' + where}", "fix the permissions"
+        else:
+            said, fix = f"cannot write{where}", "free space"
+        print(f"bfsim: {said}: {exc.strerror or exc}.  Every file written before is complete (each is "
+              f"replaced whole, never in part); {fix} and continue with --resume", file=sys.stderr)
         return 5
 
 
-# the errors of a full disk, a quota, a read-only or forbidden folder met while writing (exit 5)
-WRITE_ERRNOS = frozenset(getattr(errno, n) for n in ("ENOSPC", "EDQUOT", "EROFS", "EACCES", "EPERM", "EFBIG")
-                         if hasattr(errno, n))
+# the errors of a full disk, a quota, a read-only file system, a file too large (only writes
+# meet them), and of a forbidden file or folder (a write or a read): exit 5
+ACCESS_ERRNOS = frozenset(getattr(errno, n) for n in ("EACCES", "EPERM") if hasattr(errno, n))
+WRITE_ERRNOS = ACCESS_ERRNOS | frozenset(getattr(errno, n) for n in ("ENOSPC", "EDQUOT", "EROFS", "EFBIG")
+                                         if hasattr(errno, n))
 
 
 if __name__ == "__main__":

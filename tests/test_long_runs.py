@@ -171,3 +171,19 @@ def test_the_plots_of_a_run_of_many_cycles_stay_readable(run_dir, tmp_path):
     for png in ("lo_lc.png", "o_c.png"):
         h, w = mpimg.imread(tmp_path / png).shape[:2]
         assert h < w, (png, h, w)
+
+
+@pytest.mark.parametrize("every", ["cycle", "end"])
+def test_checkpoints_once_a_cycle_or_at_the_end_hold_every_record(tmp_path, every):
+    """A sweep point checkpoints once a cycle (DEM) or at its end (profile model): each
+    checkpoint then holds the records of several dumps, and together they hold them all."""
+    from coupling.model import build_model
+    from coupling.simulation import Simulation
+    from coupling.writers import CheckpointWriter
+    sim = Simulation(build_model(loads_case(TEXT, "c.toml")), [CheckpointWriter(tmp_path, every)])
+    sim.run()
+    cps = sorted((tmp_path / "checkpoints").glob("dump_*.h5"))
+    assert len(cps) == (CYCLES if every == "cycle" else 1)
+    assert checkpoint_history(tmp_path, 2 * CYCLES) == (sim.state.dumps, sim.state.cycles)
+    if every == "cycle":
+        assert checkpoint_history(tmp_path, 4) == (sim.state.dumps[:4], sim.state.cycles[:2])

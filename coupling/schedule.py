@@ -2,14 +2,14 @@
 
 summary.json and the ParaView collections (.pvd) list every dump so far, so rewriting them
 after every dump costs O(n) at dump n and O(n^2) over a run: at 320 dumps of the demo the
-summary alone took 23 of 56 s, and at 20,000 dumps (`case.cycles`' top) it would take a day.
-A `WallShare` schedule makes such a rewrite due only when the wall time since the last one
+summary alone took 23 of 56 s (under cProfile), and at 20,000 dumps (`case.cycles`' top) it
+would take about a day (extrapolated, not run).  A `WallShare` schedule makes such a rewrite due only when the wall time since the last one
 ended is at least its cost divided by `share`, so these rewrites take at most about `share` of
 the run's wall time however long the run.  A short run (each rewrite a millisecond, each dump
 tens of them) still rewrites after every dump.  What is written does not depend on the
 schedule, only how often; every writer writes its file in full at the end of the run, at a
-stop and at a checkpoint stop, so only a killed run (SIGKILL) can leave one behind its
-checkpoints, and `--resume` writes it in full again.
+stop and at a checkpoint stop, so only a run killed outright (SIGKILL, a second Ctrl-C) can
+leave one behind its checkpoints, and `--resume` writes it in full again.
 """
 
 from __future__ import annotations

@@ -3,8 +3,8 @@
 Each checkpoint holds only the records made since the one before it; summary.json and the
 .pvd collections, which list every dump, are rewritten on a wall-time share
 (coupling/schedule.py).  Before 2026-12-24 every checkpoint held every record and both were
-rewritten after every dump: O(n^2) over a run (23 of 56 s at 320 dumps of the demo went to
-summary.json alone).
+rewritten after every dump: O(n^2) over a run (under cProfile, 23 of 56 s at 320 dumps of the demo
+went to summary.json alone).
 """
 
 import json

@@ -99,8 +99,8 @@ def run_case(case, out: Path, *, resume: bool = False, force: bool = False, quie
     UsageError before any work for user errors, RunStopped when the model stops the run."""
     from .model import build_model
     from .simulation import Simulation
-    from .writers import (CheckpointWriter, PlotWriter, ProgressWriter, SummaryWriter, VtkWriter, WarningWriter,
-                          drop_unreadable_mid, mid_checkpoint_stem, resumable_checkpoint)
+    from .writers import (CheckpointWriter, DiskWriter, PlotWriter, ProgressWriter, SummaryWriter, VtkWriter,
+                          WarningWriter, drop_unreadable_mid, mid_checkpoint_stem, resumable_checkpoint)
 
     model = build_model(case)
     out = Path(out)
@@ -144,7 +144,8 @@ def run_case(case, out: Path, *, resume: bool = False, force: bool = False, quie
     out.mkdir(parents=True, exist_ok=True)
     if hasattr(model.charger, "mid_stem"):    # in-dump checkpoints of the DEM (dem.checkpoint_every_min)
         model.charger.mid_stem = mid_checkpoint_stem(out)
-    writers = [ProgressWriter(False if quiet else None, every_s=60.0 * log_every_min), WarningWriter()]
+    writers = [ProgressWriter(False if quiet else None, every_s=60.0 * log_every_min), WarningWriter(),
+               DiskWriter(out)]
     if case.output.vtk:
         writers.append(VtkWriter(out, case.output.vtk_revolve_segments))
     # light (sweep points): the summary at the end only, and a checkpoint per cycle for a DEM

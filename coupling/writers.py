@@ -369,6 +369,51 @@ class WarningWriter(Writer):
             print(f"bfsim: warning: the given bed: {w}", file=sys.stderr)
 
 
+def folder_bytes(folder: Path) -> int:
+    """The size of every file under ``folder``."""
+    return sum(f.stat().st_size for f in folder.rglob("*") if f.is_file())
+
+
+class DiskWriter(Writer):
+    """Warns, once, when the output folder's growth so far, carried on to the run's last dump,
+    would need more room than its disk has free.
+
+    Checked after the 4th, 16th, 64th, ... dump of this run (each check walks the folder, so
+    the checks cost O(n log n) over a run): the bytes written a dump so far times the dumps
+    left, plus run.h5, written at the end from the checkpoints (about half again what the
+    dumps wrote: README, "Outputs").  A full disk then stops the run with exit status 5, and
+    --resume goes on once there is room; the warning says so early, while there is time."""
+
+    RUN_H5_SHARE = 0.5
+
+    def __init__(self, out: Path, file=None):
+        self.out = out
+        self.file = file
+        self.warned = False
+
+    def start(self, sim):
+        self.first = sim.state.dumps_done
+        self.start_bytes = folder_bytes(self.out) if self.out.is_dir() else 0
+        self.next_check = 4
+
+    def after_dump(self, sim, record, cells, cycle_record):
+        done = sim.state.dumps_done - self.first
+        if self.warned or done < self.next_check:
+            return
+        self.next_check *= 4
+        import shutil
+        per = max(folder_bytes(self.out) - self.start_bytes, 0) / done
+        left = sim.total_dumps - sim.state.dumps_done
+        need = per * left + self.RUN_H5_SHARE * per * sim.total_dumps
+        free = shutil.disk_usage(self.out).free
+        if need > free:
+            self.warned = True
+            print(f"bfsim: warning: at the rate so far ({per / 1e6:.2g} MB a dump) the {left} dumps left and run.h5 "
+                  f"need about {need / 1e9:.3g} GB, and the disk of {self.out} has {free / 1e9:.3g} GB free: the run "
+                  "will stop with exit status 5 when it is full (--resume goes on once there is room); "
+                  "output.vtk = false writes about a quarter less", file=self.file or sys.stderr)
+
+
 LEGEND_CYCLES = 12    # more cycles than this are drawn against a colour bar (plots.plot_cycle_curves)
 
 

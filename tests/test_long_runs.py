@@ -187,3 +187,22 @@ def test_checkpoints_once_a_cycle_or_at_the_end_hold_every_record(tmp_path, ever
     assert checkpoint_history(tmp_path, 2 * CYCLES) == (sim.state.dumps, sim.state.cycles)
     if every == "cycle":
         assert checkpoint_history(tmp_path, 4) == (sim.state.dumps[:4], sim.state.cycles[:2])
+
+
+def test_a_run_that_will_fill_the_disk_is_warned_of_early(tmp_path, monkeypatch, capsys):
+    """The folder's growth over the first 4 dumps, carried on to the last, against the free
+    room (a disk with 1 MB free, injected): one warning, naming the folder, the need and the
+    room; on a disk with room, none."""
+    import collections
+    import shutil as sh
+    Usage = collections.namedtuple("Usage", "total used free")
+    case = tmp_path / "c.toml"
+    case.write_text(TEXT)
+    monkeypatch.setattr(sh, "disk_usage", lambda p: Usage(10**12, 0, 10**6))
+    cli.run_case(loads_case(TEXT, str(case)), tmp_path / "out")
+    err = capsys.readouterr().err
+    assert err.count("bfsim: warning: at the rate so far") == 1, err
+    assert f"the disk of {tmp_path / 'out'} has 0.001 GB free" in err and "exit status 5" in err
+    monkeypatch.setattr(sh, "disk_usage", lambda p: Usage(10**12, 0, 10**11))
+    cli.run_case(loads_case(TEXT, str(case)), tmp_path / "out2")
+    assert "at the rate so far" not in capsys.readouterr().err

@@ -21,7 +21,7 @@ from charging import stop_request
 from charging.dem_restart import DumpInterrupted
 from descent import descend, time_to_setpoint
 
-from . import divisions, records
+from . import divisions, periodic, records
 from .grid import map_burden
 from .particle_fields import bin_particles, bed_floor, merge_with_layers
 from .model import ThroatModel
@@ -88,6 +88,7 @@ class Simulation:
         self.stop_reason = None        # "the wall-time limit", "SIGTERM", "Ctrl-C": why an incomplete run stopped
         self.interrupted_dump = None   # the dump a wall-time stop left inside (its in-dump checkpoint)
         self._volume_checked = (0, 0.0)   # (dumps checked, largest volume error): conservation()
+        self._periodic_from = periodic.from_cycle(self.state.cycles)   # kept as cycles end: summary()
 
     def _fresh_state(self) -> RunState:
         burden = self.model.new_burden()
@@ -209,6 +210,12 @@ class Simulation:
             cycle_record["wall_s"] = sum(d["wall_s"] for d in st.dumps[-len(dumps):] if d["cycle"] == st.cycle)
             if gas_fig is not None:
                 cycle_record.update(gas_fig)
+            n = len(dumps)
+            if st.cycles and len(st.dumps) > n:   # against the cycle before (coupling/periodic.py)
+                cycle_record["change_from_previous"] = periodic.change(st.cycles[-1], cycle_record, st.dumps[-n - 1],
+                                                                       st.dumps[-n:])
+                self._periodic_from = ((self._periodic_from or st.cycle)
+                                       if periodic.repeats(cycle_record["change_from_previous"]) else None)
             st.cycles.append(cycle_record)
             st.cycle += 1
             st.next_dump = 0
@@ -308,9 +315,10 @@ class Simulation:
             "threads": dem_threads.count(),   # of the DEM kernels (bfsim run --threads); results do not depend on it
             "radii_m": self.radii.tolist(), "dumps": self.state.dumps, "cycles": self.state.cycles,
             "conservation": self.conservation(), "time_s": self.state.time_s,
+            "periodic": {"from_cycle": self._periodic_from, "tolerances": periodic.TOLERANCES},
             "units": {"radii_m": "m", "mass_kg": "kg", "volume_m3": "m3", "wall_s": "s (wall clock)",
                       "time_s": "s (furnace time)", "z_m": "m, height above the zero level",
                       "lo_lc": "1 (ore/coke vertical thickness)", "o_c": "1 (ore/coke mass per area)",
                       "pressure_drop_pa": "Pa", "gas_velocity_m_s": "m/s (vertical superficial, under the surface)",
-                      "centre_flow_index": "1", "wall_flow_index": "1"},
+                      "centre_flow_index": "1", "wall_flow_index": "1", "change_from_previous": periodic.UNITS},
         }

@@ -225,6 +225,8 @@ def headline(summary: dict) -> dict:
     for r, v in zip(summary["radii_m"], cyc.get("gas_velocity_m_s", [])):
         row[f"gas_velocity_m_s_r{r:.2f}"] = v
     row["mass_rel_error"] = summary["conservation"]["mass_rel_error"]
+    # the last cycle is the periodic state's only from this cycle on (coupling/periodic.py); empty: not reached
+    row["periodic_from_cycle"] = summary.get("periodic", {}).get("from_cycle")
     return row
 
 

@@ -1,0 +1,92 @@
+"""Has the run reached its periodic state?  Each cycle against the one before.
+
+A whole-cycle run starts from an initial burden, and its cycles repeat only once the memory
+of that start has left the domain.  A study of the last cycle (a sweep, a trade-off, a
+what-if of Lo/Lc) is a study of the periodic state only if the run got there.  On
+cases/demo.toml's fast path (no gas) the stock line after cycle 10 still moves 0.022 m from
+cycle 9's and Lo/Lc by up to 0.11; the bed keeps 1.5 % of cycle 9's charge; from cycle 21 the
+cycles repeat to rounding (docs/physics.md, "The periodic state").
+
+Per cycle k >= 2, ``change_from_previous``:
+
+* ``stock_line_m``: max over the output stations of |z_k(r) - z_(k-1)(r)|, the surface after
+  each cycle's last dump;
+* ``lo_lc``: max |Lo/Lc_k - Lo/Lc_(k-1)| over the stations where both cycles have it (None
+  where there is none);
+* ``bed_gain``: (mass charged - mass removed at the domain bottom) / mass charged over the
+  cycle: the share of the cycle's charge the domain kept.  Mass conservation makes it 0 in a
+  periodic state, whatever the surfaces do, so it sees the deep layers that the stock line
+  does not.  On the DEM path it is counted in parcels (their mass supplied and removed);
+  on the fast path in the layers' mass at their bulk densities;
+* ``pressure_drop_rel``: |dp_k / dp_(k-1) - 1| where both cycles solved the gas.
+
+A cycle repeats its predecessor when every figure it has is within TOLERANCES; the run is
+periodic from the first cycle after which every cycle repeats its predecessor
+(``summary["periodic"]["from_cycle"]``; None if the last cycle does not).  A DEM run's
+cycles also differ by its parcels' scatter, which these tolerances do not allow for.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+TOLERANCES = {"stock_line_m": 0.01, "lo_lc": 0.02, "bed_gain": 1e-3, "pressure_drop_rel": 0.005}
+UNITS = "stock_line_m: m; lo_lc, bed_gain, pressure_drop_rel: 1 (bed_gain: a share of the cycle's charge)"
+
+
+def _charged_removed_kg(prev_last_dump: dict, dumps: list[dict]) -> tuple[float, float]:
+    """Mass charged and removed over a cycle's dump records (in order)."""
+    if "dem" in prev_last_dump and all("dem" in d for d in dumps):
+        # parcels: the supplied and removed masses are cumulative after each dump
+        a, b = prev_last_dump["dem"], dumps[-1]["dem"]
+        return (b["parcel_mass_supplied_kg"] - a["parcel_mass_supplied_kg"],
+                b["parcel_mass_removed_kg"] - a["parcel_mass_removed_kg"])
+    return math.fsum(d["mass_kg"] for d in dumps), math.fsum(d["removed_during_wait_kg"] for d in dumps)
+
+
+def change(prev_cycle: dict, cycle: dict, prev_last_dump: dict, cycle_dumps: list[dict]) -> dict:
+    """The figures of ``cycle`` against ``prev_cycle`` (module docstring)."""
+    z0 = np.asarray(prev_last_dump["surface"]["z_m"], float)
+    z1 = np.asarray(cycle_dumps[-1]["surface"]["z_m"], float)
+    lo = [abs(b - a) for a, b in zip(prev_cycle["lo_lc"], cycle["lo_lc"]) if a is not None and b is not None]
+    charged, removed = _charged_removed_kg(prev_last_dump, cycle_dumps)
+    out = {"stock_line_m": float(np.max(np.abs(z1 - z0))), "lo_lc": max(lo) if lo else None,
+           "bed_gain": (charged - removed) / charged if charged > 0 else None, "pressure_drop_rel": None}
+    dp0, dp1 = prev_cycle.get("pressure_drop_pa"), cycle.get("pressure_drop_pa")
+    if dp0 and dp1:
+        out["pressure_drop_rel"] = abs(dp1 / dp0 - 1.0)
+    return out
+
+
+def repeats(ch: dict | None) -> bool:
+    """Every figure of the change within its tolerance (False for a first cycle: no change)."""
+    return ch is not None and all(v is None or abs(v) <= TOLERANCES[k] for k, v in ch.items())
+
+
+def from_cycle(cycles: list[dict]) -> int | None:
+    """The first cycle after which every cycle repeats its predecessor, or None."""
+    first = None
+    for c in cycles:
+        if repeats(c.get("change_from_previous")):
+            first = c["cycle"] if first is None else first
+        else:
+            first = None
+    return first
+
+
+def note(summary: dict) -> str | None:
+    """What to say at the end of a complete run of two cycles or more that did not reach its
+    periodic state (None if it did, or has under two cycles)."""
+    cycles = summary["cycles"]
+    if len(cycles) < 2 or summary["periodic"]["from_cycle"] is not None:
+        return None
+    ch = cycles[-1].get("change_from_previous")
+    if ch is None:
+        return None
+    over = [f"{k} {v:.3g} (tolerance {TOLERANCES[k]:g})" for k, v in ch.items()
+            if v is not None and abs(v) > TOLERANCES[k]]
+    return (f"the last cycle ({cycles[-1]['cycle']}) does not yet repeat the one before: {', '.join(over)}; its "
+            "figures are of the approach to the periodic state, not the state itself: run more cycles for a "
+            "study of the last cycle (summary.json: cycles[k].change_from_previous, periodic.from_cycle)")

@@ -1,0 +1,134 @@
+"""The periodic state: is the last cycle the state a study of the last cycle wants?"""
+
+import json
+
+import pytest
+
+from cases import loads_case
+from coupling import cli, periodic
+from coupling.sweep import headline
+
+from .conftest import DEMO, no_gas
+
+NO_GAS = no_gas(DEMO.read_text())
+
+
+def _run(tmp_path, cycles: int, gas: bool = False) -> dict:
+    text = (DEMO.read_text() if gas else NO_GAS).replace("cycles = 10", f"cycles = {cycles}")
+    case = tmp_path / f"c{cycles}.toml"
+    case.write_text(text)
+    return cli.run_case(loads_case(text, str(case)), tmp_path / f"out{cycles}")
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("periodic")
+    return {n: _run(tmp, n) for n in (10, 20, 26)}
+
+
+def _last(summary):
+    return summary["dumps"][-1]["surface"]["z_m"], summary["cycles"][-1]["lo_lc"], \
+        summary["conservation"]["mass_in_burden_kg"]
+
+
+def test_a_run_found_periodic_ends_as_a_longer_one_does(runs):
+    """Checked against runs, not against the figures the measure is made of: the 20-cycle demo
+    is reported periodic (from cycle 16), and a run of 26 cycles ends with its stock line,
+    Lo/Lc and burden mass within the tolerances (the mass within 0.1 % of a cycle's charge);
+    the 10-cycle demo is reported not periodic, and it ends measurably elsewhere."""
+    k = runs[20]["periodic"]["from_cycle"]
+    assert k is not None and k <= 20
+    charge_kg = sum(d["mass_kg"] for d in runs[20]["dumps"] if d["cycle"] == 20)
+    z, lo, m = _last(runs[20])
+    z2, lo2, m2 = _last(runs[26])
+    assert max(abs(a - b) for a, b in zip(z, z2)) <= periodic.TOLERANCES["stock_line_m"]
+    assert max(abs(a - b) for a, b in zip(lo, lo2) if a is not None) <= periodic.TOLERANCES["lo_lc"]
+    assert abs(m - m2) <= 1e-3 * charge_kg
+    assert runs[10]["periodic"]["from_cycle"] is None
+    z, lo, m = _last(runs[10])
+    z2, lo2, m2 = _last(runs[26])
+    assert max(abs(a - b) for a, b in zip(lo, lo2) if a is not None) > periodic.TOLERANCES["lo_lc"]
+    assert abs(m - m2) > 1e-3 * charge_kg
+
+
+def test_in_the_periodic_state_the_domain_passes_on_what_it_is_charged(runs):
+    """Mass conservation: once periodic, each cycle's removal at the domain bottom equals its
+    charge (bed_gain within 1e-3); before, the domain fills (the first cycles) or empties."""
+    s = runs[26]
+    k = s["periodic"]["from_cycle"]
+    for c in s["cycles"][1:]:
+        ch = c["change_from_previous"]
+        charged = sum(d["mass_kg"] for d in s["dumps"] if d["cycle"] == c["cycle"])
+        removed = sum(d["removed_during_wait_kg"] for d in s["dumps"] if d["cycle"] == c["cycle"])
+        assert ch["bed_gain"] == pytest.approx((charged - removed) / charged, abs=1e-12)
+        if c["cycle"] >= k:
+            assert abs(ch["bed_gain"]) <= 1e-3
+    assert s["cycles"][1]["change_from_previous"]["bed_gain"] > 0.4     # cycle 2 fills the domain
+
+
+def test_the_run_says_when_its_last_cycle_is_not_yet_periodic(tmp_path, capsys):
+    case = tmp_path / "c.toml"
+    case.write_text(NO_GAS)
+    assert cli.main(["run", str(case), "--out", str(tmp_path / "a"), "--quiet"]) == 0
+    err = capsys.readouterr().err
+    assert "bfsim: note: the last cycle (10) does not yet repeat the one before" in err and "lo_lc 0.111" in err
+    case.write_text(NO_GAS.replace("cycles = 10", "cycles = 20"))
+    assert cli.main(["run", str(case), "--out", str(tmp_path / "b"), "--quiet"]) == 0
+    assert "note:" not in capsys.readouterr().err
+    row = headline(json.loads((tmp_path / "b" / "summary.json").read_text()))
+    assert row["periodic_from_cycle"] == 16
+
+
+def test_a_resumed_run_finds_the_same_periodic_state(runs, tmp_path):
+    """The cycle it is periodic from is kept as cycles end, and taken again from the records
+    on --resume."""
+    text = NO_GAS.replace("cycles = 10", "cycles = 26")
+    case = tmp_path / "c.toml"
+    case.write_text(text)
+    out = tmp_path / "out"
+    cli.run_case(loads_case(text.replace("cycles = 26", "cycles = 18"), str(case)), out)
+    resumed = cli.run_case(loads_case(text, str(case)), out, resume=True)
+    assert resumed["periodic"] == runs[26]["periodic"]
+
+
+def _cycle(k, lo, dp=None):
+    c = {"cycle": k, "lo_lc": lo}
+    if dp is not None:
+        c["pressure_drop_pa"] = dp
+    return c
+
+
+def _dump(z, mass=10.0, removed=10.0, dem=None):
+    d = {"surface": {"z_m": z}, "mass_kg": mass, "removed_during_wait_kg": removed}
+    if dem is not None:
+        d["dem"] = dem
+    return d
+
+
+def test_change_and_repeats_on_small_records():
+    ch = periodic.change(_cycle(1, [1.0, None, 2.0], 100.0), _cycle(2, [1.01, 3.0, None], 100.2),
+                         _dump([0.0, 0.1]), [_dump([0.0, 0.0]), _dump([0.005, 0.1], removed=9.99)])
+    assert ch["stock_line_m"] == pytest.approx(0.005)
+    assert ch["lo_lc"] == pytest.approx(0.01)                 # only the station both cycles have
+    assert ch["bed_gain"] == pytest.approx(0.01 / 20.0)
+    assert ch["pressure_drop_rel"] == pytest.approx(0.002)
+    assert periodic.repeats(ch) and not periodic.repeats(None)
+    assert not periodic.repeats(dict(ch, stock_line_m=0.02))
+    none = periodic.change(_cycle(1, [None]), _cycle(2, [None]), _dump([0.0]), [_dump([0.0])])
+    assert none["lo_lc"] is None and none["pressure_drop_rel"] is None and periodic.repeats(none)
+    # the DEM path counts parcels: cumulative supplied and removed after each dump
+    dem = periodic.change(_cycle(1, [1.0]), _cycle(2, [1.0]),
+                          _dump([0.0], dem={"parcel_mass_supplied_kg": 100.0, "parcel_mass_removed_kg": 40.0}),
+                          [_dump([0.0], removed=0.0, dem={"parcel_mass_supplied_kg": 150.0,
+                                                          "parcel_mass_removed_kg": 85.0})])
+    assert dem["bed_gain"] == pytest.approx((50.0 - 45.0) / 50.0)
+
+
+def test_from_cycle_is_the_start_of_the_last_run_of_repeating_cycles():
+    ok = {"stock_line_m": 0.0, "lo_lc": 0.0, "bed_gain": 0.0, "pressure_drop_rel": None}
+    bad = dict(ok, bed_gain=0.01)
+    cycles = [{"cycle": 1}] + [{"cycle": k, "change_from_previous": ch}
+                               for k, ch in zip(range(2, 8), [ok, bad, ok, ok, ok, ok])]
+    assert periodic.from_cycle(cycles) == 4
+    assert periodic.from_cycle(cycles[:3]) is None
+    assert periodic.from_cycle([{"cycle": 1}]) is None

@@ -87,6 +87,8 @@ def note(summary: dict) -> str | None:
         return None
     over = [f"{k} {v:.3g} (tolerance {TOLERANCES[k]:g})" for k, v in ch.items()
             if v is not None and abs(v) > TOLERANCES[k]]
+    dem = (" (a DEM run's cycles also differ by its parcels' scatter, which the tolerances do not allow for: "
+           "compare the changes with that scatter)" if summary.get("charging_model") == "dem" else "")
     return (f"the last cycle ({cycles[-1]['cycle']}) does not yet repeat the one before: {', '.join(over)}; its "
             "figures are of the approach to the periodic state, not the state itself: run more cycles for a "
-            "study of the last cycle (summary.json: cycles[k].change_from_previous, periodic.from_cycle)")
+            f"study of the last cycle{dem} (summary.json: cycles[k].change_from_previous, periodic.from_cycle)")

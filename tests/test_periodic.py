@@ -132,3 +132,13 @@ def test_from_cycle_is_the_start_of_the_last_run_of_repeating_cycles():
     assert periodic.from_cycle(cycles) == 4
     assert periodic.from_cycle(cycles[:3]) is None
     assert periodic.from_cycle([{"cycle": 1}]) is None
+
+
+def test_the_note_on_a_dem_run_names_the_parcels_scatter():
+    ch = {"stock_line_m": 0.05, "lo_lc": None, "bed_gain": 0.0, "pressure_drop_rel": None}
+    summary = {"cycles": [{"cycle": 1}, {"cycle": 2, "change_from_previous": ch}], "periodic": {"from_cycle": None},
+               "charging_model": "dem"}
+    said = periodic.note(summary)
+    assert "stock_line_m 0.05 (tolerance 0.01)" in said and "parcels' scatter" in said
+    assert "scatter" not in periodic.note(dict(summary, charging_model="profile"))
+    assert periodic.note(dict(summary, periodic={"from_cycle": 2})) is None

@@ -298,6 +298,19 @@ def test_an_unreadable_in_dump_checkpoint_is_dropped_with_a_warning(tmp_path):
     assert f"{ch} cannot be read" in said and "starts again from its beginning" in said
 
 
+def _fail_rename(monkeypatch, name: str, exc: OSError):
+    """os.replace raises ``exc`` when it would put ``name`` into place (a full disk, a refused
+    permission: injected, since root here ignores mode bits)."""
+    real = os.replace
+
+    def failing(src, dst, *a, **kw):
+        if str(dst).endswith(name):
+            raise exc
+        return real(src, dst, *a, **kw)
+    monkeypatch.setattr(os, "replace", failing)
+    return real
+
+
 def test_a_full_disk_stops_the_run_with_its_words_and_resume_goes_on(reference, tmp_path, monkeypatch, capsys):
     """ENOSPC while dump 3's checkpoint is renamed into place: exit 5, the file and the reason
     named, no traceback, no temporary file left; --resume (the disk freed) ends with the
@@ -308,18 +321,13 @@ def test_a_full_disk_stops_the_run_with_its_words_and_resume_goes_on(reference, 
     from coupling import cli
     case, ref_out = reference
     out = tmp_path / "out"
-    real = os.replace
-
-    def full(src, dst, *a, **kw):
-        if str(dst).endswith("dump_00003.h5"):
-            raise OSError(errno.ENOSPC, "No space left on device", str(dst))
-        return real(src, dst, *a, **kw)
-    monkeypatch.setattr(os, "replace", full)
+    target = out / "checkpoints" / "dump_00003.h5"
+    real = _fail_rename(monkeypatch, target.name, OSError(errno.ENOSPC, "No space left on device", str(target)))
     assert cli.main(["run", str(case), "--out", str(out), "--quiet"]) == 5
     err = capsys.readouterr().err
-    assert f"cannot write {out / 'checkpoints' / 'dump_00003.h5'}: No space left on device" in err
+    assert f"cannot write {target}: No space left on device" in err
     assert "--resume" in err and "Traceback" not in err
-    assert not list(out.rglob(".*.tmp*")) and not (out / "checkpoints" / "dump_00003.h5").exists()
+    assert not list(out.rglob(".*.tmp*")) and not target.exists()
     monkeypatch.setattr(os, "replace", real)
     assert cli.main(["run", str(case), "--out", str(out), "--quiet", "--resume"]) == 0
     assert figures(json.loads((ref_out / "summary.json").read_text())) == \
@@ -327,21 +335,16 @@ def test_a_full_disk_stops_the_run_with_its_words_and_resume_goes_on(reference, 
 
 
 def test_a_permission_refused_during_the_run_names_the_file_not_a_write(reference, tmp_path, monkeypatch, capsys):
-    """EACCES may be met reading as well as writing (root here ignores mode bits, so it is
-    injected): exit 5, 'access refused to FILE', with the fix, and no claim that a write failed."""
+    """EACCES may be met reading as well as writing: exit 5, 'access refused to FILE', with
+    the fix, and no claim that a write failed."""
     import errno
 
     from coupling import cli
     case, _ref_out = reference
     out = tmp_path / "out"
-    real = os.replace
-
-    def refused(src, dst, *a, **kw):
-        if str(dst).endswith("dump_00002.h5"):
-            raise PermissionError(errno.EACCES, "Permission denied", str(dst))
-        return real(src, dst, *a, **kw)
-    monkeypatch.setattr(os, "replace", refused)
+    target = out / "checkpoints" / "dump_00002.h5"
+    _fail_rename(monkeypatch, target.name, PermissionError(errno.EACCES, "Permission denied", str(target)))
     assert cli.main(["run", str(case), "--out", str(out), "--quiet"]) == 5
     err = capsys.readouterr().err
-    assert f"access refused to {out / 'checkpoints' / 'dump_00002.h5'}: Permission denied" in err
+    assert f"access refused to {target}: Permission denied" in err
     assert "fix the permissions" in err and "cannot write" not in err and "Traceback" not in err

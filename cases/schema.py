@@ -187,6 +187,11 @@ class Output:
     radial_stations: int = key(Num(2, 1001, integer=True, doc="radial stations (axis to wall) for Lo/Lc, O/C, surfaces"), 11)
     division_width_m: float = key(Num(0.001, 20.0, unit="m", doc="width of the radial divisions of the per-dump O/C and d_norm (seed 002: 0.262 m)"), 0.262)
     division_count: int | None = key(Num(1, 200, integer=True, doc="radial divisions from the axis, their outer edge inside the throat wall (default: 7, or as many as fit)"), None)
+    # a cycle repeats the one before when each change is within these (coupling/periodic.py; docs/physics.md, "The periodic state")
+    periodic_stock_line_m: float = key(Num(0.0, 10.0, unit="m", doc="periodic state: the largest change of the stock line from the cycle before"), 0.01)
+    periodic_lo_lc: float = key(Num(0.0, 100.0, unit="-", doc="periodic state: the largest change of Lo/Lc from the cycle before"), 0.02)
+    periodic_bed_gain: float = key(Num(0.0, 1.0, unit="-", doc="periodic state: the largest share of a cycle's charge the domain may keep or lose"), 1e-3)
+    periodic_pressure_drop_rel: float = key(Num(0.0, 10.0, unit="-", doc="periodic state: the largest relative change of the pressure drop from the cycle before"), 0.005)
 
 
 @dataclass(frozen=True, kw_only=True)

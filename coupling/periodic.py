@@ -20,10 +20,12 @@ Per cycle k >= 2, ``change_from_previous``:
   on the fast path in the layers' mass at their bulk densities;
 * ``pressure_drop_rel``: |dp_k / dp_(k-1) - 1| where both cycles solved the gas.
 
-A cycle repeats its predecessor when every figure it has is within TOLERANCES; the run is
+A cycle repeats its predecessor when every figure it has is within its tolerance (the case's
+``output.periodic_*`` keys; TOLERANCES are their defaults); the run is
 periodic from the first cycle after which every cycle repeats its predecessor
 (``summary["periodic"]["from_cycle"]``; None if the last cycle does not).  A DEM run's
-cycles also differ by its parcels' scatter, which these tolerances do not allow for.
+cycles also differ by its parcels' scatter, which the default tolerances do not allow for:
+set them to that scatter.
 """
 
 from __future__ import annotations
@@ -32,7 +34,12 @@ import math
 
 import numpy as np
 
-TOLERANCES = {"stock_line_m": 0.01, "lo_lc": 0.02, "bed_gain": 1e-3, "pressure_drop_rel": 0.005}
+TOLERANCES = {"stock_line_m": 0.01, "lo_lc": 0.02, "bed_gain": 1e-3, "pressure_drop_rel": 0.005}   # the defaults
+
+
+def tolerances(output) -> dict:
+    """The case's tolerances (its [output] periodic_* keys)."""
+    return {k: getattr(output, f"periodic_{k}") for k in TOLERANCES}
 UNITS = "stock_line_m: m; lo_lc, bed_gain, pressure_drop_rel: 1 (bed_gain: a share of the cycle's charge)"
 
 
@@ -60,16 +67,16 @@ def change(prev_cycle: dict, cycle: dict, prev_last_dump: dict, cycle_dumps: lis
     return out
 
 
-def repeats(ch: dict | None) -> bool:
+def repeats(ch: dict | None, tol: dict = TOLERANCES) -> bool:
     """Every figure of the change within its tolerance (False for a first cycle: no change)."""
-    return ch is not None and all(v is None or abs(v) <= TOLERANCES[k] for k, v in ch.items())
+    return ch is not None and all(v is None or abs(v) <= tol[k] for k, v in ch.items())
 
 
-def from_cycle(cycles: list[dict]) -> int | None:
+def from_cycle(cycles: list[dict], tol: dict = TOLERANCES) -> int | None:
     """The first cycle after which every cycle repeats its predecessor, or None."""
     first = None
     for c in cycles:
-        if repeats(c.get("change_from_previous")):
+        if repeats(c.get("change_from_previous"), tol):
             first = c["cycle"] if first is None else first
         else:
             first = None
@@ -85,10 +92,11 @@ def note(summary: dict) -> str | None:
     ch = cycles[-1].get("change_from_previous")
     if ch is None:
         return None
-    over = [f"{k} {v:.3g} (tolerance {TOLERANCES[k]:g})" for k, v in ch.items()
-            if v is not None and abs(v) > TOLERANCES[k]]
-    dem = (" (a DEM run's cycles also differ by its parcels' scatter, which the tolerances do not allow for: "
-           "compare the changes with that scatter)" if summary.get("charging_model") == "dem" else "")
+    tol = summary["periodic"]["tolerances"]
+    over = [f"{k} {v:.3g} (tolerance {tol[k]:g}: output.periodic_{k})" for k, v in ch.items()
+            if v is not None and abs(v) > tol[k]]
+    dem = (" (a DEM run's cycles also differ by its parcels' scatter: set the output.periodic_* tolerances to it)"
+           if summary.get("charging_model") == "dem" else "")
     return (f"the last cycle ({cycles[-1]['cycle']}) does not yet repeat the one before: {', '.join(over)}; its "
             "figures are of the approach to the periodic state, not the state itself: run more cycles for a "
             f"study of the last cycle{dem} (summary.json: cycles[k].change_from_previous, periodic.from_cycle)")

@@ -88,7 +88,8 @@ class Simulation:
         self.stop_reason = None        # "the wall-time limit", "SIGTERM", "Ctrl-C": why an incomplete run stopped
         self.interrupted_dump = None   # the dump a wall-time stop left inside (its in-dump checkpoint)
         self._volume_checked = (0, 0.0)   # (dumps checked, largest volume error): conservation()
-        self._periodic_from = periodic.from_cycle(self.state.cycles)   # kept as cycles end: summary()
+        self._periodic_tol = periodic.tolerances(model.case.output)
+        self._periodic_from = periodic.from_cycle(self.state.cycles, self._periodic_tol)   # kept as cycles end
 
     def _fresh_state(self) -> RunState:
         burden = self.model.new_burden()
@@ -215,7 +216,8 @@ class Simulation:
                 cycle_record["change_from_previous"] = periodic.change(st.cycles[-1], cycle_record, st.dumps[-n - 1],
                                                                        st.dumps[-n:])
                 self._periodic_from = ((self._periodic_from or st.cycle)
-                                       if periodic.repeats(cycle_record["change_from_previous"]) else None)
+                                       if periodic.repeats(cycle_record["change_from_previous"], self._periodic_tol)
+                                       else None)
             st.cycles.append(cycle_record)
             st.cycle += 1
             st.next_dump = 0
@@ -315,7 +317,7 @@ class Simulation:
             "threads": dem_threads.count(),   # of the DEM kernels (bfsim run --threads); results do not depend on it
             "radii_m": self.radii.tolist(), "dumps": self.state.dumps, "cycles": self.state.cycles,
             "conservation": self.conservation(), "time_s": self.state.time_s,
-            "periodic": {"from_cycle": self._periodic_from, "tolerances": periodic.TOLERANCES},
+            "periodic": {"from_cycle": self._periodic_from, "tolerances": self._periodic_tol},
             "units": {"radii_m": "m", "mass_kg": "kg", "volume_m3": "m3", "wall_s": "s (wall clock)",
                       "time_s": "s (furnace time)", "z_m": "m, height above the zero level",
                       "lo_lc": "1 (ore/coke vertical thickness)", "o_c": "1 (ore/coke mass per area)",

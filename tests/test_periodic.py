@@ -136,9 +136,21 @@ def test_from_cycle_is_the_start_of_the_last_run_of_repeating_cycles():
 
 def test_the_note_on_a_dem_run_names_the_parcels_scatter():
     ch = {"stock_line_m": 0.05, "lo_lc": None, "bed_gain": 0.0, "pressure_drop_rel": None}
-    summary = {"cycles": [{"cycle": 1}, {"cycle": 2, "change_from_previous": ch}], "periodic": {"from_cycle": None},
-               "charging_model": "dem"}
+    summary = {"cycles": [{"cycle": 1}, {"cycle": 2, "change_from_previous": ch}],
+               "periodic": {"from_cycle": None, "tolerances": periodic.TOLERANCES}, "charging_model": "dem"}
     said = periodic.note(summary)
-    assert "stock_line_m 0.05 (tolerance 0.01)" in said and "parcels' scatter" in said
+    assert "stock_line_m 0.05 (tolerance 0.01: output.periodic_stock_line_m)" in said and "parcels' scatter" in said
     assert "scatter" not in periodic.note(dict(summary, charging_model="profile"))
-    assert periodic.note(dict(summary, periodic={"from_cycle": 2})) is None
+    assert periodic.note(dict(summary, periodic={"from_cycle": 2, "tolerances": periodic.TOLERANCES})) is None
+
+
+def test_the_tolerances_are_the_cases(tmp_path):
+    """Looser tolerances in [output] (a DEM user's scatter, say) make the demo's 10th cycle,
+    whose changes are 0.022 m, 0.11 and -0.5 %, repeat the 9th (whose Lo/Lc moved 0.34)."""
+    text = NO_GAS.replace("[output]\n", "[output]\nperiodic_stock_line_m = 0.03\nperiodic_lo_lc = 0.2\n"
+                                         "periodic_bed_gain = 0.01\n", 1)
+    case = tmp_path / "c.toml"
+    case.write_text(text)
+    s = cli.run_case(loads_case(text, str(case)), tmp_path / "out")
+    assert s["periodic"]["from_cycle"] == 10
+    assert s["periodic"]["tolerances"] == dict(periodic.TOLERANCES, stock_line_m=0.03, lo_lc=0.2, bed_gain=0.01)

@@ -28,7 +28,9 @@ DEMO = ROOT / "cases" / "demo.toml"
 
 
 def one(code: Path, cycles: int, gas: bool, tmp: Path) -> dict:
-    text = DEMO.read_text().replace("cycles = 10", f"cycles = {cycles}")
+    text = DEMO.read_text()
+    assert "\ncycles = 10\n" in text, "cases/demo.toml's cycles line changed: update this benchmark"
+    text = text.replace("cycles = 10", f"cycles = {cycles}")
     if not gas:
         text = text.replace("[gas]\nenabled = true", "[gas]\nenabled = false", 1)
     case = tmp / f"demo-{cycles}.toml"

@@ -154,3 +154,12 @@ def test_the_tolerances_are_the_cases(tmp_path):
     s = cli.run_case(loads_case(text, str(case)), tmp_path / "out")
     assert s["periodic"]["from_cycle"] == 10
     assert s["periodic"]["tolerances"] == dict(periodic.TOLERANCES, stock_line_m=0.03, lo_lc=0.2, bed_gain=0.01)
+
+
+def test_the_demo_has_the_cycles_line_the_tests_edit():
+    """Sixteen places in the tests and benchmarks/long_run.py set the demo's cycle count with a
+    plain str.replace of its 'cycles = 10' line, which would do nothing, silently, if the line
+    changed (the demo's 10 cycles end on the approach to the periodic state, so someone may
+    well change it): this fails first, and points at them (the benchmark asserts it too)."""
+    assert DEMO.read_text().count("\ncycles = 10\n") == 1, \
+        "cases/demo.toml's 'cycles = 10' line changed: update every .replace('cycles = 10', ...) in tests/ and benchmarks/"

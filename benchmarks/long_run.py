@@ -25,6 +25,8 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 DEMO = ROOT / "cases" / "demo.toml"
+sys.path.insert(0, str(ROOT))
+from coupling.writers import folder_bytes  # noqa: E402
 
 
 def one(code: Path, cycles: int, gas: bool, tmp: Path) -> dict:
@@ -53,7 +55,7 @@ def one(code: Path, cycles: int, gas: bool, tmp: Path) -> dict:
                 last_s_per_dump=last, last_over_first=last / first,
                 checkpoints_mb=sum(cp.stat().st_size for cp in cps) / 1e6, last_checkpoint_kb=cps[-1].stat().st_size / 1e3,
                 summary_kb=(out / "summary.json").stat().st_size / 1e3,
-                folder_mb=sum(f.stat().st_size for f in out.rglob("*") if f.is_file()) / 1e6)
+                folder_mb=folder_bytes(out) / 1e6)
 
 
 def main(argv=None) -> int:

@@ -72,14 +72,18 @@ def repeats(ch: dict | None, tol: dict = TOLERANCES) -> bool:
     return ch is not None and all(v is None or abs(v) <= tol[k] for k, v in ch.items())
 
 
+def advance(first: int | None, cycle: dict, tol: dict = TOLERANCES) -> int | None:
+    """from_cycle after one more cycle: kept, started at this cycle, or reset."""
+    if not repeats(cycle.get("change_from_previous"), tol):
+        return None
+    return cycle["cycle"] if first is None else first
+
+
 def from_cycle(cycles: list[dict], tol: dict = TOLERANCES) -> int | None:
     """The first cycle after which every cycle repeats its predecessor, or None."""
     first = None
     for c in cycles:
-        if repeats(c.get("change_from_previous"), tol):
-            first = c["cycle"] if first is None else first
-        else:
-            first = None
+        first = advance(first, c, tol)
     return first
 
 

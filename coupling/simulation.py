@@ -208,16 +208,14 @@ class Simulation:
         cycle_record = None
         if last_of_cycle:
             cycle_record = records.cycle_record(st.burden, st.cycle, self.radii)
-            cycle_record["wall_s"] = sum(d["wall_s"] for d in st.dumps[-len(dumps):] if d["cycle"] == st.cycle)
+            n = len(dumps)
+            cycle_record["wall_s"] = sum(d["wall_s"] for d in st.dumps[-n:] if d["cycle"] == st.cycle)
             if gas_fig is not None:
                 cycle_record.update(gas_fig)
-            n = len(dumps)
             if st.cycles and len(st.dumps) > n:   # against the cycle before (coupling/periodic.py)
                 cycle_record["change_from_previous"] = periodic.change(st.cycles[-1], cycle_record, st.dumps[-n - 1],
                                                                        st.dumps[-n:])
-                self._periodic_from = ((self._periodic_from or st.cycle)
-                                       if periodic.repeats(cycle_record["change_from_previous"], self._periodic_tol)
-                                       else None)
+                self._periodic_from = periodic.advance(self._periodic_from, cycle_record, self._periodic_tol)
             st.cycles.append(cycle_record)
             st.cycle += 1
             st.next_dump = 0

@@ -17,7 +17,7 @@ import pyvista as pv
 
 from .atomic import atomic_write as _atomic
 
-__all__ = ["write_cells", "write_polylines", "write_pvd", "append_pvd", "PvdSeries", "write_points"]
+__all__ = ["write_cells", "write_polylines", "write_pvd", "PvdSeries", "write_points"]
 
 _VTK_EXTS = {".vtk", ".vtu", ".vts", ".vtp", ".vtr", ".vti", ".pvd", ""}
 
@@ -256,11 +256,3 @@ class PvdSeries:
         """Rewrite the collection, entries sorted by time."""
         self.dirty = False
         return write_pvd(self.path, sorted(((t, f) for f, t in self.entries.items()), key=lambda e: e[0]))
-
-
-def append_pvd(path: str | os.PathLike, time: float, file: str | os.PathLike) -> Path:
-    """Add (time, file) to the pvd (created if missing), replacing an entry with the same
-    file name; entries are kept sorted by time. Rewritten atomically."""
-    series = PvdSeries(path)
-    series.add(time, file)
-    return series.write()

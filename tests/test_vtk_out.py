@@ -159,12 +159,19 @@ def test_pvd_series_reads_back_with_times(tmp_path):
     np.testing.assert_allclose(block.cell_data["code"], (RCG * 1000.0 + ZCG).ravel(order="F") + 2)
 
 
-def test_append_pvd(tmp_path):
+def test_pvd_series(tmp_path):
+    """Entries added to a PvdSeries, written, and read back by a new one (a resumed run) and
+    by ParaView's reader."""
     pvd = tmp_path / "series.pvd"
+    series = vtk_out.PvdSeries(pvd)
     for j, t in enumerate([0.0, 1.0, 2.0]):
         f = vtk_out.write_points(tmp_path / "p" / f"p_{j}", np.full((2, 3), t), {})
-        vtk_out.append_pvd(pvd, t, f)  # absolute file -> stored relative
-    vtk_out.append_pvd(pvd, 1.5, "p/p_1.vtp")  # same file name: replaced, not duplicated
+        series.add(t, f)  # absolute file -> stored relative
+    assert series.dirty and not pvd.exists()       # nothing written until asked
+    series.write()
+    again = vtk_out.PvdSeries(pvd)
+    again.add(1.5, "p/p_1.vtp")  # same file name: replaced, not duplicated
+    again.write()
     _no_temp_files(tmp_path)
     entries = vtk_out.read_pvd(pvd)
     assert entries == [(0.0, "p/p_0.vtp"), (1.5, "p/p_1.vtp"), (2.0, "p/p_2.vtp")]

@@ -66,6 +66,48 @@ def test_in_the_periodic_state_the_domain_passes_on_what_it_is_charged(runs):
     assert s["cycles"][1]["change_from_previous"]["bed_gain"] > 0.4     # cycle 2 fills the domain
 
 
+def _bed_at_cycle_ends(text: str, cycles: int) -> tuple[list, list, list]:
+    """Run the case by hand: the burden's mass by material (kg) after each cycle, read from
+    the layers themselves, each cycle's record, and the run's dump records."""
+    from coupling.model import build_model
+    from coupling.simulation import Simulation
+    case = loads_case(text.replace("cycles = 10", f"cycles = {cycles}"), "bed.toml")
+    sim = Simulation(build_model(case))
+    assert [m.name for m in sim.state.burden.materials] == ["coke", "sinter", "mixed:coke+sinter"]
+    beds = [sim.state.burden.mass_by_material()]
+    while not sim.finished:
+        if sim.step()["dump_in_cycle"] == len(case.program.dumps):
+            beds.append(sim.state.burden.mass_by_material())
+    return beds, sim.state.cycles, sim.state.dumps
+
+
+def test_the_demo_bed_passes_on_more_than_its_charge_while_its_early_mixed_layers_leave():
+    """Why bed_gain is negative in cycles 10-15 of the demo (docs/physics.md, "The periodic
+    state").  The early cycles lay a larger mixed layer than the periodic ones (the central
+    funnel is still flat, so the Kajiwara pool of L_c holds more), and the mixed layer packs
+    ore into the coke's voids: more mass a cubic metre.  Once those layers reach the domain
+    bottom, the removed volume carries more than a cycle's charge.  Checked against the
+    burden's own mass (not the records the figure is made of), and by the prediction it makes:
+    without coke collapse the gain never turns negative and the run repeats sooner."""
+    beds, cycles, dumps = _bed_at_cycle_ends(NO_GAS, 22)
+    mixed = [b[2] for b in beds]                      # material 2: the mixed layer
+    for c in cycles[9:15]:                            # cycles 10-15
+        k = c["cycle"]
+        charged = sum(d["mass_kg"] for d in dumps if d["cycle"] == k)
+        gain = c["change_from_previous"]["bed_gain"]
+        assert gain < -1e-3
+        assert (beds[k].sum() - beds[k - 1].sum()) / charged == pytest.approx(gain, abs=1e-9)
+        assert mixed[k] < mixed[k - 1]                # the mixed layer is what the bed loses
+        assert beds[k][0] > beds[k - 1][0]            # while it gains coke
+    made = [d["mixed_layer"]["volume_m3"] for d in dumps if d["mixed_layer"]]
+    assert made[1] > 2.5 * made[-1]                   # cycle 2's pool against the periodic one
+    with_collapse = periodic.from_cycle(cycles, periodic.TOLERANCES)
+
+    _, cycles_nc, _ = _bed_at_cycle_ends(NO_GAS.replace("coke_collapse = true", "coke_collapse = false"), 22)
+    assert min(c["change_from_previous"]["bed_gain"] for c in cycles_nc[1:]) > -1e-12
+    assert periodic.from_cycle(cycles_nc, periodic.TOLERANCES) < with_collapse
+
+
 def test_the_run_says_when_its_last_cycle_is_not_yet_periodic(tmp_path, capsys):
     case = tmp_path / "c.toml"
     case.write_text(NO_GAS)

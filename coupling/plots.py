@@ -194,7 +194,8 @@ def plot_cycle_curves(
         pad = 0.05 * max(float(np.ptp(finite)), 1e-9)
         ax.set_ylim(float(finite.min()) - pad, float(finite.max()) + pad)
     ax.set_xlim(float(r.min()), float(r.max()))
-    fig.colorbar(lines, ax=ax, label="cycle")
+    from matplotlib.ticker import MaxNLocator
+    fig.colorbar(lines, ax=ax, label="cycle", ticks=MaxNLocator(integer=True))   # cycles are whole numbers
     ax.set_xlabel("radius r (m)")
     ax.set_ylabel(ylabel)
     ax.grid(True, alpha=0.3)

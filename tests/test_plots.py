@@ -69,6 +69,23 @@ def test_cycle_curves_of_many_cycles(tmp_path):
         plots.plot_cycle_curves(tmp_path / "bad", r, [1, 2], y[:3], "x (-)")
 
 
+def test_the_cycle_colour_bar_names_whole_cycles(tmp_path, monkeypatch):
+    """22 cycles: the colour bar's ticks are cycle numbers (matplotlib's own choice was 2.5, 5.0, ...)."""
+    seen = []       # the colour bar's ticks, read before the figure is saved and released
+    save = plots._save_png
+
+    def spy(fig, path):
+        fig.canvas.draw()
+        seen.extend(t for a in fig.axes if a.get_label() == "<colorbar>" for t in a.get_yticks())
+        return save(fig, path)
+
+    monkeypatch.setattr(plots, "_save_png", spy)
+    r = np.linspace(0, 3, 11)
+    plots.plot_cycle_curves(tmp_path / "c", r, list(range(1, 23)), np.outer(np.arange(1, 23), r), "x (-)")
+    ticks = [t for t in seen if 1 <= t <= 22]
+    assert len(ticks) >= 3 and all(float(t).is_integer() for t in ticks)
+
+
 def test_stock_lines(tmp_path):
     r = np.linspace(0, 2.5, 20)
     lines = [(r, 1.0 + 0.2 * r + 0.3 * j, "coke" if j % 2 else "sinter") for j in range(6)]

@@ -223,7 +223,19 @@ def plot_stock_lines(
                 label=None if lab in seen else lab)
         seen.add(lab)
     _draw_wall(ax, wall_r_m, wall_z_m, mirror=False)
-    ax.set_aspect("equal", adjustable="datalim")
+    # the view: the surfaces and the throat above them, not the whole domain's wall (whose depth
+    # shrank the surfaces to a corner); true to scale, the axes sized to it
+    z_all = np.concatenate([np.asarray(z, float).ravel() for _, z, _ in lines] or [np.zeros(1)])
+    z_all = z_all[np.isfinite(z_all)]
+    wr, wz = np.asarray(wall_r_m, float), np.asarray(wall_z_m, float)
+    z_lo = float(z_all.min()) - 0.5 if z_all.size else float(wz.min())
+    z_hi = max(float(wz.max()), float(z_all.max()) if z_all.size else float(wz.max())) + 0.3
+    z_lo = max(z_lo, float(wz.min()) - 0.1)
+    in_view = (wz >= z_lo) & (wz <= z_hi)
+    r_hi = float(wr[in_view].max() if in_view.any() else wr.max())
+    ax.set_xlim(0.0, 1.04 * r_hi)
+    ax.set_ylim(z_lo, z_hi)
+    ax.set_aspect("equal", adjustable="box")
     ax.set_xlabel("radius r (m)")
     ax.set_ylabel("height z (m)")
     ax.grid(True, alpha=0.3)

@@ -57,6 +57,22 @@ def test_curves_with_gaps_and_ref(tmp_path):
         plots.plot_curves(tmp_path / "bad.png", r, {"x": a[:5]}, ylabel="x (-)")
 
 
+def _spy_axes(monkeypatch) -> dict:
+    """What the next figure's axes show, read as it is saved (the save releases the figure):
+    {axes label: {"xlim", "ylim", "yticks"}}."""
+    seen = {}
+    save = plots._save_png
+
+    def spy(fig, path):
+        fig.canvas.draw()
+        for a in fig.axes:
+            seen[a.get_label()] = {"xlim": a.get_xlim(), "ylim": a.get_ylim(), "yticks": list(a.get_yticks())}
+        return save(fig, path)
+
+    monkeypatch.setattr(plots, "_save_png", spy)
+    return seen
+
+
 def test_cycle_curves_of_many_cycles(tmp_path):
     """A run of 500 cycles gets one figure of normal size with a colour bar, not a legend of 500."""
     r = np.linspace(0, 3, 11)
@@ -71,18 +87,10 @@ def test_cycle_curves_of_many_cycles(tmp_path):
 
 def test_the_cycle_colour_bar_names_whole_cycles(tmp_path, monkeypatch):
     """22 cycles: the colour bar's ticks are cycle numbers (matplotlib's own choice was 2.5, 5.0, ...)."""
-    seen = []       # the colour bar's ticks, read before the figure is saved and released
-    save = plots._save_png
-
-    def spy(fig, path):
-        fig.canvas.draw()
-        seen.extend(t for a in fig.axes if a.get_label() == "<colorbar>" for t in a.get_yticks())
-        return save(fig, path)
-
-    monkeypatch.setattr(plots, "_save_png", spy)
+    axes = _spy_axes(monkeypatch)
     r = np.linspace(0, 3, 11)
     plots.plot_cycle_curves(tmp_path / "c", r, list(range(1, 23)), np.outer(np.arange(1, 23), r), "x (-)")
-    ticks = [t for t in seen if 1 <= t <= 22]
+    ticks = [t for t in axes["<colorbar>"]["yticks"] if 1 <= t <= 22]
     assert len(ticks) >= 3 and all(float(t).is_integer() for t in ticks)
 
 
@@ -91,3 +99,17 @@ def test_stock_lines(tmp_path):
     lines = [(r, 1.0 + 0.2 * r + 0.3 * j, "coke" if j % 2 else "sinter") for j in range(6)]
     out = plots.plot_stock_lines(tmp_path / "stock.png", lines, WALL_R, WALL_Z, title="stock lines")
     _check_png(out)
+
+
+def test_the_stock_line_figure_shows_the_surfaces_not_the_whole_wall(tmp_path, monkeypatch):
+    """A deep domain (wall to z = -9 m) and surfaces near the top: the view starts at the axis
+    and ends at the wall, and reaches from just below the lowest surface to just above the
+    throat top (it showed r from -4 to 10 m and the surfaces in a corner)."""
+    axes = _spy_axes(monkeypatch)
+    wall_r, wall_z = np.array([5.4, 5.4, 6.2]), np.array([1.0, -3.0, -9.0])
+    r = np.linspace(0, 5.4, 11)
+    lines = [(r, -4.0 + 0.6 * r, "coke"), (r, -3.6 + 0.55 * r, "sinter")]
+    plots.plot_stock_lines(tmp_path / "s.png", lines, wall_r, wall_z)
+    view = axes[""]
+    assert view["xlim"][0] == 0.0 and 5.4 < view["xlim"][1] < 6.0
+    assert -4.6 < view["ylim"][0] < -4.0 and 1.0 < view["ylim"][1] < 1.5

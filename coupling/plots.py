@@ -23,7 +23,8 @@ from matplotlib.figure import Figure  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 from matplotlib.patches import Patch  # noqa: E402
 
-__all__ = ["material_colors", "plot_burden_section", "plot_curves", "plot_cycle_curves", "plot_stock_lines"]
+__all__ = ["material_colors", "plot_burden_section", "plot_curves", "plot_cycle_curves", "plot_periodic_approach",
+           "plot_stock_lines"]
 
 DPI = 120
 _COKE = ["#262626", "#595959", "#0d0d0d", "#808080"]
@@ -199,6 +200,46 @@ def plot_cycle_curves(
     ax.set_xlabel("radius r (m)")
     ax.set_ylabel(ylabel)
     ax.grid(True, alpha=0.3)
+    if title:
+        ax.set_title(title)
+    ax.legend(loc="best", fontsize="small")
+    return _save_png(fig, path)
+
+
+PERIODIC_FLOOR = 1e-6   # plot_periodic_approach: changes below this share of their tolerance are drawn on it
+
+
+def plot_periodic_approach(
+    path: str | os.PathLike,
+    cycles: Sequence[int],
+    changes: dict[str, Sequence[float | None]],
+    tolerances: dict[str, float],
+    from_cycle: int | None = None,
+    title: str = "",
+) -> Path:
+    """Each cycle's change against the cycle before over its tolerance (coupling.periodic:
+    ``changes[name][i]`` for ``cycles[i]``, None where a cycle has none), on a log scale with
+    the line at 1 where a change is within its tolerance, and the first periodic cycle
+    marked.  The measures have their own units; over their tolerances they share one axis.
+    A change under PERIODIC_FLOOR of its tolerance (a repeat to rounding) is drawn on the floor."""
+    fig, ax = _new_axes()
+    c = np.asarray(cycles, dtype=float)
+    for name, vals in changes.items():
+        if len(vals) != len(c):
+            raise ValueError(f"{name}: {len(vals)} changes for {len(c)} cycles")
+        y = np.array([np.nan if v is None else abs(float(v)) / tolerances[name] for v in vals])
+        if np.isfinite(y).any():
+            ax.semilogy(c, np.maximum(y, PERIODIC_FLOOR), marker="o", ms=3, lw=1.2,
+                        label=f"{name} (tolerance {tolerances[name]:g})")
+    ax.axhline(1.0, color="k", lw=1.0, ls="--", label="within tolerance below")
+    if from_cycle is not None:
+        ax.axvline(from_cycle, color="0.35", lw=1.2, ls=":", label=f"periodic from cycle {from_cycle}")
+    ax.set_ylim(bottom=0.5 * PERIODIC_FLOOR)
+    from matplotlib.ticker import MaxNLocator
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+    ax.set_xlabel("cycle")
+    ax.set_ylabel("|change from the cycle before| / tolerance (-)")
+    ax.grid(True, which="major", alpha=0.3)
     if title:
         ax.set_title(title)
     ax.legend(loc="best", fontsize="small")

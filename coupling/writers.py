@@ -446,6 +446,13 @@ class PlotWriter(Writer):
                                    [(np.array(d["surface"]["radii_m"]), np.array(d["surface"]["z_m"]),
                                      f"c{d['cycle']} d{d['dump_in_cycle']} {d['material']}") for d in recent],
                                    wall_r, wall_z, title=f"{name}: stock line after each dump")
+        changed = [c for c in summary["cycles"] if c.get("change_from_previous")]
+        if len(changed) >= 2:   # the approach to the periodic state (coupling/periodic.py)
+            names = list(changed[0]["change_from_previous"])
+            plots.plot_periodic_approach(self.out / "periodic.png", [c["cycle"] for c in changed],
+                                         {k: [c["change_from_previous"].get(k) for c in changed] for k in names},
+                                         summary["periodic"]["tolerances"], summary["periodic"]["from_cycle"],
+                                         title=f"{name}: each cycle against the one before")
         radii = np.array(summary["radii_m"])
         plotted = [("lo_lc", "Lo/Lc (-)"), ("o_c", "O/C (-)")]
         if summary["cycles"] and "gas_velocity_m_s" in summary["cycles"][0]:

@@ -59,14 +59,16 @@ def test_curves_with_gaps_and_ref(tmp_path):
 
 def _spy_axes(monkeypatch) -> dict:
     """What the next figure's axes show, read as it is saved (the save releases the figure):
-    {axes label: {"xlim", "ylim", "yticks"}}."""
+    {axes label: {"xlim", "ylim", "yticks", "legend"}}."""
     seen = {}
     save = plots._save_png
 
     def spy(fig, path):
         fig.canvas.draw()
         for a in fig.axes:
-            seen[a.get_label()] = {"xlim": a.get_xlim(), "ylim": a.get_ylim(), "yticks": list(a.get_yticks())}
+            legend = a.get_legend()
+            seen[a.get_label()] = {"xlim": a.get_xlim(), "ylim": a.get_ylim(), "yticks": list(a.get_yticks()),
+                                   "legend": [t.get_text() for t in legend.get_texts()] if legend else []}
         return save(fig, path)
 
     monkeypatch.setattr(plots, "_save_png", spy)
@@ -92,6 +94,22 @@ def test_the_cycle_colour_bar_names_whole_cycles(tmp_path, monkeypatch):
     plots.plot_cycle_curves(tmp_path / "c", r, list(range(1, 23)), np.outer(np.arange(1, 23), r), "x (-)")
     ticks = [t for t in axes["<colorbar>"]["yticks"] if 1 <= t <= 22]
     assert len(ticks) >= 3 and all(float(t).is_integer() for t in ticks)
+
+
+def test_the_periodic_approach(tmp_path, monkeypatch):
+    """Changes over their tolerances on a log axis down to the floor (a change of 0, a repeat to
+    rounding, is drawn there); a measure no cycle has (None: no gas solve) is left out of the
+    legend; changes that do not match the cycles are refused."""
+    axes = _spy_axes(monkeypatch)
+    ch = {"stock_line_m": [0.5, 0.02, 0.0], "bed_gain": [0.4, 2e-4, -1e-15], "pressure_drop_rel": [None] * 3}
+    tol = {"stock_line_m": 0.01, "bed_gain": 1e-3, "pressure_drop_rel": 0.005}
+    out = plots.plot_periodic_approach(tmp_path / "p", [2, 3, 4], ch, tol, from_cycle=4, title="approach")
+    _check_png(out)
+    assert axes[""]["ylim"][0] == pytest.approx(0.5 * plots.PERIODIC_FLOOR)
+    assert axes[""]["ylim"][1] >= 50.0             # stock line 0.5 m over 0.01 m
+    assert [t.split(" ")[0] for t in axes[""]["legend"]] == ["stock_line_m", "bed_gain", "within", "periodic"]
+    with pytest.raises(ValueError):
+        plots.plot_periodic_approach(tmp_path / "bad", [2, 3], ch, tol)
 
 
 def test_stock_lines(tmp_path):

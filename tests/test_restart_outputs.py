@@ -37,7 +37,7 @@ def reference(tmp_path_factory):
 def test_outputs_are_complete_and_readable(reference):
     case, out = reference
     for name in ("summary.json", "run.h5", "cells.pvd", "stocklines.pvd", "section.png", "stock_lines.png",
-                 "lo_lc.png", "o_c.png"):
+                 "lo_lc.png", "o_c.png", "periodic.png"):
         assert (out / name).stat().st_size > 0, name
     s = json.loads((out / "summary.json").read_text())
     for key in ("case", "seed", "version", "radii_m", "dumps", "cycles", "conservation"):

@@ -314,7 +314,26 @@ def _run_sweep(sw: dict, out: Path, client, workers: int | None, progress: bool)
         ok = sum(1 for pt in todo if records[pt.label]["status"] == "ok")
         print(f"sweep {sw['name']}: ran {len(todo)} points ({ok} ok) in {elapsed:.1f} s "
               f"({60.0 * len(todo) / max(elapsed, 1e-9):.1f} points/min) -> {out}/", file=sys.stderr)
+    said = periodic_note(sw, records)
+    if said:
+        print(f"bfsim: note: {said}", file=sys.stderr)
     return out
+
+
+def periodic_note(sw: dict, records: dict) -> str | None:
+    """The points whose last cycle, the one results.csv compares, is still on the approach to
+    the periodic state (coupling/periodic.py): None if there are none.  A point of one cycle, or
+    one recorded before the measure, is not counted."""
+    late = [pt.label for pt in sw["points"]
+            if records[pt.label]["status"] == "ok" and "periodic_from_cycle" in records[pt.label]["figures"]
+            and records[pt.label]["figures"]["periodic_from_cycle"] is None
+            and records[pt.label]["summary"].get("last_cycle", {}).get("change_from_previous")]
+    if not late:
+        return None
+    names = ", ".join(late[:6]) + (f" and {len(late) - 6} more" if len(late) > 6 else "")
+    return (f"{len(late)} of {len(sw['points'])} points end before their periodic state ({names}): their "
+            "last-cycle figures in results.csv are of the approach, not the state; run more cycles "
+            "(case.cycles) to compare periodic states (results.csv: periodic_from_cycle)")
 
 
 def _bar(total, progress):

@@ -12,7 +12,7 @@ import pytest
 
 from cases import CaseError, loads_case
 from coupling.cli import main as bfsim
-from coupling.sweep import apply, load_sweep, parse_path, run_sweep
+from coupling.sweep import Point, apply, load_sweep, parse_path, periodic_note, run_sweep
 from coupling.tomlwrite import dumps
 
 from .conftest import DEMO, ROOT
@@ -109,15 +109,35 @@ def test_a_point_given_twice_refuses_a_points_sweep(sweep_file):
     assert info.value.key == "sweep.points[3]"
 
 
-def test_local_and_dask_give_identical_tables(sweep_file, tmp_path):
+def test_local_and_dask_give_identical_tables(sweep_file, tmp_path, capsys):
     distributed = pytest.importorskip("distributed")
     local = run_sweep(sweep_file, tmp_path / "local", workers=2, progress=False)
+    # two cycles of the demo are the approach, and the sweep says so (each point ran, unseen here)
+    assert "bfsim: note: 9 of 9 points end before their periodic state (p000, " in capsys.readouterr().err
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as lc:
         remote = run_sweep(sweep_file, tmp_path / "dask", scheduler=lc.scheduler_address, progress=False)
     a, b = table(local / "results.csv"), table(remote / "results.csv")
     assert len(a) == 10 and all(row[3] == "ok" for row in a[1:])
     assert a == b
     assert (local / "heatmap_pressure_drop_pa.png").exists() and (local / "lo_lc.png").exists()
+
+
+def test_the_periodic_note_counts_the_points_on_the_approach():
+    """Only ok points of two cycles or more whose from_cycle is empty; a point of one cycle (no
+    change to measure), a failed one and one recorded before the measure are not counted."""
+    def rec(status="ok", from_cycle=None, change=True, measured=True):
+        figures = {"periodic_from_cycle": from_cycle} if measured else {}
+        last = {"cycle": 3, "change_from_previous": {"stock_line_m": 0.1}} if change else {"cycle": 1}
+        return {"status": status, "figures": figures if status == "ok" else {}, "summary": {"last_cycle": last}}
+    recs = {"p000": rec(), "p001": rec(from_cycle=2), "p002": rec(change=False), "p003": rec(status="failed"),
+            "p004": rec(measured=False), "p005": rec()}
+    sw = {"points": [Point(k, [], "") for k in recs]}
+    said = periodic_note(sw, recs)
+    assert said.startswith("2 of 6 points end before their periodic state (p000, p005)")
+    assert periodic_note(sw, {k: (rec(from_cycle=2) if k in ("p000", "p005") else v) for k, v in recs.items()}) is None
+    many = {f"p{i:03d}": rec() for i in range(9)}
+    assert "(p000, p001, p002, p003, p004, p005 and 3 more)" in periodic_note({"points": [Point(k, [], "") for k in many]},
+                                                                             many)
 
 
 def test_killed_sweep_reruns_only_the_missing_points(sweep_file, tmp_path):

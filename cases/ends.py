@@ -48,6 +48,7 @@ COSTLY_END = {
     "dem.time_step_fraction": "low",       # steps ~ 1/fraction
     "dem.settle_time_s": "high",
     "dem.initial_bed_depth_m": "high",     # the support's parcels
+    "initial_burden.spin_up_cycles": "high",   # cycles x the cost of one, as case.cycles
 }
 
 

@@ -267,6 +267,9 @@ def _cross_checks(case: Case, f: str) -> None:
             raise _err(_unknown_material(layer.material, case), f, f"{p}layers[{j + 1}].material", layer.material)
     if ib.fill_material and ib.fill_material not in case.materials:
         raise _err(_unknown_material(ib.fill_material, case), f, p + "fill_material", ib.fill_material)
+    if ib.spin_up_cycles and not case.program.dumps:
+        raise _err("needs a charging program ([[program.dumps]]) to charge: the case has no dumps", f,
+                   p + "spin_up_cycles", ib.spin_up_cycles)
 
 
 def _spec(cls: type, name: str):

@@ -114,6 +114,9 @@ class InitialBurden:
     surface_z_m: tuple = key(NumList(Num(-200, 100, unit="m"), 2, 10_000, doc="heights of a given stock line"), ())
     layers: tuple = key(TableList(InitialLayer, 0, 1000, doc="layers from the surface down (they follow its shape)"), ())
     fill_material: str = key(Str(doc="material below the listed layers, down to the domain bottom"), "")
+    spin_up_cycles: int = key(Num(0, 10_000, integer=True, doc="cycles of the program charged on the fast profile path "
+                                  "before the run, unrecorded: the run starts from the bed they leave (0: from the "
+                                  "bed above)"), 0)
 
 
 @dataclass(frozen=True, kw_only=True)

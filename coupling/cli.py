@@ -155,7 +155,8 @@ def run_case(case, out: Path, *, resume: bool = False, force: bool = False, quie
     writers += [SummaryWriter(out, "end" if light else "dump"), CheckpointWriter(out, cp_every)]
     if case.output.plots:
         writers.append(PlotWriter(out))
-    sim = Simulation(model, writers, state)
+    from .spin_up import SpinUpLines
+    sim = Simulation(model, writers, state, report=None if quiet else SpinUpLines(case.case.name))
     try:
         return sim.run(None if max_wall_min is None else 60.0 * max_wall_min)
     except (RuntimeError, ValueError) as exc:

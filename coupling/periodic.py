@@ -102,5 +102,6 @@ def note(summary: dict) -> str | None:
     dem = (" (a DEM run's cycles also differ by its parcels' scatter: set the output.periodic_* tolerances to it)"
            if summary.get("charging_model") == "dem" else "")
     return (f"the last cycle ({cycles[-1]['cycle']}) does not yet repeat the one before: {', '.join(over)}; its "
-            "figures are of the approach to the periodic state, not the state itself: run more cycles for a "
-            f"study of the last cycle{dem} (summary.json: cycles[k].change_from_previous, periodic.from_cycle)")
+            "figures are of the approach to the periodic state, not the state itself: run more cycles, or start "
+            f"nearer it (initial_burden.spin_up_cycles), for a study of the last cycle{dem} (summary.json: "
+            "cycles[k].change_from_previous, periodic.from_cycle)")

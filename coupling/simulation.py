@@ -53,6 +53,7 @@ class RunState:
     cycles: list = field(default_factory=list)
     rng_state: dict | None = None
     charger_state: dict | None = None   # the DEM charger's arrays and scalars (dem_*)
+    spin_up: dict | None = None         # the spin-up's record (coupling/spin_up.py); None: none
 
     def to_dict(self, history: bool = True) -> dict:
         """The state as arrays and JSON-able values.  ``history=False`` leaves out the dump and
@@ -61,7 +62,8 @@ class RunState:
         d = self.burden.to_arrays()
         d.update(self.charger_state or {})
         d.update(cycle=self.cycle, next_dump=self.next_dump, dumps_done=self.dumps_done, time_s=self.time_s,
-                 initial_mass_kg=self.initial_kg, charged_mass_kg=self.charged_kg, rng_state=self.rng_state)
+                 initial_mass_kg=self.initial_kg, charged_mass_kg=self.charged_kg, rng_state=self.rng_state,
+                 spin_up=self.spin_up)
         if history:
             d.update(dump_records=self.dumps, cycle_records=self.cycles)
         return d
@@ -72,16 +74,18 @@ class RunState:
         extra = {k: v for k, v in d.items() if k.startswith("dem_")}
         return cls(burden, int(d["cycle"]), int(d["next_dump"]), int(d["dumps_done"]), float(d["time_s"]),
                    np.asarray(d["initial_mass_kg"], float), np.asarray(d["charged_mass_kg"], float),
-                   list(d["dump_records"]), list(d["cycle_records"]), d["rng_state"], extra or None)
+                   list(d["dump_records"]), list(d["cycle_records"]), d["rng_state"], extra or None,
+                   d.get("spin_up"))    # a checkpoint made before spin-ups has none
 
 
 class Simulation:
     """Runs a case's cycles on a model; writers are called after every dump."""
 
-    def __init__(self, model: ThroatModel, writers=(), state: RunState | None = None):
+    def __init__(self, model: ThroatModel, writers=(), state: RunState | None = None, report=None):
+        """``report``: progress of a fresh run's spin-up (coupling.spin_up), if it has one."""
         self.model = model
         self.writers = list(writers)
-        self.state = state or self._fresh_state()
+        self.state = state or self._fresh_state(report)
         self.radii = records.stations(self.state.burden, model.case.output.radial_stations)
         self.last_cells = None
         self.stopped_at_wall_limit = False
@@ -91,12 +95,18 @@ class Simulation:
         self._periodic_tol = periodic.tolerances(model.case.output)
         self._periodic_from = periodic.from_cycle(self.state.cycles, self._periodic_tol)   # kept as cycles end
 
-    def _fresh_state(self) -> RunState:
-        burden = self.model.new_burden()
+    def _fresh_state(self, report=None) -> RunState:
+        spin = None
+        n_spin = self.model.case.initial_burden.spin_up_cycles
+        if n_spin:
+            from .spin_up import spin_up
+            burden, spin = spin_up(self.model, n_spin, report)
+        else:
+            burden = self.model.new_burden()
         rng = np.random.default_rng(np.random.SeedSequence(self.model.case.case.seed))
         n = len(self.model.materials)
         return RunState(burden, initial_kg=burden.mass_by_material(), charged_kg=np.zeros(n),
-                        rng_state=rng.bit_generator.state)
+                        rng_state=rng.bit_generator.state, spin_up=spin)
 
     @property
     def total_dumps(self) -> int:
@@ -316,6 +326,7 @@ class Simulation:
             "radii_m": self.radii.tolist(), "dumps": self.state.dumps, "cycles": self.state.cycles,
             "conservation": self.conservation(), "time_s": self.state.time_s,
             "periodic": {"from_cycle": self._periodic_from, "tolerances": self._periodic_tol},
+            "spin_up": self.state.spin_up,
             "units": {"radii_m": "m", "mass_kg": "kg", "volume_m3": "m3", "wall_s": "s (wall clock)",
                       "time_s": "s (furnace time)", "z_m": "m, height above the zero level",
                       "lo_lc": "1 (ore/coke vertical thickness)", "o_c": "1 (ore/coke mass per area)",

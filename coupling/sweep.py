@@ -333,7 +333,8 @@ def periodic_note(sw: dict, records: dict) -> str | None:
     names = ", ".join(late[:6]) + (f" and {len(late) - 6} more" if len(late) > 6 else "")
     return (f"{len(late)} of {len(sw['points'])} points end before their periodic state ({names}): their "
             "last-cycle figures in results.csv are of the approach, not the state; run more cycles "
-            "(case.cycles) to compare periodic states (results.csv: periodic_from_cycle)")
+            "(case.cycles) or spin up (initial_burden.spin_up_cycles) to compare periodic states (results.csv: "
+            "periodic_from_cycle)")
 
 
 def _bar(total, progress):

@@ -1,0 +1,71 @@
+"""Spin-up: start a run from the bed that cycles of the fast path leave, not from [initial_burden].
+
+A whole-cycle run starts from its initial burden and reaches its periodic state only once that
+start has left the domain (coupling/periodic.py): on cases/demo.toml, 16 cycles.  On the DEM
+path each of them costs minutes to hours.  `initial_burden.spin_up_cycles = N` charges the
+case's program N times on the profile model first (its stock-line model, coke collapse and
+descent as the case sets them; no gas, nothing written), and the run starts from the bed they
+leave: its layers become the initial bed (dump 0, cycle 0), its removal ledger starts at zero,
+and the run's own cycles are numbered from 1.  On the DEM path the top of that bed becomes the
+frozen support (docs/physics.md, "The initial bed") and the layers under it give the cell
+fields, so the parcels are charged onto a bed of the periodic state's shape and layering rather
+than onto the initial one.
+
+The spin-up is a run of the same Simulation, on a copy of the case (profile charging, gas off,
+N cycles), so it has the fast path's figures exactly: a profile run of N + M cycles and a
+spun-up run of M cycles end on the same bed (tests/test_spin_up.py).  `summary.json` records
+`spin_up`: the cycles, their furnace time and wall time, the cycle the spin-up was periodic
+from (null: it was not, and the run's first cycles are still the approach), and its last
+cycle's change from the one before.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+
+
+def spin_up(model, cycles: int, report=None):
+    """(burden, record): the bed after `cycles` cycles of the case's program on the profile path.
+    ``report(cycle, cycles, wall_s)``, if given, is called after each cycle (progress lines)."""
+    from .model import build_model
+    from .simulation import Simulation
+
+    case = model.case
+    fast = dataclasses.replace(
+        case, case=dataclasses.replace(case.case, cycles=cycles),
+        model=dataclasses.replace(case.model, charging="profile"),
+        gas=dataclasses.replace(case.gas, enabled=False),
+        initial_burden=dataclasses.replace(case.initial_burden, spin_up_cycles=0))
+    t0 = time.perf_counter()
+    sim = Simulation(build_model(fast))
+    while not sim.finished:       # not sim.run(): a stop request is the run's to answer, at its first dump
+        if sim.step()["dump_in_cycle"] == len(case.program.dumps) and report is not None:
+            report(sim.state.cycle - 1, cycles, time.perf_counter() - t0)
+    burden = sim.state.burden
+    for info in burden.info:          # the spin-up's layers are the run's initial bed
+        info.dump, info.cycle = 0, 0
+    burden.removed_mass_kg = burden.removed_mass_kg * 0.0
+    last = sim.state.cycles[-1]
+    record = {"cycles": cycles, "furnace_time_s": sim.state.time_s, "wall_s": time.perf_counter() - t0,
+              "periodic_from_cycle": sim.summary()["periodic"]["from_cycle"],
+              "last_change_from_previous": last.get("change_from_previous")}
+    return burden, record
+
+
+class SpinUpLines:
+    """Progress of a spin-up on stderr: a line at most every ``every_s`` of wall time, and one
+    at its end (what the spin-up cost, and whether it reached the periodic state is in
+    summary.json's spin_up)."""
+
+    def __init__(self, name: str, every_s: float = 10.0, file=None):
+        import sys
+        self.name, self.every_s, self.file = name, every_s, file or sys.stderr
+        self.last_s = 0.0
+
+    def __call__(self, cycle: int, cycles: int, wall_s: float) -> None:
+        if cycle == cycles or wall_s - self.last_s >= self.every_s:
+            self.last_s = wall_s
+            eta = "" if cycle == cycles else f", about {wall_s * (cycles - cycle) / cycle:.0f} s to go"
+            print(f"{self.name}: spin-up on the profile path, cycle {cycle}/{cycles} ({wall_s:.1f} s{eta})",
+                  file=self.file, flush=True)

@@ -78,6 +78,25 @@ def changed_keys(ran: dict[str, str], now: dict[str, str], ignore: tuple = ()) -
     return sorted(k for k in ran.keys() | now.keys() if k not in ignore and ran.get(k) != now.get(k))
 
 
+# Keys added to the schema since checkpoints began to record the resolved case (5a8bd00), each
+# at a default that reproduces what the code computed before it: a run recorded before a key
+# existed ran as that default does, so the resume check takes it so (`with_added_keys`) instead
+# of refusing the run as made under another default.  A key added at a default that changes
+# what a case computes must not be listed here.  Value: the commit that added the key.
+ADDED_KEYS = {
+    "output.periodic_stock_line_m": "3409aa3", "output.periodic_lo_lc": "3409aa3",
+    "output.periodic_bed_gain": "3409aa3", "output.periodic_pressure_drop_rel": "3409aa3",
+    "initial_burden.spin_up_cycles": "9ca7fa5",
+}
+
+
+def with_added_keys(ran: dict[str, str], as_read_now: dict[str, str]) -> dict[str, str]:
+    """`ran` (a recorded resolved case's `flat_keys`) with each ADDED_KEYS key it lacks taken
+    from `as_read_now`, its recorded text read today: that key's default (the text predates it)."""
+    missing = {k: as_read_now[k] for k in ADDED_KEYS if k not in ran and k in as_read_now}
+    return {**ran, **missing}
+
+
 def describe_changes(ran: dict[str, str], now: dict[str, str], keys: list[str], at_most: int = 6) -> str:
     """'key = value there, value here; ...' for the first `at_most` of `keys` (for messages)."""
     text = "; ".join(f"{k} = {ran.get(k, '(none)')} there, {now.get(k, '(none)')} here" for k in keys[:at_most])

@@ -52,10 +52,11 @@ def _check_resumable(cp: Path, b, out: Path) -> None:
     read its case where it holds one (`cases.loader.resolved_json`), so a default changed
     since the run is caught, not silently taken; a checkpoint written before that record
     existed is read by parsing its case text with today's defaults."""
-    from cases.loader import changed_keys, default_changed, describe_changes, flat_keys, resolved_json
+    from cases.loader import changed_keys, default_changed, describe_changes, flat_keys, resolved_json, with_added_keys
     text, recorded = _recorded_case(cp)
     as_read_now = flat_keys(resolved_json(loads_case(text, b.path)))
-    ran = flat_keys(recorded) if recorded is not None else as_read_now
+    # a key added since the run (cases.loader.ADDED_KEYS) is taken at the default it ran as
+    ran = with_added_keys(flat_keys(recorded), as_read_now) if recorded is not None else as_read_now
     now = flat_keys(resolved_json(b))
     guard_ran = float(ran["dem.overlap_guard"])
     if b.dem.overlap_guard < guard_ran:

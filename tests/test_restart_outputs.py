@@ -165,6 +165,29 @@ def test_resume_refuses_a_run_made_under_another_default(reference, tmp_path):
     assert ok.returncode == 0, ok.stderr
 
 
+def test_a_run_made_before_a_key_was_added_resumes(reference, tmp_path):
+    """A key added since (cases.loader.ADDED_KEYS: the periodic tolerances, the spin-up) is
+    missing from an older run's record; the run ran as its default, and resumes (it was
+    refused, "a default of this code was different", from the day the periodic tolerances
+    came).  A missing key that is not listed is still refused, naming it."""
+    from cases.loader import ADDED_KEYS
+    case, ref_out = reference
+
+    def older(rec):
+        for k in ADDED_KEYS:
+            table, key = k.split(".")
+            del rec[table][key]
+    out = _with_recorded(ref_out, tmp_path / "a", older)
+    longer = tmp_path / "longer.toml"
+    longer.write_text(SHORT.replace("cycles = 3", "cycles = 4"))
+    res = bfsim(["run", str(longer), "--out", str(out), "--quiet", "--resume"])
+    assert res.returncode == 0, res.stderr
+    assert len(json.loads((out / "summary.json").read_text())["cycles"]) == 4
+    out = _with_recorded(ref_out, tmp_path / "b", lambda rec: rec["grid"].pop("map_every"))
+    res = bfsim(["run", str(longer), "--out", str(out), "--quiet", "--resume"])
+    assert res.returncode == 2 and "grid.map_every = (none) there" in res.stderr, res.stderr
+
+
 def test_restored_run_builds_the_case_the_run_was_made_with(reference, tmp_path):
     """The analysis scripts' `restored_run` pins a changed default to the checkpoint's record
     (here the sector stream and the overlap guard, neither in the file); without the record

@@ -188,6 +188,25 @@ def test_a_run_made_before_a_key_was_added_resumes(reference, tmp_path):
     assert res.returncode == 2 and "grid.map_every = (none) there" in res.stderr, res.stderr
 
 
+def test_every_key_added_since_checkpoints_recorded_the_case_is_listed():
+    """A key added to the schema after 5a8bd00 is missing from the record of a run made before
+    it, so that run's --resume is refused unless the key is in cases.loader.ADDED_KEYS (at a
+    default that reproduces the code before it).  Against the shipped cases' keys at 5a8bd00
+    (tests/data): a new key must be listed there, or this test names it."""
+    import re
+    from cases import load_case
+    from cases.loader import ADDED_KEYS, flat_keys, resolved_json
+
+    def general(keys):
+        return {re.sub(r"^materials\.[^.]+\.", "materials.*.", k) for k in keys}
+    then = json.loads((ROOT / "tests" / "data" / "resolved_keys_5a8bd00.json").read_text())["keys"]
+    now = set()
+    for f in sorted((ROOT / "cases").glob("*.toml")):
+        now |= set(flat_keys(resolved_json(load_case(f))))
+    added = general(now) - general(then)
+    assert added == general(ADDED_KEYS), f"keys added since 5a8bd00 and not in ADDED_KEYS: {sorted(added - set(ADDED_KEYS))}"
+
+
 def test_restored_run_builds_the_case_the_run_was_made_with(reference, tmp_path):
     """The analysis scripts' `restored_run` pins a changed default to the checkpoint's record
     (here the sector stream and the overlap guard, neither in the file); without the record

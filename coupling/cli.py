@@ -86,7 +86,9 @@ def cmd_check(args) -> int:
         return 0
     case = load_case(args.case)
     build_model(case)
-    print(f"{args.case}: ok ({len(case.program.dumps)} dumps per cycle, {case.case.cycles} cycles)")
+    spin = case.initial_burden.spin_up_cycles
+    after = f", after {spin} spin-up cycles on the profile path" if spin else ""
+    print(f"{args.case}: ok ({len(case.program.dumps)} dumps per cycle, {case.case.cycles} cycles{after})")
     return 0
 
 

@@ -130,3 +130,10 @@ def test_spin_up_lines_are_spaced_and_end_with_the_last_cycle():
     out = buf.getvalue().splitlines()
     assert [ln.split("cycle ")[1].split(" ")[0] for ln in out] == ["3/6", "5/6", "6/6"]
     assert "to go" in out[0] and "to go" not in out[-1]
+
+
+def test_check_names_the_spin_up(tmp_path, capsys):
+    case = tmp_path / "s.toml"
+    case.write_text(_text(6, spin=16))
+    assert cli.main(["check", str(case)]) == 0
+    assert "ok (2 dumps per cycle, 6 cycles, after 16 spin-up cycles on the profile path)" in capsys.readouterr().out

@@ -36,6 +36,7 @@ def spin_up(model, cycles: int, report=None):
         case, case=dataclasses.replace(case.case, cycles=cycles),
         model=dataclasses.replace(case.model, charging="profile"),
         gas=dataclasses.replace(case.gas, enabled=False),
+        grid=dataclasses.replace(case.grid, map_every="cycle"),     # the maps are not kept: the fewest
         initial_burden=dataclasses.replace(case.initial_burden, spin_up_cycles=0))
     t0 = time.perf_counter()
     sim = Simulation(build_model(fast))

@@ -218,9 +218,10 @@ def cmd_run(args) -> int:
     print(f"{case.case.name}: {len(summary['dumps'])} dumps in {len(summary['cycles'])} cycles -> {out}/ "
           f"(mass balance {c['mass_rel_error']:.1e} relative)")
     from .periodic import note
-    said = note(summary)
-    if said:
-        print(f"bfsim: note: {said}", file=sys.stderr)
+    from .spin_up import note as spin_note
+    for said in (spin_note(summary), note(summary)):
+        if said:
+            print(f"bfsim: note: {said}", file=sys.stderr)
     return 0
 
 

@@ -54,6 +54,21 @@ def spin_up(model, cycles: int, report=None):
     return burden, record
 
 
+def note(summary: dict) -> str | None:
+    """What to say at the end of a run whose spin-up did not reach the fast path's periodic
+    state (None if it did, or the run has none)."""
+    rec = summary.get("spin_up")
+    if not rec or rec["periodic_from_cycle"] is not None:
+        return None
+    ch = rec["last_change_from_previous"] or {}
+    tol = summary["periodic"]["tolerances"]
+    over = [f"{k} {v:.3g} (tolerance {tol[k]:g})" for k, v in ch.items() if v is not None and abs(v) > tol[k]]
+    last = f": its last cycle still changed {', '.join(over)}" if over else ""
+    return (f"the spin-up's {rec['cycles']} cycles did not reach the profile path's periodic state{last}; "
+            "the run's first cycles carry the rest of that approach: raise initial_burden.spin_up_cycles "
+            "(summary.json: spin_up)")
+
+
 class SpinUpLines:
     """Progress of a spin-up on stderr: a line at most every ``every_s`` of wall time, and one
     at its end (what the spin-up cost, and whether it reached the periodic state is in

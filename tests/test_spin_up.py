@@ -137,3 +137,17 @@ def test_check_names_the_spin_up(tmp_path, capsys):
     case.write_text(_text(6, spin=16))
     assert cli.main(["check", str(case)]) == 0
     assert "ok (2 dumps per cycle, 6 cycles, after 16 spin-up cycles on the profile path)" in capsys.readouterr().out
+
+
+def test_a_spin_up_too_short_for_the_periodic_state_is_named(tmp_path, capsys):
+    """3 spin-up cycles of the demo do not reach its periodic state (cycle 16): the run says so,
+    naming the key; 16 do, and it says nothing of the spin-up."""
+    case = tmp_path / "s.toml"
+    case.write_text(_text(2, spin=3))
+    assert cli.main(["run", str(case), "--out", str(tmp_path / "a"), "--quiet"]) == 0
+    err = capsys.readouterr().err
+    assert "bfsim: note: the spin-up's 3 cycles did not reach the profile path's periodic state" in err
+    assert "raise initial_burden.spin_up_cycles" in err and "bed_gain" in err
+    case.write_text(_text(2, spin=16))
+    assert cli.main(["run", str(case), "--out", str(tmp_path / "b"), "--quiet"]) == 0
+    assert "spin-up" not in capsys.readouterr().err

@@ -102,6 +102,7 @@ def run_case(case, out: Path, *, resume: bool = False, force: bool = False, quie
     UsageError before any work for user errors, RunStopped when the model stops the run."""
     from .model import build_model
     from .simulation import Simulation
+    from .spin_up import SpinUpLines
     from .writers import (CheckpointWriter, DiskWriter, PlotWriter, ProgressWriter, SummaryWriter, VtkWriter,
                           WarningWriter, drop_unreadable_mid, mid_checkpoint_stem, resumable_checkpoint)
 
@@ -158,7 +159,6 @@ def run_case(case, out: Path, *, resume: bool = False, force: bool = False, quie
     writers += [SummaryWriter(out, "end" if light else "dump"), CheckpointWriter(out, cp_every)]
     if case.output.plots:
         writers.append(PlotWriter(out))
-    from .spin_up import SpinUpLines
     sim = Simulation(model, writers, state, report=None if quiet else SpinUpLines(case.case.name))
     try:
         return sim.run(None if max_wall_min is None else 60.0 * max_wall_min)

@@ -87,6 +87,12 @@ def from_cycle(cycles: list[dict], tol: dict = TOLERANCES) -> int | None:
     return first
 
 
+def outside(ch: dict, tol: dict) -> list[str]:
+    """'figure value (tolerance t: its key)' for each figure of a change beyond its tolerance."""
+    return [f"{k} {v:.3g} (tolerance {tol[k]:g}: output.periodic_{k})" for k, v in ch.items()
+            if v is not None and abs(v) > tol[k]]
+
+
 def note(summary: dict) -> str | None:
     """What to say at the end of a complete run of two cycles or more that did not reach its
     periodic state (None if it did, or has under two cycles)."""
@@ -96,9 +102,7 @@ def note(summary: dict) -> str | None:
     ch = cycles[-1].get("change_from_previous")
     if ch is None:
         return None
-    tol = summary["periodic"]["tolerances"]
-    over = [f"{k} {v:.3g} (tolerance {tol[k]:g}: output.periodic_{k})" for k, v in ch.items()
-            if v is not None and abs(v) > tol[k]]
+    over = outside(ch, summary["periodic"]["tolerances"])
     dem = (" (a DEM run's cycles also differ by its parcels' scatter: set the output.periodic_* tolerances to it)"
            if summary.get("charging_model") == "dem" else "")
     return (f"the last cycle ({cycles[-1]['cycle']}) does not yet repeat the one before: {', '.join(over)}; its "

@@ -24,6 +24,8 @@ from __future__ import annotations
 import dataclasses
 import time
 
+from . import periodic
+
 
 def spin_up(model, cycles: int, report=None):
     """(burden, record): the bed after `cycles` cycles of the case's program on the profile path.
@@ -49,7 +51,7 @@ def spin_up(model, cycles: int, report=None):
     burden.removed_mass_kg = burden.removed_mass_kg * 0.0
     last = sim.state.cycles[-1]
     record = {"cycles": cycles, "furnace_time_s": sim.state.time_s, "wall_s": time.perf_counter() - t0,
-              "periodic_from_cycle": sim.summary()["periodic"]["from_cycle"],
+              "periodic_from_cycle": periodic.from_cycle(sim.state.cycles, periodic.tolerances(case.output)),
               "last_change_from_previous": last.get("change_from_previous")}
     return burden, record
 
@@ -60,9 +62,7 @@ def note(summary: dict) -> str | None:
     rec = summary.get("spin_up")
     if not rec or rec["periodic_from_cycle"] is not None:
         return None
-    ch = rec["last_change_from_previous"] or {}
-    tol = summary["periodic"]["tolerances"]
-    over = [f"{k} {v:.3g} (tolerance {tol[k]:g})" for k, v in ch.items() if v is not None and abs(v) > tol[k]]
+    over = periodic.outside(rec["last_change_from_previous"] or {}, summary["periodic"]["tolerances"])
     last = f": its last cycle still changed {', '.join(over)}" if over else ""
     return (f"the spin-up's {rec['cycles']} cycles did not reach the profile path's periodic state{last}; "
             "the run's first cycles carry the rest of that approach: raise initial_burden.spin_up_cycles "

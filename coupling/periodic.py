@@ -103,8 +103,17 @@ def note(summary: dict) -> str | None:
     if ch is None:
         return None
     over = outside(ch, summary["periodic"]["tolerances"])
-    dem = (" (a DEM run's cycles also differ by its parcels' scatter: set the output.periodic_* tolerances to it)"
-           if summary.get("charging_model") == "dem" else "")
+    dem = ""
+    if summary.get("charging_model") == "dem":
+        dem = " (a DEM run's cycles also differ by its parcels' scatter: set the output.periodic_* tolerances to it"
+        last = (summary.get("dumps") or [{}])[-1].get("dem", {})
+        if ch.get("bed_gain") is not None and last.get("parcel_mass_removed_kg") == 0.0:
+            # bed_gain counts parcels: none leaves before the first reach the domain bottom
+            dem += ("; no parcel has reached the domain bottom yet, so the domain keeps every parcel charged "
+                    "(bed_gain) and the cell fields under the parcels are still the initial bed's, whatever the "
+                    "tolerances: the DEM's periodic state begins once parcels leave (dumps[k].dem."
+                    "parcel_mass_removed_kg)")
+        dem += ")"
     return (f"the last cycle ({cycles[-1]['cycle']}) does not yet repeat the one before: {', '.join(over)}; its "
             "figures are of the approach to the periodic state, not the state itself: run more cycles, or start "
             f"nearer it (initial_burden.spin_up_cycles), for a study of the last cycle{dem} (summary.json: "

@@ -184,6 +184,11 @@ def test_the_note_on_a_dem_run_names_the_parcels_scatter():
     assert "stock_line_m 0.05 (tolerance 0.01: output.periodic_stock_line_m)" in said and "parcels' scatter" in said
     assert "scatter" not in periodic.note(dict(summary, charging_model="profile"))
     assert periodic.note(dict(summary, periodic={"from_cycle": 2, "tolerances": periodic.TOLERANCES})) is None
+    # bed_gain counts parcels: while none has left, the note says that no tolerance mends it
+    filling = dict(summary, dumps=[{"dem": {"parcel_mass_removed_kg": 0.0}}])
+    assert "no parcel has reached the domain bottom yet" in periodic.note(filling)
+    leaving = dict(summary, dumps=[{"dem": {"parcel_mass_removed_kg": 12.5}}])
+    assert "domain bottom" not in periodic.note(leaving) and "parcels' scatter" in periodic.note(leaving)
 
 
 def test_the_tolerances_are_the_cases(tmp_path):

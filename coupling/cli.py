@@ -102,7 +102,6 @@ def run_case(case, out: Path, *, resume: bool = False, force: bool = False, quie
     UsageError before any work for user errors, RunStopped when the model stops the run."""
     from .model import build_model
     from .simulation import Simulation
-    from .spin_up import SpinUpLines
     from .writers import (CheckpointWriter, DiskWriter, PlotWriter, ProgressWriter, SummaryWriter, VtkWriter,
                           WarningWriter, drop_unreadable_mid, mid_checkpoint_stem, resumable_checkpoint)
 
@@ -140,11 +139,13 @@ def run_case(case, out: Path, *, resume: bool = False, force: bool = False, quie
                     raise UsageError(str(exc)) from None
                 if resumed_mid:
                     print(f"resuming {case.case.name} inside dump {nxt} (its in-dump checkpoint)", file=sys.stderr)
-        elif force:
-            shutil.rmtree(out)
-        else:
+        elif not force:
             raise UsageError(f"{out}: the output folder is not empty; use --resume to continue the run there, "
                              "--force to replace it, or --out for another folder")
+    if state is None:       # a fresh start: its spin-up before the folder is touched, so a refusal writes nothing
+        state = _fresh_state(model, quiet)
+    if force and not resume and out.exists() and any(out.iterdir()):
+        shutil.rmtree(out)
     out.mkdir(parents=True, exist_ok=True)
     if hasattr(model.charger, "mid_stem"):    # in-dump checkpoints of the DEM (dem.checkpoint_every_min)
         model.charger.mid_stem = mid_checkpoint_stem(out)
@@ -159,7 +160,7 @@ def run_case(case, out: Path, *, resume: bool = False, force: bool = False, quie
     writers += [SummaryWriter(out, "end" if light else "dump"), CheckpointWriter(out, cp_every)]
     if case.output.plots:
         writers.append(PlotWriter(out))
-    sim = Simulation(model, writers, state, report=None if quiet else SpinUpLines(case.case.name))
+    sim = Simulation(model, writers, state)
     try:
         return sim.run(None if max_wall_min is None else 60.0 * max_wall_min)
     except (RuntimeError, ValueError) as exc:
@@ -172,6 +173,22 @@ def run_case(case, out: Path, *, resume: bool = False, force: bool = False, quie
                     "--resume (the run is then the one made with the higher guard from the start), or " + what)
         raise RunStopped(f"{case.path}: the run stopped at dump {sim.state.dumps_done + 1}: {exc}\n"
                          f"  dumps 1..{sim.state.dumps_done} are saved in {out}; {what}") from None
+
+
+def _fresh_state(model, quiet: bool):
+    """simulation.fresh_state, with a spin-up that cannot charge the program refused by its key."""
+    from .simulation import fresh_state
+    from .spin_up import SpinUpLines
+    case = model.case
+    try:
+        return fresh_state(model, None if quiet else SpinUpLines(case.case.name))
+    except (RuntimeError, ValueError) as exc:
+        if not case.initial_burden.spin_up_cycles:
+            raise
+        raise CaseError(f"the spin-up on the profile path stopped: {exc}; the profile path cannot charge this "
+                        "case's program that many times: lower initial_burden.spin_up_cycles below the cycle named, "
+                        "or set it to 0", file=case.path,
+                        key="initial_burden.spin_up_cycles", value=case.initial_burden.spin_up_cycles) from None
 
 
 def _use_threads(args) -> None:

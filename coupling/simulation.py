@@ -78,14 +78,32 @@ class RunState:
                    d.get("spin_up"))    # a checkpoint made before spin-ups has none
 
 
+def fresh_state(model: ThroatModel, report=None) -> RunState:
+    """The state a run starts from: the case's initial burden, or the bed its spin-up leaves
+    (coupling/spin_up.py; ``report`` gets its progress).  A spin-up that cannot charge the
+    program (the profile path's OverfillError: a lab scene without descent room) raises its
+    ValueError."""
+    spin = None
+    n_spin = model.case.initial_burden.spin_up_cycles
+    if n_spin:
+        from .spin_up import spin_up
+        burden, spin = spin_up(model, n_spin, report)
+    else:
+        burden = model.new_burden()
+    rng = np.random.default_rng(np.random.SeedSequence(model.case.case.seed))
+    return RunState(burden, initial_kg=burden.mass_by_material(), charged_kg=np.zeros(len(model.materials)),
+                    rng_state=rng.bit_generator.state, spin_up=spin)
+
+
 class Simulation:
     """Runs a case's cycles on a model; writers are called after every dump."""
 
     def __init__(self, model: ThroatModel, writers=(), state: RunState | None = None, report=None):
-        """``report``: progress of a fresh run's spin-up (coupling.spin_up), if it has one."""
+        """``state``: where to go on from (a checkpoint's; default: `fresh_state`, whose spin-up
+        reports its progress to ``report``)."""
         self.model = model
         self.writers = list(writers)
-        self.state = state or self._fresh_state(report)
+        self.state = state or fresh_state(model, report)
         self.radii = records.stations(self.state.burden, model.case.output.radial_stations)
         self.last_cells = None
         self.stopped_at_wall_limit = False
@@ -94,19 +112,6 @@ class Simulation:
         self._volume_checked = (0, 0.0)   # (dumps checked, largest volume error): conservation()
         self._periodic_tol = periodic.tolerances(model.case.output)
         self._periodic_from = periodic.from_cycle(self.state.cycles, self._periodic_tol)   # kept as cycles end
-
-    def _fresh_state(self, report=None) -> RunState:
-        spin = None
-        n_spin = self.model.case.initial_burden.spin_up_cycles
-        if n_spin:
-            from .spin_up import spin_up
-            burden, spin = spin_up(self.model, n_spin, report)
-        else:
-            burden = self.model.new_burden()
-        rng = np.random.default_rng(np.random.SeedSequence(self.model.case.case.seed))
-        n = len(self.model.materials)
-        return RunState(burden, initial_kg=burden.mass_by_material(), charged_kg=np.zeros(n),
-                        rng_state=rng.bit_generator.state, spin_up=spin)
 
     @property
     def total_dumps(self) -> int:

@@ -151,3 +151,23 @@ def test_a_spin_up_too_short_for_the_periodic_state_is_named(tmp_path, capsys):
     case.write_text(_text(2, spin=16))
     assert cli.main(["run", str(case), "--out", str(tmp_path / "b"), "--quiet"]) == 0
     assert "spin-up" not in capsys.readouterr().err
+
+
+def test_a_spin_up_the_profile_path_cannot_charge_is_refused_before_the_folder_is_touched(tmp_path):
+    """mio-1to3-quick's program buries the chute tip in its 8th cycle on the profile path: the
+    run is refused with exit 2 naming the key and that cycle, no traceback, and an existing
+    output folder is left as it was (--force replaces it only once the spin-up is done)."""
+    import subprocess
+    import sys
+    text = (ROOT / "cases" / "mio-1to3-quick.toml").read_text().replace(
+        "[initial_burden]", "[initial_burden]\nspin_up_cycles = 20", 1)
+    case = tmp_path / "mq.toml"
+    case.write_text(text)
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "keep.txt").write_text("an earlier run")
+    res = subprocess.run([sys.executable, "-m", "coupling.cli", "run", str(case), "--out", str(out), "--force"],
+                         capture_output=True, text=True, cwd=ROOT, timeout=300)
+    assert res.returncode == 2 and "Traceback" not in res.stderr
+    assert "initial_burden.spin_up_cycles = 20: the spin-up on the profile path stopped: dump 15 (cycle 8" in res.stderr
+    assert [p.name for p in out.iterdir()] == ["keep.txt"]

@@ -232,7 +232,8 @@ def cmd_run(args) -> int:
               f"checkpoint is in {out}/checkpoints; continue with: bfsim run {args.case} --out {out} --resume",
               file=sys.stderr)
         return 4
-    print(f"{case.case.name}: {len(summary['dumps'])} dumps in {len(summary['cycles'])} cycles -> {out}/ "
+    nd, nc = len(summary["dumps"]), len(summary["cycles"])
+    print(f"{case.case.name}: {nd} dump{'s' * (nd != 1)} in {nc} cycle{'s' * (nc != 1)} -> {out}/ "
           f"(mass balance {c['mass_rel_error']:.1e} relative)")
     from .periodic import note
     from .spin_up import note as spin_note

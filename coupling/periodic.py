@@ -7,7 +7,8 @@ cases/demo.toml's fast path (no gas) the stock line after cycle 10 still moves 0
 cycle 9's and Lo/Lc by up to 0.11; the bed keeps 1.5 % of cycle 9's charge; from cycle 21 the
 cycles repeat to rounding (docs/physics.md, "The periodic state").
 
-Per cycle k >= 2, ``change_from_previous``:
+Per cycle k >= 2 (and for cycle 1 of a spun-up run, against the spin-up's last cycle:
+coupling/spin_up.py), ``change_from_previous``:
 
 * ``stock_line_m``: max over the output stations of |z_k(r) - z_(k-1)(r)|, the surface after
   each cycle's last dump;
@@ -94,10 +95,10 @@ def outside(ch: dict, tol: dict) -> list[str]:
 
 
 def note(summary: dict) -> str | None:
-    """What to say at the end of a complete run of two cycles or more that did not reach its
-    periodic state (None if it did, or has under two cycles)."""
+    """What to say at the end of a complete run whose last cycle does not repeat the one before
+    (None if it does, or has none before it: a run's first cycle, unless spun up)."""
     cycles = summary["cycles"]
-    if len(cycles) < 2 or summary["periodic"]["from_cycle"] is not None:
+    if not cycles or summary["periodic"]["from_cycle"] is not None:
         return None
     ch = cycles[-1].get("change_from_previous")
     if ch is None:

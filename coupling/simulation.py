@@ -227,8 +227,13 @@ class Simulation:
             cycle_record["wall_s"] = sum(d["wall_s"] for d in st.dumps[-n:] if d["cycle"] == st.cycle)
             if gas_fig is not None:
                 cycle_record.update(gas_fig)
-            if st.cycles and len(st.dumps) > n:   # against the cycle before (coupling/periodic.py)
-                cycle_record["change_from_previous"] = periodic.change(st.cycles[-1], cycle_record, st.dumps[-n - 1],
+            before = None      # the cycle before and its last dump (coupling/periodic.py)
+            if st.cycles and len(st.dumps) > n:
+                before = st.cycles[-1], st.dumps[-n - 1]
+            elif not st.cycles and st.spin_up and "last_cycle" in st.spin_up:   # the spin-up's last
+                before = st.spin_up["last_cycle"], st.spin_up["last_dump"]
+            if before is not None:
+                cycle_record["change_from_previous"] = periodic.change(before[0], cycle_record, before[1],
                                                                        st.dumps[-n:])
                 self._periodic_from = periodic.advance(self._periodic_from, cycle_record, self._periodic_tol)
             st.cycles.append(cycle_record)

@@ -15,8 +15,10 @@ The spin-up is a run of the same Simulation, on a copy of the case (profile char
 N cycles), so it has the fast path's figures exactly: a profile run of N + M cycles and a
 spun-up run of M cycles end on the same bed (tests/test_spin_up.py).  `summary.json` records
 `spin_up`: the cycles, their furnace time and wall time, the cycle the spin-up was periodic
-from (null: it was not, and the run's first cycles are still the approach), and its last
-cycle's change from the one before.
+from (null: it was not, and the run's first cycles are still the approach), its last cycle's
+change from the one before, and that cycle's stock line and Lo/Lc, against which the run's
+first cycle is measured (so a spun-up run can be periodic from its cycle 1, and a run of one
+cycle after a spin-up says whether it is).
 """
 
 from __future__ import annotations
@@ -52,7 +54,10 @@ def spin_up(model, cycles: int, report=None):
     last = sim.state.cycles[-1]
     record = {"cycles": cycles, "furnace_time_s": sim.state.time_s, "wall_s": time.perf_counter() - t0,
               "periodic_from_cycle": periodic.from_cycle(sim.state.cycles, periodic.tolerances(case.output)),
-              "last_change_from_previous": last.get("change_from_previous")}
+              "last_change_from_previous": last.get("change_from_previous"),
+              # what the run's first cycle is measured against (Simulation.step: change_from_previous)
+              "last_cycle": {"cycle": last["cycle"], "lo_lc": last["lo_lc"]},
+              "last_dump": {"surface": {"z_m": sim.state.dumps[-1]["surface"]["z_m"]}}}
     return burden, record
 
 

@@ -49,15 +49,17 @@ def test_a_spun_up_run_is_the_end_of_a_longer_run(runs):
 
 def test_the_run_records_its_spin_up_and_starts_its_ledger_there(runs):
     """summary.json's spin_up: the plain run's own figures at cycle 16; the mass balance holds
-    from the spun-up bed (removal counted from the run's first dump); the run repeats from its
-    second cycle, the first that has one before it to repeat."""
+    from the spun-up bed (removal counted from the run's first dump); the run's cycle 1 is
+    measured against the spin-up's last, as the plain run's cycle 17 against its 16th, and so
+    the run repeats from its cycle 1."""
     plain, spun = runs["plain"], runs["spun"]
     rec = spun["spin_up"]
     assert rec["cycles"] == 16 and rec["periodic_from_cycle"] == plain["periodic"]["from_cycle"] == 16
     assert rec["last_change_from_previous"] == plain["cycles"][15]["change_from_previous"]
     assert rec["furnace_time_s"] == pytest.approx(plain["dumps"][31]["time_s"], rel=1e-12)
     assert plain["spin_up"] is None
-    assert spun["periodic"]["from_cycle"] == 2
+    assert spun["cycles"][0]["change_from_previous"] == plain["cycles"][16]["change_from_previous"]
+    assert spun["periodic"]["from_cycle"] == 1
     c = spun["conservation"]
     assert c["mass_rel_error"] < 1e-12
     assert c["mass_removed_kg"] == pytest.approx(sum(d["removed_during_wait_kg"] for d in spun["dumps"]), rel=1e-12)
@@ -171,3 +173,18 @@ def test_a_spin_up_the_profile_path_cannot_charge_is_refused_before_the_folder_i
     assert res.returncode == 2 and "Traceback" not in res.stderr
     assert "initial_burden.spin_up_cycles = 20: the spin-up on the profile path stopped: dump 15 (cycle 8" in res.stderr
     assert [p.name for p in out.iterdir()] == ["keep.txt"]
+
+
+def test_one_cycle_after_a_spin_up_says_whether_it_repeats(tmp_path, capsys):
+    """The cheapest periodic study: a spin-up and one recorded cycle.  After 16 spin-up cycles the
+    demo's cycle 1 repeats (periodic from cycle 1, no note); after 3 it does not, and the run
+    says so of both the spin-up and the cycle."""
+    case = tmp_path / "one.toml"
+    case.write_text(_text(1, spin=16))
+    assert cli.main(["run", str(case), "--out", str(tmp_path / "a"), "--quiet"]) == 0
+    assert "note:" not in capsys.readouterr().err
+    assert json.loads((tmp_path / "a" / "summary.json").read_text())["periodic"]["from_cycle"] == 1
+    case.write_text(_text(1, spin=3))
+    assert cli.main(["run", str(case), "--out", str(tmp_path / "b"), "--quiet"]) == 0
+    err = capsys.readouterr().err
+    assert "the spin-up's 3 cycles did not reach" in err and "the last cycle (1) does not yet repeat" in err

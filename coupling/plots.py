@@ -269,11 +269,13 @@ def plot_stock_lines(
     z_all = np.concatenate([np.asarray(z, float).ravel() for _, z, _ in lines] or [np.zeros(1)])
     z_all = z_all[np.isfinite(z_all)]
     wr, wz = np.asarray(wall_r_m, float), np.asarray(wall_z_m, float)
-    z_lo = float(z_all.min()) - 0.5 if z_all.size else float(wz.min())
-    z_hi = max(float(wz.max()), float(z_all.max()) if z_all.size else float(wz.max())) + 0.3
-    z_lo = max(z_lo, float(wz.min()) - 0.1)
+    pad = 0.1 * float(wr.min())        # margins in proportion to the throat: a lab rig as a furnace
+    z_lo = float(z_all.min()) - pad if z_all.size else float(wz.min())
+    z_hi = max(float(wz.max()), float(z_all.max()) if z_all.size else float(wz.max())) + 0.6 * pad
+    z_lo = max(z_lo, float(wz.min()) - 0.2 * pad)
+    order = np.argsort(wz)
     in_view = (wz >= z_lo) & (wz <= z_hi)
-    r_hi = float(wr[in_view].max() if in_view.any() else wr.max())
+    r_hi = max(float(wr[in_view].max()) if in_view.any() else 0.0, float(np.interp(z_lo, wz[order], wr[order])))
     ax.set_xlim(0.0, 1.04 * r_hi)
     ax.set_ylim(z_lo, z_hi)
     ax.set_aspect("equal", adjustable="box")

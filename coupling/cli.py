@@ -32,6 +32,7 @@ from cases.lab_schema import is_lab_file, load_lab_case
 from charging import stop_request
 
 from . import __version__, outfolder
+from .spin_up import SpinUpStopped
 
 
 class UsageError(Exception):
@@ -223,6 +224,9 @@ def cmd_run(args) -> int:
     except RunStopped as exc:
         print(f"bfsim: {exc}", file=sys.stderr)
         return 3
+    except SpinUpStopped as exc:
+        print(f"{case.case.name}: {exc}", file=sys.stderr)
+        return 4
     c = summary["conservation"]
     if not summary["complete"]:
         total = case.case.cycles * len(case.program.dumps)

@@ -26,7 +26,14 @@ from __future__ import annotations
 import dataclasses
 import time
 
+from charging import stop_request
+
 from . import periodic
+
+
+class SpinUpStopped(Exception):
+    """A stop request (SIGTERM, Ctrl-C) met during the spin-up: it stops at once, as nothing of
+    it is written and the run has not begun (bfsim run: exit status 4, nothing to resume)."""
 
 
 def spin_up(model, cycles: int, report=None):
@@ -44,9 +51,13 @@ def spin_up(model, cycles: int, report=None):
         initial_burden=dataclasses.replace(case.initial_burden, spin_up_cycles=0))
     t0 = time.perf_counter()
     sim = Simulation(build_model(fast))
-    while not sim.finished:       # not sim.run(): a stop request is the run's to answer, at its first dump
+    while not sim.finished:       # not sim.run(): its stop leaves a run to resume; here there is none
         if sim.step()["dump_in_cycle"] == len(case.program.dumps) and report is not None:
             report(sim.state.cycle - 1, cycles, time.perf_counter() - t0)
+        if stop_request.requested():
+            raise SpinUpStopped(f"stopped on {stop_request.reason()} during the spin-up (after its dump "
+                                f"{sim.state.dumps_done}, cycle {sim.state.cycle - (sim.state.next_dump == 0)} of "
+                                f"{cycles}); nothing was written: run the command again to start over")
     burden = sim.state.burden
     for info in burden.info:          # the spin-up's layers are the run's initial bed
         info.dump, info.cycle = 0, 0

@@ -188,3 +188,25 @@ def test_one_cycle_after_a_spin_up_says_whether_it_repeats(tmp_path, capsys):
     assert cli.main(["run", str(case), "--out", str(tmp_path / "b"), "--quiet"]) == 0
     err = capsys.readouterr().err
     assert "the spin-up's 3 cycles did not reach" in err and "the last cycle (1) does not yet repeat" in err
+
+
+def test_a_stop_during_the_spin_up_stops_at_once_and_writes_nothing(tmp_path, monkeypatch, capsys):
+    """A stop request met in the spin-up ends it after the cycle under way (a long spin-up made
+    SIGTERM wait for all of it), with exit 4 and no output folder: nothing is there to resume."""
+    from charging import stop_request
+    calls = []
+
+    def report(cycle, cycles, wall_s):
+        calls.append(cycle)
+        if cycle == 2:
+            stop_request.request("SIGTERM")
+    monkeypatch.setattr(spin_up, "SpinUpLines", lambda name: report)
+    case = tmp_path / "s.toml"
+    case.write_text(_text(2, spin=500))
+    try:
+        assert cli.main(["run", str(case), "--out", str(tmp_path / "out")]) == 4
+    finally:
+        stop_request.clear()
+    assert calls == [1, 2] and not (tmp_path / "out").exists()
+    err = capsys.readouterr().err
+    assert "stopped on SIGTERM during the spin-up (after its dump 4, cycle 2 of 500); nothing was written" in err

@@ -22,6 +22,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 from matplotlib.patches import Patch  # noqa: E402
+from matplotlib.ticker import MaxNLocator  # noqa: E402
 
 __all__ = ["material_colors", "plot_burden_section", "plot_curves", "plot_cycle_curves", "plot_periodic_approach",
            "plot_stock_lines"]
@@ -195,7 +196,6 @@ def plot_cycle_curves(
         pad = 0.05 * max(float(np.ptp(finite)), 1e-9)
         ax.set_ylim(float(finite.min()) - pad, float(finite.max()) + pad)
     ax.set_xlim(float(r.min()), float(r.max()))
-    from matplotlib.ticker import MaxNLocator
     fig.colorbar(lines, ax=ax, label="cycle", ticks=MaxNLocator(integer=True))   # cycles are whole numbers
     ax.set_xlabel("radius r (m)")
     ax.set_ylabel(ylabel)
@@ -235,7 +235,6 @@ def plot_periodic_approach(
     if from_cycle is not None:
         ax.axvline(from_cycle, color="0.35", lw=1.2, ls=":", label=f"periodic from cycle {from_cycle}")
     ax.set_ylim(bottom=0.5 * PERIODIC_FLOOR)
-    from matplotlib.ticker import MaxNLocator
     ax.xaxis.set_major_locator(MaxNLocator(integer=True))
     ax.set_xlabel("cycle")
     ax.set_ylabel("|change from the cycle before| / tolerance (-)")

@@ -81,8 +81,8 @@ class RunState:
 def fresh_state(model: ThroatModel, report=None) -> RunState:
     """The state a run starts from: the case's initial burden, or the bed its spin-up leaves
     (coupling/spin_up.py; ``report`` gets its progress).  A spin-up that cannot charge the
-    program (the profile path's OverfillError: a lab scene without descent room) raises its
-    ValueError."""
+    program raises the profile path's error (its OverfillError: the chute tip buried), a
+    ValueError; one stopped by a stop request raises spin_up.SpinUpStopped."""
     spin = None
     n_spin = model.case.initial_burden.spin_up_cycles
     if n_spin:
@@ -98,12 +98,11 @@ def fresh_state(model: ThroatModel, report=None) -> RunState:
 class Simulation:
     """Runs a case's cycles on a model; writers are called after every dump."""
 
-    def __init__(self, model: ThroatModel, writers=(), state: RunState | None = None, report=None):
-        """``state``: where to go on from (a checkpoint's; default: `fresh_state`, whose spin-up
-        reports its progress to ``report``)."""
+    def __init__(self, model: ThroatModel, writers=(), state: RunState | None = None):
+        """``state``: where to go on from (a checkpoint's; default: `fresh_state`)."""
         self.model = model
         self.writers = list(writers)
-        self.state = state or fresh_state(model, report)
+        self.state = state or fresh_state(model)
         self.radii = records.stations(self.state.burden, model.case.output.radial_stations)
         self.last_cells = None
         self.stopped_at_wall_limit = False

@@ -112,15 +112,17 @@ def test_the_dem_support_is_built_on_the_spun_up_bed():
         r = np.hypot(p.position_m[:, 0], p.position_m[:, 1])
         top = p.position_m[:, 2] + p.radius_m
         surf = np.interp(r, burden.radii(burden.surface()), burden.surface())
-        assert np.all(top <= surf + 1e-9)
+        assert np.all(top <= surf + 1e-9)            # by construction (the lattice is cut at the surface)
         names = {sim.model.materials[m].name for m in charger.case_material}
         supports[spin] = (float(np.ptp(burden.surface())), names, top, surf, r)
     assert supports[0][0] == 0.0 and supports[0][1] == {"coke"}
     relief, names, top, surf, r = supports[6]
     assert relief > 0.1 and names == {"coke", "sinter"}
-    for lo, hi in ((0.1, 0.4), (0.6, 0.9)):         # the support's top follows the V, ring by ring
+    # the support's top follows the V ring by ring: within one support diameter of the surface
+    # in every ring (a flat support at the V's bottom would lie 0.4 m under its outer rings)
+    for lo, hi in ((0.0, 0.2), (0.2, 0.4), (0.4, 0.6), (0.6, 0.9)):
         ring = (r >= lo) & (r < hi)
-        assert np.max(top[ring]) > np.min(surf[ring]) - 3 * charger.support_diameter_m
+        assert ring.any() and np.min(surf[ring] - top[ring]) < charger.support_diameter_m
 
 
 def test_spin_up_lines_are_spaced_and_end_with_the_last_cycle():

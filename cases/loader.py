@@ -86,7 +86,7 @@ def changed_keys(ran: dict[str, str], now: dict[str, str], ignore: tuple = ()) -
 ADDED_KEYS = {
     "output.periodic_stock_line_m": "3409aa3", "output.periodic_lo_lc": "3409aa3",
     "output.periodic_bed_gain": "3409aa3", "output.periodic_pressure_drop_rel": "3409aa3",
-    "initial_burden.spin_up_cycles": "9ca7fa5",
+    "initial_burden.spin_up_cycles": "9ca7fa5", "initial_burden.from_run": "from_run",
 }
 
 
@@ -286,6 +286,11 @@ def _cross_checks(case: Case, f: str) -> None:
             raise _err(_unknown_material(layer.material, case), f, f"{p}layers[{j + 1}].material", layer.material)
     if ib.fill_material and ib.fill_material not in case.materials:
         raise _err(_unknown_material(ib.fill_material, case), f, p + "fill_material", ib.fill_material)
+    if ib.from_run:
+        for name in ("surface_m", "surface_r_m", "surface_z_m", "layers", "fill_material"):
+            if getattr(ib, name) not in (None, (), ""):
+                raise _err(f"from_run gives the whole bed: remove initial_burden.{name}, or from_run", f,
+                           p + name, getattr(ib, name) if name != "layers" else f"{len(ib.layers)} layers")
     if ib.spin_up_cycles and not case.program.dumps:
         raise _err("needs a charging program ([[program.dumps]]) to charge: the case has no dumps", f,
                    p + "spin_up_cycles", ib.spin_up_cycles)

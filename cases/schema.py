@@ -117,6 +117,9 @@ class InitialBurden:
     spin_up_cycles: int = key(Num(0, 10_000, integer=True, doc="cycles of the program charged on the fast profile path "
                                   "before the run, unrecorded: the run starts from the bed they leave (0: from the "
                                   "bed above)"), 0)
+    from_run: str = key(Str(doc="output folder of an earlier bfsim run (relative to this case file) whose bed, at its "
+                            "last checkpoint at a cycle's end, the run starts from: the same throat, radial nodes "
+                            "and materials; the program and the rest may differ ('': none)"), "")
 
 
 @dataclass(frozen=True, kw_only=True)

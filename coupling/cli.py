@@ -86,10 +86,13 @@ def cmd_check(args) -> int:
         print(f"{args.case}: ok ({lab.scene.kind} lab scene, seed {lab.scene.seed})")
         return 0
     case = load_case(args.case)
-    build_model(case)
+    model = build_model(case)
     spin = case.initial_burden.spin_up_cycles
     after = f", after {spin} spin-up cycles on the profile path" if spin else ""
-    print(f"{args.case}: ok ({len(case.program.dumps)} dumps per cycle, {case.case.cycles} cycles{after})")
+    if case.initial_burden.from_run:
+        from .from_run import describe, source_bed
+        after = f", {describe(source_bed(model)[1])}{after}"
+    print(f"{args.case}: ok ({len(case.program.dumps)} dumps per cycle, {case.case.cycles} cycle{'s' * (case.case.cycles != 1)}{after})")
     return 0
 
 
@@ -182,7 +185,9 @@ def _fresh_state(model, quiet: bool):
     from .spin_up import SpinUpLines
     case = model.case
     try:
-        return fresh_state(model, None if quiet else SpinUpLines(case.case.name))
+        state = fresh_state(model, None if quiet else SpinUpLines(case.case.name))
+    except CaseError:      # a source bed (initial_burden.from_run) that cannot be taken
+        raise
     except (RuntimeError, ValueError) as exc:
         if not case.initial_burden.spin_up_cycles:
             raise
@@ -190,6 +195,10 @@ def _fresh_state(model, quiet: bool):
                         "case's program that many times: lower initial_burden.spin_up_cycles below the cycle named, "
                         "or set it to 0", file=case.path,
                         key="initial_burden.spin_up_cycles", value=case.initial_burden.spin_up_cycles) from None
+    if state.from_run and not quiet:
+        from .from_run import describe
+        print(f"{case.case.name}: starting {describe(state.from_run)}", file=sys.stderr)
+    return state
 
 
 def _use_threads(args) -> None:

@@ -54,6 +54,7 @@ class RunState:
     rng_state: dict | None = None
     charger_state: dict | None = None   # the DEM charger's arrays and scalars (dem_*)
     spin_up: dict | None = None         # the spin-up's record (coupling/spin_up.py); None: none
+    from_run: dict | None = None        # the source run's record (coupling/from_run.py); None: none
 
     def to_dict(self, history: bool = True) -> dict:
         """The state as arrays and JSON-able values.  ``history=False`` leaves out the dump and
@@ -63,7 +64,7 @@ class RunState:
         d.update(self.charger_state or {})
         d.update(cycle=self.cycle, next_dump=self.next_dump, dumps_done=self.dumps_done, time_s=self.time_s,
                  initial_mass_kg=self.initial_kg, charged_mass_kg=self.charged_kg, rng_state=self.rng_state,
-                 spin_up=self.spin_up)
+                 spin_up=self.spin_up, from_run=self.from_run)
         if history:
             d.update(dump_records=self.dumps, cycle_records=self.cycles)
         return d
@@ -75,24 +76,34 @@ class RunState:
         return cls(burden, int(d["cycle"]), int(d["next_dump"]), int(d["dumps_done"]), float(d["time_s"]),
                    np.asarray(d["initial_mass_kg"], float), np.asarray(d["charged_mass_kg"], float),
                    list(d["dump_records"]), list(d["cycle_records"]), d["rng_state"], extra or None,
-                   d.get("spin_up"))    # a checkpoint made before spin-ups has none
+                   d.get("spin_up"), d.get("from_run"))    # a checkpoint made before these has none
 
 
 def fresh_state(model: ThroatModel, report=None) -> RunState:
-    """The state a run starts from: the case's initial burden, or the bed its spin-up leaves
-    (coupling/spin_up.py; ``report`` gets its progress).  A spin-up that cannot charge the
-    program raises the profile path's error (its OverfillError: the chute tip buried), a
-    ValueError; one stopped by a stop request raises spin_up.SpinUpStopped."""
-    spin = None
-    n_spin = model.case.initial_burden.spin_up_cycles
-    if n_spin:
-        from .spin_up import spin_up
-        burden, spin = spin_up(model, n_spin, report)
+    """The state a run starts from: the case's initial burden or another run's bed
+    (coupling/from_run.py), or the bed its spin-up leaves from there (coupling/spin_up.py;
+    ``report`` gets its progress).  A source bed that cannot be taken raises its CaseError; a
+    spin-up that cannot charge the program raises the profile path's error (its OverfillError:
+    the chute tip buried), a ValueError; one stopped by a stop request raises
+    spin_up.SpinUpStopped."""
+    ib = model.case.initial_burden
+    spin, source = None, None
+    if ib.from_run:
+        from .from_run import source_bed
+        burden, source = source_bed(model)
     else:
         burden = model.new_burden()
+    if ib.spin_up_cycles:
+        from .spin_up import spin_up
+        burden, spin = spin_up(model, ib.spin_up_cycles, report, start=(burden, source))
+    return start_state(model, burden, spin, source)
+
+
+def start_state(model: ThroatModel, burden: Burden, spin: dict | None = None, source: dict | None = None) -> RunState:
+    """A run's state before its first dump, on ``burden`` (records of its spin-up and source run)."""
     rng = np.random.default_rng(np.random.SeedSequence(model.case.case.seed))
     return RunState(burden, initial_kg=burden.mass_by_material(), charged_kg=np.zeros(len(model.materials)),
-                    rng_state=rng.bit_generator.state, spin_up=spin)
+                    rng_state=rng.bit_generator.state, spin_up=spin, from_run=source)
 
 
 class Simulation:
@@ -229,8 +240,10 @@ class Simulation:
             before = None      # the cycle before and its last dump (coupling/periodic.py)
             if st.cycles and len(st.dumps) > n:
                 before = st.cycles[-1], st.dumps[-n - 1]
-            elif not st.cycles and st.spin_up and "last_cycle" in st.spin_up:   # the spin-up's last
-                before = st.spin_up["last_cycle"], st.spin_up["last_dump"]
+            elif not st.cycles:     # the spin-up's last cycle, or else the source run's
+                start = next((r for r in (st.spin_up, st.from_run) if r), None)
+                if start is not None and "last_cycle" in start:
+                    before = start["last_cycle"], start["last_dump"]
             if before is not None:
                 cycle_record["change_from_previous"] = periodic.change(before[0], cycle_record, before[1],
                                                                        st.dumps[-n:])
@@ -335,7 +348,7 @@ class Simulation:
             "radii_m": self.radii.tolist(), "dumps": self.state.dumps, "cycles": self.state.cycles,
             "conservation": self.conservation(), "time_s": self.state.time_s,
             "periodic": {"from_cycle": self._periodic_from, "tolerances": self._periodic_tol},
-            "spin_up": self.state.spin_up,
+            "spin_up": self.state.spin_up, "from_run": self.state.from_run,
             "units": {"radii_m": "m", "mass_kg": "kg", "volume_m3": "m3", "wall_s": "s (wall clock)",
                       "time_s": "s (furnace time)", "z_m": "m, height above the zero level",
                       "lo_lc": "1 (ore/coke vertical thickness)", "o_c": "1 (ore/coke mass per area)",

@@ -36,11 +36,12 @@ class SpinUpStopped(Exception):
     it is written and the run has not begun (bfsim run: exit status 4, nothing to resume)."""
 
 
-def spin_up(model, cycles: int, report=None):
-    """(burden, record): the bed after `cycles` cycles of the case's program on the profile path.
+def spin_up(model, cycles: int, report=None, start=None):
+    """(burden, record): the bed after `cycles` cycles of the case's program on the profile path,
+    from ``start`` = (burden, source run's record or None) (default: the case's initial burden).
     ``report(cycle, cycles, wall_s)``, if given, is called after each cycle (progress lines)."""
     from .model import build_model
-    from .simulation import Simulation
+    from .simulation import Simulation, start_state
 
     case = model.case
     fast = dataclasses.replace(
@@ -50,7 +51,9 @@ def spin_up(model, cycles: int, report=None):
         grid=dataclasses.replace(case.grid, map_every="cycle"),     # the maps are not kept: the fewest
         initial_burden=dataclasses.replace(case.initial_burden, spin_up_cycles=0))
     t0 = time.perf_counter()
-    sim = Simulation(build_model(fast))
+    fast_model = build_model(fast)
+    burden, source = start if start is not None else (fast_model.new_burden(), None)
+    sim = Simulation(fast_model, state=start_state(fast_model, burden, None, source))
     while not sim.finished:       # not sim.run(): its stop leaves a run to resume; here there is none
         if sim.step()["dump_in_cycle"] == len(case.program.dumps) and report is not None:
             report(sim.state.cycle - 1, cycles, time.perf_counter() - t0)

@@ -54,6 +54,7 @@ from cases import CaseError, loads_case
 from cases.ends import parse_path
 
 from .atomic import atomic_write, write_json
+from .from_run import anchored
 from .tomlwrite import dumps as toml_dumps
 
 
@@ -148,7 +149,7 @@ def load_sweep(path: Path):
     outputs = sw.get("outputs", "summary")
     if outputs not in ("summary", "full"):
         raise _serr(f, "sweep.outputs", outputs, "must be 'summary' (summary.json and run.h5 per point) or 'full'")
-    base_raw = tomllib.loads(base_text)
+    base_raw = anchored(tomllib.loads(base_text), base.parent)   # the points' case files lie elsewhere
     if outputs == "summary":  # no VTK and no plots per point: the sweep's own table and plots compare them
         base_raw.setdefault("output", {}).update(vtk=False, plots=False)
     combos = []
@@ -201,6 +202,8 @@ def load_sweep(path: Path):
                 apply(raw_pt, key, op, value)
             except (ValueError, TypeError) as exc:
                 raise _serr(f, key, value, f"cannot be applied to the base case: {exc}") from None
+        if any(key == "initial_burden.from_run" for key, _, _ in settings):
+            anchored(raw_pt, path.parent)     # a folder the sweep names: relative to the sweep file
         raw_pt.setdefault("case", {})["name"] = f"{name}-p{n:03d}"
         text = f"# point p{n:03d} of sweep {name}: " + ", ".join(
             f"{k} {'+' if op == 'shift' else '='} {v}" for k, op, v in settings) + "\n" + toml_dumps(raw_pt)

@@ -43,6 +43,7 @@ import numpy as np
 from cases import CaseError, loads_case
 
 from .atomic import atomic_write
+from .from_run import anchored
 from .sweep import apply
 from .tomlwrite import dumps
 
@@ -162,6 +163,14 @@ def _ore_fraction(dump: dict) -> list:
     return [o / (o + c) if o + c > 0.0 else None for o, c in zip(ore, coke)]
 
 
+def base_text(case_path: Path) -> str:
+    """The scene's case text, its relative `initial_burden.from_run` made absolute: the rungs'
+    case files lie in the trade-off's folder."""
+    text = case_path.read_text(encoding="utf-8-sig")
+    raw = tomllib.loads(text)
+    return dumps(anchored(raw, case_path.parent)) if raw.get("initial_burden", {}).get("from_run") else text
+
+
 def run_tradeoff(case_path: Path, out: Path, ladder: list[dict], reference: str, tol_m: float, tol_lolc: float,
                  quiet: bool = True, cost: str = "wall") -> dict:
     """Run the ladder; ``cost`` ("wall" or "cpu") is the figure the recommendation and the
@@ -169,7 +178,7 @@ def run_tradeoff(case_path: Path, out: Path, ladder: list[dict], reference: str,
     if cost not in ("wall", "cpu"):
         raise ValueError(f"cost must be 'wall' or 'cpu', got {cost!r}")
     from .cli import RunStopped, run_case
-    base = case_path.read_text(encoding="utf-8-sig")
+    base = base_text(case_path)
     texts = {r["name"]: rung_text(base, str(case_path), r["set"]) for r in ladder}   # all refused up front
     results = {}
     for r in ladder:

@@ -1,7 +1,7 @@
 """The analysis scripts of docs/ on hand-made inputs: tata_spread.py (seed 003's radial-spread
 claim), tata_resolution.py, tata_rpm.py (seed 003 at several chute speeds), tata_rings.py (narrower rings), tata_geometry.py (rib dimensions), tata_roll.py (rolling models), tata_evenness.py (evenness over the plane), mio_variants.py, yu_rings.py
 (seed 001's ring coverage), yu_cover.py (its top view), tata_seed_pairs.py (single scenes, seed by seed, ring by ring and pooled by scene),
-make_dem_runs_figure.py, coke_collapse.py, dem_packing.py, sector_surface.py, sector_stream.py and centre_flow.py (the DEM runs against the profile model and each other)."""
+make_dem_runs_figure.py, coke_collapse.py, dem_packing.py, sector_surface.py, sector_stream.py and centre_flow.py (the DEM runs against the profile model and each other), transition.py (a charging change from another run's bed)."""
 
 import importlib.util
 import json
@@ -831,3 +831,18 @@ def test_centre_flow_splices_find_the_field_that_moves_the_centre_flow_index(tmp
     depth = mod.by_depth([ref, run], [0.5, 1.5])
     assert depth[0.5] == pytest.approx({str(ref): a["centre_flow_index"], str(run): b["centre_flow_index"]}, rel=1e-12)
     assert abs(depth[1.5][str(ref)] - a["centre_flow_index"]) > 1e-3
+
+
+def test_transition_compares_the_two_starts(tmp_path, capsys):
+    """docs/transition.py on 4 cycles of the demo: the table has a row per collapse setting and
+    mass, the from-run start's first step is a change from the base run's last cycle, and the
+    figure is written."""
+    mod = _load("transition")
+    fig = tmp_path / "t.png"
+    assert mod.main(["--masses", "108", "--work", str(tmp_path / "w"), "--base-cycles", "3", "--cycles", "4",
+                     "--figure", str(fig)]) == 0
+    out = capsys.readouterr().out
+    rows = [ln for ln in out.splitlines() if ln.startswith("| on |") or ln.startswith("| off |")]
+    assert len(rows) == 2 and fig.stat().st_size > 10_000
+    moved = json.loads((tmp_path / "w" / "from-108-on" / "summary.json").read_text())
+    assert moved["from_run"]["cycles"] == 3 and moved["cycles"][0]["change_from_previous"]["stock_line_m"] > 0

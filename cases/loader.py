@@ -86,7 +86,7 @@ def changed_keys(ran: dict[str, str], now: dict[str, str], ignore: tuple = ()) -
 ADDED_KEYS = {
     "output.periodic_stock_line_m": "3409aa3", "output.periodic_lo_lc": "3409aa3",
     "output.periodic_bed_gain": "3409aa3", "output.periodic_pressure_drop_rel": "3409aa3",
-    "initial_burden.spin_up_cycles": "9ca7fa5", "initial_burden.from_run": "from_run",
+    "initial_burden.spin_up_cycles": "9ca7fa5", "initial_burden.from_run": "b57af75",
 }
 
 

@@ -57,7 +57,8 @@ def _refuse(case, msg: str) -> CaseError:
 
 def _source_checkpoint(case, src_dir: Path):
     """(checkpoint path, source case, its dumps per cycle): the source's last readable checkpoint
-    at a cycle's end."""
+    at a cycle's end.  Only the newest checkpoints are opened, so a long source costs no more
+    than a short one."""
     from charging.dem.atomic import unreadable_h5
     from cases import loads_case
     from .cli import case_as_run
@@ -69,20 +70,50 @@ def _source_checkpoint(case, src_dir: Path):
     if not cps:
         raise _refuse(case, f"{src_dir} holds no checkpoint ({CHECKPOINTS}/dump_*.h5): is it a bfsim run's output "
                             "folder, and did the run finish a dump?")
-    readable = [cp for cp in cps if unreadable_h5(cp) is None]
-    if not readable:
+    newest = next((cp for cp in reversed(cps) if unreadable_h5(cp) is None), None)
+    if newest is None:
         raise _refuse(case, f"no checkpoint in {src_dir / CHECKPOINTS} can be read")
     try:
-        src = loads_case(case_as_run(readable[-1]), str(readable[-1]))
+        src = loads_case(case_as_run(newest), str(newest))
     except CaseError as exc:
         raise _refuse(case, f"the case of the run in {src_dir} cannot be read by this version: {exc}") from None
     n = len(src.program.dumps)
-    ends = [cp for cp in readable if n and int(cp.stem.split("_")[1]) % n == 0]
-    if not ends:
+    ends = [cp for cp in cps if n and int(cp.stem.split("_")[1]) % n == 0 and cp <= newest]
+    chosen = next((cp for cp in reversed(ends) if cp == newest or unreadable_h5(cp) is None), None)
+    if chosen is None:
         raise _refuse(case, f"the run in {src_dir} has no readable checkpoint at the end of a cycle "
                             f"(its checkpoints: {', '.join(cp.name for cp in cps[-3:])}): let it finish a cycle "
                             "(bfsim run --resume)")
-    return ends[-1], src, n
+    return chosen, src, n
+
+
+def _records(case, src, src_dir: Path, state: dict, n: int) -> tuple[dict | None, dict | None, int | None]:
+    """(last dump record, last cycle record, periodic_from_cycle by the source's tolerances) of the
+    source at the checkpoint whose ``state`` is given: the records from the checkpoint itself (it
+    holds those made since the one before, its own dump's and cycle's among them), the periodic
+    cycle from the source's summary.json where that is of the same dump, else from every
+    checkpoint's records."""
+    import json
+    from . import periodic
+    from .writers import checkpoint_history
+    dumps_done = int(state["dumps_done"])
+    dumps = state.get("new_dump_records", state.get("dump_records")) or []
+    cycles = state.get("new_cycle_records", state.get("cycle_records")) or []
+    last_dump = dumps[-1] if dumps and dumps[-1]["dump"] == dumps_done else None
+    last_cycle = cycles[-1] if cycles and cycles[-1]["cycle"] == dumps_done // n else None
+    summary = None
+    try:
+        summary = json.loads((src_dir / "summary.json").read_text())
+    except (OSError, ValueError):
+        pass
+    if summary is not None and len(summary.get("dumps", ())) == dumps_done and "periodic" in summary:
+        return last_dump, last_cycle, summary["periodic"]["from_cycle"]
+    try:
+        all_dumps, all_cycles = checkpoint_history(src_dir, dumps_done)
+    except ValueError as exc:
+        raise _refuse(case, f"the records of the run in {src_dir} are incomplete: {exc}") from None
+    return all_dumps[-1], all_cycles[-1] if all_cycles else None, periodic.from_cycle(
+        all_cycles, periodic.tolerances(src.output))
 
 
 def _check_compatible(case, src, src_dir: Path, src_mats: dict, layer_names: list[str], model) -> None:
@@ -118,8 +149,7 @@ def source_bed(model):
     docstring) if it cannot be taken."""
     from charging.burden import Burden
     from charging.setup import material_table
-    from . import h5io, periodic
-    from .writers import checkpoint_history
+    from . import h5io
 
     case = model.case
     src_dir = folder(case)
@@ -134,20 +164,15 @@ def source_bed(model):
         info.dump, info.cycle = 0, 0
     burden.removed_mass_kg = burden.removed_mass_kg * 0.0
     dumps_done = int(d["dumps_done"])
-    try:
-        dump_records, cycle_records = checkpoint_history(src_dir, dumps_done)
-    except ValueError as exc:
-        raise _refuse(case, f"the records of the run in {src_dir} are incomplete: {exc}") from None
+    last_dump, last, from_cycle = _records(case, src, src_dir, d, n)
     record = {"folder": str(src_dir.resolve()), "case": src.case.name, "checkpoint": cp.name,
               "dumps": dumps_done, "cycles": dumps_done // n, "furnace_time_s": float(d["time_s"]),
-              "charging_model": src.model.charging,
-              "periodic_from_cycle": periodic.from_cycle(cycle_records, periodic.tolerances(case.output))}
-    if cycle_records and src.output.radial_stations == case.output.radial_stations:
+              "charging_model": src.model.charging, "periodic_from_cycle": from_cycle}
+    if last is not None and last_dump is not None and src.output.radial_stations == case.output.radial_stations:
         # what the run's first cycle is measured against (Simulation.step); the DEM's parcel
         # counts are left out: the new run's are its own, so its bed gain is counted in layers
-        last = cycle_records[-1]
         record["last_cycle"] = {"cycle": last["cycle"], "lo_lc": last["lo_lc"]}
-        record["last_dump"] = {"surface": {"z_m": dump_records[-1]["surface"]["z_m"]}}
+        record["last_dump"] = {"surface": {"z_m": last_dump["surface"]["z_m"]}}
         if last.get("pressure_drop_pa") and math.isfinite(last["pressure_drop_pa"]):
             record["last_cycle"]["pressure_drop_pa"] = last["pressure_drop_pa"]
     return burden, record

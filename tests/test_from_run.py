@@ -226,6 +226,12 @@ def test_a_changed_program_reaches_the_same_periodic_state_from_either_bed(tmp_p
     la, lb = fresh["cycles"][-1]["lo_lc"], moved["cycles"][-1]["lo_lc"]
     assert max(abs(a - b) for a, b in zip(la, lb) if a is not None) < 1e-6
     assert moved["cycles"][0]["change_from_previous"]["stock_line_m"] > 0.1    # the step from the old state
+    # the source's periodic cycle, from its summary.json and, without one, from its checkpoints
+    assert moved["from_run"]["periodic_from_cycle"] == 16
+    (tmp_path / "old" / "summary.json").unlink()
+    from coupling.model import build_model
+    case = loads_case(text(1, 108, "old"), str(tmp_path / "again.toml"))
+    assert from_run.source_bed(build_model(case))[1] == moved["from_run"]
 
 
 def test_a_tradeoffs_rungs_take_the_source_relative_to_the_scene(tmp_path):

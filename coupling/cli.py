@@ -92,7 +92,8 @@ def cmd_check(args) -> int:
     if case.initial_burden.from_run:
         from .from_run import describe, source_bed
         after = f", {describe(source_bed(model)[1])}{after}"
-    print(f"{args.case}: ok ({len(case.program.dumps)} dumps per cycle, {case.case.cycles} cycle{'s' * (case.case.cycles != 1)}{after})")
+    cycles = f"{case.case.cycles} cycle{'s' * (case.case.cycles != 1)}"
+    print(f"{args.case}: ok ({len(case.program.dumps)} dumps per cycle, {cycles}{after})")
     return 0
 
 

@@ -157,7 +157,8 @@ def source_bed(model):
     d = h5io.read_checkpoint(cp)["state"]
     src_table = material_table(src)[0]
     names = [src_table[int(i)].name for i in d["layer_material"]]
-    _check_compatible(case, src, src_dir, {m.name: m for m in src_table}, sorted(set(names), key=lambda nm: (nm.startswith("mixed:"), nm)), model)
+    in_bed = sorted(set(names), key=lambda nm: (nm.startswith("mixed:"), nm))   # a case's materials before mixes
+    _check_compatible(case, src, src_dir, {m.name: m for m in src_table}, in_bed, model)
     arrays = dict(d, layer_material=np.array([model.index[nm] for nm in names], dtype=np.int64))
     burden = Burden.from_arrays(model.throat, model.materials, arrays)
     for info in burden.info:          # the source's layers are the run's initial bed

@@ -117,5 +117,5 @@ def note(summary: dict) -> str | None:
         dem += ")"
     return (f"the last cycle ({cycles[-1]['cycle']}) does not yet repeat the one before: {', '.join(over)}; its "
             "figures are of the approach to the periodic state, not the state itself: run more cycles, or start "
-            f"nearer it (initial_burden.spin_up_cycles, or from_run: a run that got there), for a study of the last cycle{dem} (summary.json: "
-            "cycles[k].change_from_previous, periodic.from_cycle)")
+            f"nearer it (initial_burden.spin_up_cycles, or from_run: a run that got there), for a study of the last "
+            f"cycle{dem} (summary.json: cycles[k].change_from_previous, periodic.from_cycle)")

@@ -57,8 +57,7 @@ def _refuse(case, msg: str) -> CaseError:
 
 def _source_checkpoint(case, src_dir: Path):
     """(checkpoint path, source case, its dumps per cycle): the source's last readable checkpoint
-    at a cycle's end.  Only the newest checkpoints are opened, so a long source costs no more
-    than a short one."""
+    at a cycle's end.  Only the newest checkpoints are opened, not each of a long run's."""
     from charging.dem.atomic import unreadable_h5
     from cases import loads_case
     from .cli import case_as_run

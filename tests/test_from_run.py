@@ -245,3 +245,21 @@ def test_a_tradeoffs_rungs_take_the_source_relative_to_the_scene(tmp_path):
     assert from_run.folder(case) == (tmp_path / "runs" / "src").resolve()
     scene.write_text(_text(1))
     assert base_text(scene) == _text(1)
+
+
+def test_a_damaged_checkpoint_is_passed_over(runs, tmp_path, capsys):
+    """A source whose newest checkpoint is cut short gives the bed at the last cycle's end before
+    it; one whose every checkpoint is damaged is refused (exit 2, nothing written)."""
+    src = tmp_path / "cut"
+    shutil.copytree(runs["tmp"] / "first", src)
+    cps = sorted((src / "checkpoints").glob("dump_*.h5"))
+    cps[-1].write_bytes(cps[-1].read_bytes()[:2000])
+    one = _run(tmp_path, "one", _text(1, source="cut"))
+    assert one["from_run"]["checkpoint"] == "dump_00004.h5"
+    _same_cycles(one, runs["whole"], 3)
+    for cp in cps:
+        cp.write_bytes(b"not hdf5")
+    case = tmp_path / "c.toml"
+    case.write_text(_text(1, source=str(src)))
+    assert cli.main(["run", str(case), "--out", str(tmp_path / "out"), "--quiet"]) == 2
+    assert "no checkpoint in" in capsys.readouterr().err and not (tmp_path / "out").exists()

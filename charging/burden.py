@@ -87,6 +87,14 @@ class Burden:
         self.info.append(info)
 
     # -- checkpoint ----------------------------------------------------------
+    def as_initial_bed(self) -> "Burden":
+        """This bed as a run's initial one (a spin-up's or another run's bed): every layer dump 0,
+        cycle 0, and nothing removed yet, so the run's ledger starts at its first dump."""
+        for info in self.info:
+            info.dump, info.cycle = 0, 0
+        self.removed_mass_kg = np.zeros_like(self.removed_mass_kg)
+        return self
+
     def to_arrays(self) -> dict[str, np.ndarray]:
         n = len(self.xi)
         return {

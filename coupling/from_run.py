@@ -159,10 +159,7 @@ def source_bed(model):
     in_bed = sorted(set(names), key=lambda nm: (nm.startswith("mixed:"), nm))   # a case's materials before mixes
     _check_compatible(case, src, src_dir, {m.name: m for m in src_table}, in_bed, model)
     arrays = dict(d, layer_material=np.array([model.index[nm] for nm in names], dtype=np.int64))
-    burden = Burden.from_arrays(model.throat, model.materials, arrays)
-    for info in burden.info:          # the source's layers are the run's initial bed
-        info.dump, info.cycle = 0, 0
-    burden.removed_mass_kg = burden.removed_mass_kg * 0.0
+    burden = Burden.from_arrays(model.throat, model.materials, arrays).as_initial_bed()
     dumps_done = int(d["dumps_done"])
     last_dump, last, from_cycle = _records(case, src, src_dir, d, n)
     record = {"folder": str(src_dir.resolve()), "case": src.case.name, "checkpoint": cp.name,

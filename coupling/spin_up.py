@@ -61,10 +61,7 @@ def spin_up(model, cycles: int, report=None, start=None):
             raise SpinUpStopped(f"stopped on {stop_request.reason()} during the spin-up (after its dump "
                                 f"{sim.state.dumps_done}, cycle {sim.state.cycle - (sim.state.next_dump == 0)} of "
                                 f"{cycles}); nothing was written: run the command again to start over")
-    burden = sim.state.burden
-    for info in burden.info:          # the spin-up's layers are the run's initial bed
-        info.dump, info.cycle = 0, 0
-    burden.removed_mass_kg = burden.removed_mass_kg * 0.0
+    burden = sim.state.burden.as_initial_bed()
     last = sim.state.cycles[-1]
     record = {"cycles": cycles, "furnace_time_s": sim.state.time_s, "wall_s": time.perf_counter() - t0,
               "periodic_from_cycle": periodic.from_cycle(sim.state.cycles, periodic.tolerances(case.output)),

@@ -76,3 +76,34 @@ def figures(summary: dict) -> dict:
     s.pop("case_file")
     s.pop("threads", None)
     return s
+
+
+def run_text(tmp_path, name: str, text: str, resume: bool = False) -> dict:
+    """bfsim run of case ``text``, written to tmp_path/name.toml, into tmp_path/name: the summary."""
+    from coupling import cli
+    path = tmp_path / f"{name}.toml"
+    path.write_text(text)
+    return cli.run_case(loads_case(text, str(path)), tmp_path / name, resume=resume, quiet=True)
+
+
+def dem_support(text: str, path: str) -> dict:
+    """The frozen support the DEM builds on the bed a case starts from (the engine built, not
+    run): the bed's relief, the support's materials, and per parcel its radius r, its top and
+    the bed's surface there; ``rings_follow`` says whether the support's top lies within one
+    support diameter of the surface in each ring from the axis to r = 0.9 m (a flat support at
+    the bottom of demo-dem-quick's spun-up V would lie 0.4 m under its outer rings)."""
+    from coupling.model import build_model
+    from coupling.simulation import Simulation
+    sim = Simulation(build_model(loads_case(text, path)))
+    charger, burden = sim.model.charger, sim.state.burden
+    charger._start(burden)
+    p = charger.engine.particles
+    r = np.hypot(p.position_m[:, 0], p.position_m[:, 1])
+    top = p.position_m[:, 2] + p.radius_m
+    surf = np.interp(r, burden.radii(burden.surface()), burden.surface())
+    rings = [(r >= lo) & (r < hi) for lo, hi in ((0.0, 0.2), (0.2, 0.4), (0.4, 0.6), (0.6, 0.9))]
+    return {"relief_m": float(np.ptp(burden.surface())), "materials": {sim.model.materials[m].name
+                                                                      for m in charger.case_material},
+            "r": r, "top": top, "surface": surf, "state": sim.state,
+            "rings_follow": all(ring.any() and np.min(surf[ring] - top[ring]) < charger.support_diameter_m
+                                for ring in rings)}

@@ -1,6 +1,5 @@
 """initial_burden.from_run: a run that starts from the bed another run left."""
 
-import json
 import shutil
 
 import pytest
@@ -10,6 +9,7 @@ from coupling import cli, from_run
 from coupling.tradeoff import with_keys
 
 from .conftest import DEMO, no_gas
+from .helpers import dem_support, run_text as _run
 
 NO_GAS = no_gas(DEMO.read_text())
 
@@ -20,12 +20,6 @@ def _text(cycles: int, source: str = "", spin: int = 0) -> str:
         text += "\n[initial_burden]\n" + (f'from_run = "{source}"\n' if source else "")
         text += f"spin_up_cycles = {spin}\n" if spin else ""
     return text
-
-
-def _run(tmp, name: str, text: str, resume: bool = False) -> dict:
-    path = tmp / f"{name}.toml"
-    path.write_text(text)
-    return cli.run_case(loads_case(text, str(path)), tmp / name, resume=resume, quiet=True)
 
 
 @pytest.fixture(scope="module")
@@ -187,27 +181,14 @@ def test_a_dem_run_from_a_profile_runs_bed_builds_its_support_on_it(tmp_path):
     """A DEM run from a profile run's bed charges its parcels onto that bed: the frozen support
     follows the source's V-shaped surface and takes its layers' coke and sinter (the initial
     bed of demo-dem-quick is flat coke).  (The engine is built, not run.)"""
-    from coupling.model import build_model
-    from coupling.simulation import Simulation
-    import numpy as np
     from .conftest import ROOT
     quick = (ROOT / "cases" / "demo-dem-quick.toml").read_text().replace("cycles = 2", "cycles = 1")
     profile = quick.replace('charging = "dem"', 'charging = "profile"').replace("cycles = 1", "cycles = 6")
     assert profile != quick
     _run(tmp_path, "src", profile)
-    text = quick + f'\n[initial_burden]\nfrom_run = "src"\n'
-    sim = Simulation(build_model(loads_case(text, str(tmp_path / "dq.toml"))))
-    charger, burden = sim.model.charger, sim.state.burden
-    charger._start(burden)
-    p = charger.engine.particles
-    r = np.hypot(p.position_m[:, 0], p.position_m[:, 1])
-    top = p.position_m[:, 2] + p.radius_m
-    surf = np.interp(r, burden.radii(burden.surface()), burden.surface())
-    assert float(np.ptp(burden.surface())) > 0.1 and sim.state.from_run["cycles"] == 6
-    assert {sim.model.materials[m].name for m in charger.case_material} == {"coke", "sinter"}
-    for lo, hi in ((0.0, 0.2), (0.2, 0.4), (0.4, 0.6), (0.6, 0.9)):
-        ring = (r >= lo) & (r < hi)
-        assert ring.any() and np.min(surf[ring] - top[ring]) < charger.support_diameter_m
+    s = dem_support(quick + '\n[initial_burden]\nfrom_run = "src"\n', str(tmp_path / "dq.toml"))
+    assert s["state"].from_run["cycles"] == 6 and s["relief_m"] > 0.1 and s["materials"] == {"coke", "sinter"}
+    assert s["rings_follow"]
 
 
 def test_a_changed_program_reaches_the_same_periodic_state_from_either_bed(tmp_path):

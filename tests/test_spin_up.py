@@ -11,6 +11,7 @@ from coupling.model import build_model
 from coupling.simulation import Simulation
 
 from .conftest import DEMO, ROOT, no_gas
+from .helpers import dem_support, run_text as _run
 
 NO_GAS = no_gas(DEMO.read_text())
 
@@ -18,12 +19,6 @@ NO_GAS = no_gas(DEMO.read_text())
 def _text(cycles: int, spin: int = 0, base: str = NO_GAS) -> str:
     text = base.replace("cycles = 10", f"cycles = {cycles}")
     return text + (f"\n[initial_burden]\nspin_up_cycles = {spin}\n" if spin else "")
-
-
-def _run(tmp_path, name: str, text: str, resume: bool = False) -> dict:
-    path = tmp_path / f"{name}.toml"
-    path.write_text(text)
-    return cli.run_case(loads_case(text, str(path)), tmp_path / name, resume=resume, quiet=True)
 
 
 @pytest.fixture(scope="module")
@@ -105,24 +100,12 @@ def test_the_dem_support_is_built_on_the_spun_up_bed():
     supports = {}
     for spin in (0, 6):
         text = quick + (f"\n[initial_burden]\nspin_up_cycles = {spin}\n" if spin else "")
-        sim = Simulation(build_model(loads_case(text, "dq.toml")))
-        charger, burden = sim.model.charger, sim.state.burden
-        charger._start(burden)
-        p = charger.engine.particles
-        r = np.hypot(p.position_m[:, 0], p.position_m[:, 1])
-        top = p.position_m[:, 2] + p.radius_m
-        surf = np.interp(r, burden.radii(burden.surface()), burden.surface())
-        assert np.all(top <= surf + 1e-9)            # by construction (the lattice is cut at the surface)
-        names = {sim.model.materials[m].name for m in charger.case_material}
-        supports[spin] = (float(np.ptp(burden.surface())), names, top, surf, r)
-    assert supports[0][0] == 0.0 and supports[0][1] == {"coke"}
-    relief, names, top, surf, r = supports[6]
-    assert relief > 0.1 and names == {"coke", "sinter"}
-    # the support's top follows the V ring by ring: within one support diameter of the surface
-    # in every ring (a flat support at the V's bottom would lie 0.4 m under its outer rings)
-    for lo, hi in ((0.0, 0.2), (0.2, 0.4), (0.4, 0.6), (0.6, 0.9)):
-        ring = (r >= lo) & (r < hi)
-        assert ring.any() and np.min(surf[ring] - top[ring]) < charger.support_diameter_m
+        supports[spin] = s = dem_support(text, "dq.toml")
+        assert np.all(s["top"] <= s["surface"] + 1e-9)    # by construction (the lattice is cut at the surface)
+    assert supports[0]["relief_m"] == 0.0 and supports[0]["materials"] == {"coke"}
+    assert supports[6]["relief_m"] > 0.1 and supports[6]["materials"] == {"coke", "sinter"}
+    # the support's top follows the V ring by ring, within one support diameter of the surface
+    assert supports[6]["rings_follow"]
 
 
 def test_spin_up_lines_are_spaced_and_end_with_the_last_cycle():

@@ -9,7 +9,11 @@ load on the machine) and the median.  `--json` prints one JSON object with
 `ms_per_dump` and `ms_per_cycle` (best run) and the details.  Two more figures:
 `gas_ms_per_cycle`, the same run with the case's gas solve after every cycle, and
 `io_ms_per_dump`, the run with gas and every writer (VTK, HDF5 checkpoint, summary)
-into a temporary folder.
+into a temporary folder.  And `drag_ms_per_dump`, the run without gas but with
+`model.flight_drag` (charging/flight_drag.py: each distinct flight integrated once, then
+cached), best of `repeat` after its own warm-up, with `drag_cold_ms_per_dump`, its first run
+with the flight cache emptied (every flight integrated); `drag_ratio` = drag_ms_per_dump /
+ms_per_dump, measured in the same process.
 """
 
 from __future__ import annotations
@@ -58,6 +62,11 @@ def main(argv=None) -> int:
     ndumps = len(sim.state.dumps)
     ncycles = len(sim.state.cycles)
     best = min(runs)
+    from charging import flight_drag
+    drag_case = dataclasses.replace(case, model=dataclasses.replace(case.model, flight_drag=True))
+    flight_drag.flight.cache_clear()
+    drag_cold = one_run(drag_case)[0]
+    drag_best = min(one_run(drag_case)[0] for _ in range(args.repeat))
     from coupling.writers import CheckpointWriter, SummaryWriter, VtkWriter
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp)
@@ -68,6 +77,8 @@ def main(argv=None) -> int:
         "median_ms_per_dump": 1e3 * statistics.median(runs) / ndumps,
         "io_ms_per_dump": 1e3 * io_wall / ndumps,
         "gas_ms_per_cycle": None if gas_wall is None else 1e3 * gas_wall / ncycles,
+        "drag_ms_per_dump": 1e3 * drag_best / ndumps, "drag_cold_ms_per_dump": 1e3 * drag_cold / ndumps,
+        "drag_ratio": drag_best / best,
     }
     if args.json:
         print(json.dumps(result))
@@ -78,6 +89,8 @@ def main(argv=None) -> int:
         if gas_wall is not None:
             print(f"  with gas   : {result['gas_ms_per_cycle']:.1f} ms per cycle (one FiPy Ergun solve per cycle)")
         print(f"  with output: {result['io_ms_per_dump']:.1f} ms per dump (gas, VTK, HDF5 checkpoint, summary.json)")
+        print(f"  flight drag: {result['drag_ms_per_dump']:.1f} ms per dump, {result['drag_ratio']:.2f} x the model "
+              f"only (first run, every flight integrated: {result['drag_cold_ms_per_dump']:.1f} ms per dump)")
     return 0
 
 

@@ -124,6 +124,7 @@ PARTNERS = {
     "initial_burden.surface_r_m": "a two-point flat stock line at the set point",
     "initial_burden.surface_z_m": "a two-point flat stock line at the set point",
     **{k: "N2 (or CO) takes up the balance to a sum of 1" for k in MOLE_FRACTIONS},
+    "model.flight_gas_velocity_m_s": "model.flight_drag = true (the key's only reader)",
 }
 
 
@@ -302,3 +303,5 @@ def place(raw: dict, key: str, value, label: str = "", partners: bool = True, sc
                 _set(raw, "output.division_width_m", radius / value)
         if key in MEAN_ROD:
             raw["descent"].pop("rod_speed_mm_s", None)
+        if key == "model.flight_gas_velocity_m_s":
+            _set(raw, "model.flight_drag", True)

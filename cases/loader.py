@@ -87,6 +87,7 @@ ADDED_KEYS = {
     "output.periodic_stock_line_m": "3409aa3", "output.periodic_lo_lc": "3409aa3",
     "output.periodic_bed_gain": "3409aa3", "output.periodic_pressure_drop_rel": "3409aa3",
     "initial_burden.spin_up_cycles": "9ca7fa5", "initial_burden.from_run": "b57af75",
+    "model.flight_drag": "flight_drag", "model.flight_gas_velocity_m_s": "flight_drag",
 }
 
 
@@ -266,6 +267,13 @@ def _cross_checks(case: Case, f: str) -> None:
                    f"(R = {fu.throat_radius_m:g} m); at most {int(fu.throat_radius_m / out.division_width_m + 1e-9)}",
                    f, "output.division_count", out.division_count)
 
+    mo = case.model
+    if mo.flight_drag and mo.charging == "dem":
+        raise _err("the DEM's parcels fly without gas drag: set it false for model.charging = 'dem', or charge "
+                   "with the profile model", f, "model.flight_drag", True)
+    if mo.flight_gas_velocity_m_s is not None and not mo.flight_drag:
+        raise _err("has no effect without model.flight_drag = true", f, "model.flight_gas_velocity_m_s",
+                   mo.flight_gas_velocity_m_s)
     ib = case.initial_burden
     p = "initial_burden."
     if ib.surface_m is not None and ib.surface_r_m:

@@ -150,6 +150,12 @@ class Model:
     radial_nodes: int = key(Num(11, 5001, integer=True, doc="nodes of the stock-line grid from axis to wall"), 201)
     tilt_step_deg: float = key(Num(0.1, 10.0, unit="deg", doc="sub-ring angle step while the chute tilts between notches"), 1.0)
     volume_rtol: float = key(Num(1e-14, 1e-3, unit="-", doc="relative tolerance of the ring volume match"), 1e-10)
+    flight_drag: bool = key(Bool(doc="the rising top gas drags the burden in its free flight from the chute tip: "
+                                     "spheres of each material's Sauter diameter, Schiller-Naumann drag, in the gas "
+                                     "of [gas] at its top pressure (profile model; charging/flight_drag.py)"), False)
+    flight_gas_velocity_m_s: float | None = key(Num(0.0, 30.0, unit="m/s", doc="model.flight_drag: the gas's upward "
+                                                    "velocity over the stock line; default: [gas] flow_nm3_min over "
+                                                    "the throat area at the top pressure and temperature"), None)
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -63,6 +63,7 @@ class ProfileCharger:
         self.index = material_index
         ch = case.chute
         self.feed_speed_m_s = math.sqrt(ch.hopper_exit_speed_m_s**2 + 2 * G * ch.spout_height_m) * ch.spout_correction
+        self.flight_gas = None   # charging.flight_drag.FlightGas: the free flight's gas drag (model.flight_drag)
 
     # -- one ring ------------------------------------------------------------
     def _frictions(self, mat) -> tuple[float, float, float | None]:
@@ -83,7 +84,7 @@ class ProfileCharger:
         thickness = mass_rate_kg_s / (mat.bulk_density_kg_m3 * max(exit_.speed_m_s, 0.1) * ch.width_m)
         lines = stream_lines(ch.length_m, tilt_deg, ch.rpm, mu_liner, mu_burden, self.feed_speed_m_s,
                              ch.pivot_height_m, thickness, r, z, float(r[-1]), friction_split_m=split,
-                             which=("centre",))
+                             which=("centre",), drag=self.flight_gas and self.flight_gas.on(mat))
         return lines["centre"]
 
     def pile(self, burden: Burden, r_c: float, mat, volume_m3: float) -> np.ndarray:

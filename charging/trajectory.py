@@ -16,7 +16,8 @@ Goldstein, *Classical Mechanics*, 3rd ed., sec. 4.10)::
 
 The closed form printed in that paper is dimensionally inconsistent and is not used; the
 ODE is integrated numerically instead.  After the tip the burden flies without drag in the
-inertial frame (a parabola in 3D), and lands where it first meets the burden surface.
+inertial frame (a parabola in 3D), or with the rising gas's drag (`model.flight_drag`,
+charging/flight_drag.py), and lands where it first meets the burden surface.
 """
 
 from __future__ import annotations
@@ -28,6 +29,8 @@ from functools import lru_cache
 import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
+
+from . import flight_drag
 
 _MAX_TIME_ON_CHUTE_S = 100.0  # guard: a real chute is passed in well under 2 s
 _N_SAMPLES = 257  # time samples between the break-radius crossings (the kinks of the surface)
@@ -190,7 +193,7 @@ def _times_at_radii(x0, vr, vt, radii: np.ndarray) -> np.ndarray:
 
 def landing_point(exit: ChuteExit, surface_r_m: np.ndarray, surface_z_m: np.ndarray,
                   wall_radius_m: float, offset_perp_m: float = 0.0,
-                  g: float = 9.81) -> Landing:
+                  g: float = 9.81, drag: "flight_drag.FlightDrag | None" = None) -> Landing:
     """First meeting of the free-flight parabola with the burden surface ``z_s(r)``.
 
     Inertial frame, no drag (projectile motion), start perpendicular-offset from the tip::
@@ -202,7 +205,9 @@ def landing_point(exit: ChuteExit, surface_r_m: np.ndarray, surface_z_m: np.ndar
     ``z(t) - z_s(r(t))`` is bracketed on a fine time grid (plus the times the stream
     crosses the surface break radii) and polished with brentq (xtol 1e-12).  If the stream
     reaches ``wall_radius_m`` first, it hits the wall and slides down it: r = wall radius,
-    z = z_s(wall), time and velocity of the wall hit, ``hit_wall=True``.
+    z = z_s(wall), time and velocity of the wall hit, ``hit_wall=True``.  With ``drag`` the
+    flight is the gas-drag one of charging/flight_drag.py, its landing found the same way on
+    its dense output (`_landing_with_drag`).
     """
     sr = np.asarray(surface_r_m, dtype=float)
     sz = np.asarray(surface_z_m, dtype=float)
@@ -216,14 +221,15 @@ def landing_point(exit: ChuteExit, surface_r_m: np.ndarray, surface_z_m: np.ndar
     vr, vt, vz = exit.v_radial_m_s, exit.v_tangential_m_s, exit.v_vertical_m_s
     if not abs(x0) < wall_radius_m:
         raise ValueError(f"stream starts at r={x0:.4g} m, outside the wall {wall_radius_m} m")
+    if drag is not None:
+        return _landing_with_drag(sr, sz, wall_radius_m, x0, z0, vr, vt, vz, g, drag)
 
     def gap(t):  # height of the stream above the surface
         r = np.hypot(x0 + vr * t, vt * t)
         return z0 + vz * t - 0.5 * g * t * t - np.interp(r, sr, sz)
 
     if gap(0.0) < 0.0:
-        raise ValueError(f"chute tip is buried in the burden (stream start z={z0:.4g} m "
-                         f"below surface z={float(np.interp(x0, sr, sz)):.4g} m)")
+        raise _buried(x0, z0, sr, sz)
     t_wall = _time_at_radius(x0, vr, vt, wall_radius_m)
     drop = z0 - (float(sz.min()) - 1.0)  # 1 m below the lowest surface point: surely landed
     t_low = (vz + math.sqrt(vz * vz + 2.0 * g * drop)) / g
@@ -251,17 +257,65 @@ def landing_point(exit: ChuteExit, surface_r_m: np.ndarray, surface_z_m: np.ndar
                    hit_wall=hit_wall)
 
 
+def _buried(x0: float, z0: float, sr: np.ndarray, sz: np.ndarray) -> ValueError:
+    return ValueError(f"chute tip is buried in the burden (stream start z={z0:.4g} m "
+                      f"below surface z={float(np.interp(x0, sr, sz)):.4g} m)")
+
+
+def _landing_with_drag(sr, sz, wall_radius_m, x0, z0, vr, vt, vz, g, drag) -> Landing:
+    """`landing_point` on the gas-drag flight (charging/flight_drag.py): integrated once to 1 m
+    below the lowest surface point or to the wall, and cached; the first root of the stream's
+    height above the surface bracketed on the flight's samples (flight_drag.SAMPLES) plus the times it
+    passes the surface's break radii (its horizontal path is a straight line travelled
+    outward, so r(t) increases and those times are interpolated), polished with brentq."""
+    fl = flight_drag.flight(x0, z0, vr, vt, vz, drag, float(sz.min()) - 1.0, float(wall_radius_m), g)
+
+    def gap(t):
+        s = fl.state(t)
+        return s[2] - np.interp(np.hypot(s[0], s[1]), sr, sz)
+
+    if gap(0.0) < 0.0:
+        raise _buried(x0, z0, sr, sz)
+    r, ts = fl.r_m, fl.times_s
+    inside = sr[(sr > r[0]) & (sr < r[-1])]
+    t_breaks = np.interp(inside, r, ts)
+    heights = np.concatenate([fl.z_m - np.interp(r, sr, sz), gap(t_breaks)])
+    order = np.argsort(np.concatenate([ts, t_breaks]), kind="stable")
+    ts, heights = np.concatenate([ts, t_breaks])[order], heights[order]
+    below = np.nonzero(heights <= 0.0)[0]
+    hit_wall = not below.size        # the flight ends at the wall or below the surface
+    if hit_wall:
+        t_hit = fl.t_end
+    else:
+        k = int(below[0])
+        t_hit = 0.0
+        if k > 0:      # the samples' heights and gap() agree to round-off: bracket on gap() itself
+            a, b = float(ts[k - 1]), float(ts[k])
+            ga, gb = gap(a), gap(b)
+            t_hit = brentq(gap, a, b, xtol=1e-12) if ga > 0.0 >= gb else (a if ga <= 0.0 else b)
+    x, y, z, vx, vy, vzt = (float(c) for c in fl.state(t_hit))
+    phi = math.atan2(y, x)
+    if hit_wall:
+        r_hit, z = float(wall_radius_m), float(np.interp(wall_radius_m, sr, sz))
+    else:
+        r_hit = math.hypot(x, y)
+    return Landing(r_m=r_hit, z_m=z, time_s=t_hit, speed_m_s=math.sqrt(vx**2 + vy**2 + vzt**2),
+                   v_r_m_s=vx * math.cos(phi) + vy * math.sin(phi),
+                   v_theta_m_s=-vx * math.sin(phi) + vy * math.cos(phi), v_z_m_s=vzt, hit_wall=hit_wall)
+
+
 def stream_lines(length_m, tilt_deg, rpm, friction_liner, friction_burden, feed_speed_m_s,
                  pivot_z_m, stream_thickness_m, surface_r_m, surface_z_m, wall_radius_m,
                  start_m=0.0, friction_split_m=None,
-                 which=("lower", "centre", "upper")) -> dict[str, Landing]:
+                 which=("lower", "centre", "upper"), drag=None) -> dict[str, Landing]:
     """Landings of the lower, centre and upper stream lines (Park et al.).
 
     lower: slides on the liner (``friction_liner``; with a hybrid liner, ``friction_burden``
     above ``friction_split_m``), no offset.  upper: slides on burden (``friction_burden``
     everywhere), starts ``stream_thickness_m`` above the lower line.  centre: the mean of
     the lower and upper coefficients in each zone, offset by half the thickness.
-    ``which`` picks the lines to compute (the profile model needs only the centre).
+    ``which`` picks the lines to compute (the profile model needs only the centre); ``drag``
+    (charging/flight_drag.FlightDrag) adds the rising gas's drag to the flight.
     """
     if stream_thickness_m < 0.0:
         raise ValueError("stream_thickness_m must be >= 0")
@@ -277,5 +331,5 @@ def stream_lines(length_m, tilt_deg, rpm, friction_liner, friction_burden, feed_
                         friction_upper=mu_upper,
                         friction_split_m=friction_split_m if mu_upper is not None else None)
         out[name] = landing_point(ex, surface_r_m, surface_z_m, wall_radius_m,
-                                  offset_perp_m=frac * stream_thickness_m)
+                                  offset_perp_m=frac * stream_thickness_m, drag=drag)
     return out

@@ -62,6 +62,31 @@ def _check_dem_size(case: Case, throat: Throat, charger, index) -> None:
                    "(dem.sector_deg), fewer cycles, or raise dem.max_particles")
 
 
+def flight_gas(case: Case, throat: Throat, materials, index):
+    """The gas of `model.flight_drag` (charging/flight_drag.py): [gas]'s density at the top
+    pressure and its viscosity, rising at model.flight_gas_velocity_m_s or, by default, at the
+    superficial velocity of gas.flow_nm3_min over the throat area.  A gas that would carry a
+    charged material up (its terminal speed at or below the gas velocity) is refused."""
+    from charging.flight_drag import FlightGas, terminal_speed_m_s
+    from gasflow import mass_flux_from_normal_flow
+    from .gas_stage import gas_properties
+    gp = gas_properties(case.gas)
+    rho = float(gp.density_kg_m3(case.gas.top_pressure_bar_abs * 1e5))
+    w = case.model.flight_gas_velocity_m_s
+    key, value = "model.flight_gas_velocity_m_s", w
+    if w is None:
+        w = mass_flux_from_normal_flow(case.gas.flow_nm3_min, throat.area_m2, gp) / rho
+        key, value = "gas.flow_nm3_min", case.gas.flow_nm3_min
+    fg = FlightGas(rho, gp.viscosity, w)
+    for name in sorted({d.material for d in case.program.dumps}):
+        v_t = terminal_speed_m_s(fg.on(materials[index[name]]))
+        if v_t <= w:
+            raise _err(case, key, value, f"the gas rises at {w:.3g} m/s over the stock line, faster than {name} "
+                       f"(spheres of its Sauter diameter) falls through it ({v_t:.3g} m/s): the gas would carry it "
+                       "up; lower the gas velocity or set model.flight_drag = false")
+    return fg
+
+
 def build_model(case: Case) -> ThroatModel:
     throat = Throat.from_case(case.furnace)
     materials, index = material_table(case)
@@ -108,6 +133,8 @@ def build_model(case: Case) -> ThroatModel:
                 except ValueError as exc:
                     raise _err(case, f"program.dumps[{i + 1}].rings[{j + 1}].notch", ring.notch,
                                f"at {tilt:g} deg {exc}") from None
+    if case.model.flight_drag:
+        charger.flight_gas = flight_gas(case, throat, materials, index)
     grid = CellGrid.for_throat(throat, case.grid.nr, case.grid.nz)
     gas = None
     if case.gas.enabled:

@@ -1,7 +1,7 @@
 """The analysis scripts of docs/ on hand-made inputs: tata_spread.py (seed 003's radial-spread
 claim), tata_resolution.py, tata_rpm.py (seed 003 at several chute speeds), tata_rings.py (narrower rings), tata_geometry.py (rib dimensions), tata_roll.py (rolling models), tata_evenness.py (evenness over the plane), mio_variants.py, yu_rings.py
 (seed 001's ring coverage), yu_cover.py (its top view), tata_seed_pairs.py (single scenes, seed by seed, ring by ring and pooled by scene),
-make_dem_runs_figure.py, coke_collapse.py, dem_packing.py, sector_surface.py, sector_stream.py and centre_flow.py (the DEM runs against the profile model and each other), transition.py (a charging change from another run's bed)."""
+make_dem_runs_figure.py, coke_collapse.py, dem_packing.py, sector_surface.py, sector_stream.py and centre_flow.py (the DEM runs against the profile model and each other), transition.py (a charging change from another run's bed), flight_drag_effect.py (what the drag-free flight costs)."""
 
 import importlib.util
 import json
@@ -846,3 +846,16 @@ def test_transition_compares_the_two_starts(tmp_path, capsys):
     assert len(rows) == 2 and fig.stat().st_size > 10_000
     moved = json.loads((tmp_path / "w" / "from-108-on" / "summary.json").read_text())
     assert moved["from_run"]["cycles"] == 3 and moved["cycles"][0]["change_from_previous"]["stock_line_m"] > 0
+
+
+def test_flight_drag_effect_measures_both_ways(capsys):
+    """docs/flight_drag_effect.py on 2 cycles of the demo: a row per notch, material and gas
+    velocity, the shift 0 for no material, and the run pair's figures printed."""
+    mod = _load("flight_drag_effect")
+    assert mod.main(["--cycles", "2"]) == 0
+    out = capsys.readouterr().out
+    rows = [ln for ln in out.splitlines() if ln.startswith("| ") and "°" in ln]
+    assert len(rows) == 3 * 3 * 3
+    shifts = [float(ln.split("|")[-2]) for ln in rows]
+    assert all(abs(x) > 0.0 for x in shifts) and max(abs(x) for x in shifts) < 100.0
+    assert "after 2 cycles, drag on against off" in out

@@ -43,6 +43,7 @@ REFUSED_ENDS = {
     ("chute.notch_angles_deg", "high"): "burden stops on the chute",
     ("materials.coke.chute_friction", "high"): "burden stops on the chute",
     ("materials.coke.burden_friction", "high"): "burden stops on the chute",
+    ("model.flight_gas_velocity_m_s", "high"): "the gas would carry it up",
     ("program.dumps[1].mass_t", "high"): "overfills the throat",
     ("program.dumps[1].rings[1].notch", "high"): "must be a notch of chute.notch_angles_deg",
     ("descent.stockrod_radius_m", "high"): "must be inside the throat",

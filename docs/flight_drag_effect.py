@@ -27,7 +27,7 @@ sys.path.insert(0, str(ROOT))
 def landing_shifts(case, velocities=(None, 2.0, 4.0), notches=(4, 7, 10)) -> list[dict]:
     """Rows of (notch, tilt, material, d32, gas velocity, drag-free landing r, shift)."""
     from charging.flight_drag import FlightGas
-    from charging.trajectory import chute_exit, stream_lines
+    from charging.trajectory import stream_lines
     from coupling.model import build_model, flight_gas
     drag_case = dataclasses.replace(case, model=dataclasses.replace(case.model, flight_drag=True))
     model = build_model(case)

@@ -132,7 +132,7 @@ class DragFlight:
         return self.sol(t)
 
 
-@lru_cache(maxsize=4096)
+@lru_cache(maxsize=1024)     # a flight holds about 60 kB (its dense output and samples)
 def flight(x0: float, z0: float, vr: float, vt: float, vz: float, drag: FlightDrag, z_floor_m: float,
            wall_radius_m: float, g: float = 9.81) -> DragFlight:
     """The flight from (x0, 0, z0) at (vr, vt, vz), to the wall or below z_floor_m.  Raises

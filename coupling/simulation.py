@@ -106,6 +106,13 @@ def start_state(model: ThroatModel, burden: Burden, spin: dict | None = None, so
                     rng_state=rng.bit_generator.state, spin_up=spin, from_run=source)
 
 
+def _flight_gas_record(charger) -> dict | None:
+    """The gas the free flight was dragged by (model.flight_drag; None: drag-free)."""
+    fg = getattr(charger, "flight_gas", None)
+    return None if fg is None else {"density_kg_m3": fg.density_kg_m3, "viscosity_pa_s": fg.viscosity_pa_s,
+                                    "velocity_m_s": fg.velocity_m_s}
+
+
 class Simulation:
     """Runs a case's cycles on a model; writers are called after every dump."""
 
@@ -349,6 +356,7 @@ class Simulation:
             "conservation": self.conservation(), "time_s": self.state.time_s,
             "periodic": {"from_cycle": self._periodic_from, "tolerances": self._periodic_tol},
             "spin_up": self.state.spin_up, "from_run": self.state.from_run,
+            "flight_gas": _flight_gas_record(self.model.charger),
             "units": {"radii_m": "m", "mass_kg": "kg", "volume_m3": "m3", "wall_s": "s (wall clock)",
                       "time_s": "s (furnace time)", "z_m": "m, height above the zero level",
                       "lo_lc": "1 (ore/coke vertical thickness)", "o_c": "1 (ore/coke mass per area)",

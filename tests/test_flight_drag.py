@@ -106,6 +106,15 @@ def test_the_demo_with_drag_takes_the_gas_of_its_gas_table():
     assert m.charger.flight_gas.velocity_m_s == pytest.approx(expected, rel=1e-3)
 
 
+def test_a_run_with_drag_records_its_gas(tmp_path):
+    from .helpers import run_text
+    on = run_text(tmp_path, "on", _case("flight_drag = true").replace("cycles = 10", "cycles = 1"))
+    off = run_text(tmp_path, "off", _case("").replace("cycles = 10", "cycles = 1"))
+    assert on["flight_gas"]["velocity_m_s"] == pytest.approx(0.850, abs=1e-3) and off["flight_gas"] is None
+    assert on["flight_gas"]["density_kg_m3"] == pytest.approx(2.146, abs=1e-3)
+    assert on["dumps"][1]["landing_r_m"] != off["dumps"][1]["landing_r_m"]
+
+
 @pytest.mark.parametrize("extra, charging, key, words", [
     ("flight_drag = true", "dem", "model.flight_drag", "fly without gas drag"),
     ("flight_gas_velocity_m_s = 1.0", "profile", "model.flight_gas_velocity_m_s", "has no effect"),

@@ -244,3 +244,20 @@ def test_a_damaged_checkpoint_is_passed_over(runs, tmp_path, capsys):
     case.write_text(_text(1, source=str(src)))
     assert cli.main(["run", str(case), "--out", str(tmp_path / "out"), "--quiet"]) == 2
     assert "no checkpoint in" in capsys.readouterr().err and not (tmp_path / "out").exists()
+
+
+def test_with_the_gas_solve_the_run_from_a_bed_is_the_rest_of_one_run_too(tmp_path):
+    """The gas solve starts from the bed alone: 2 cycles with gas, then 1 from their bed, give
+    cycle 3 of one run of 3 to the bit, its pressure drop and flow indices, and its change of
+    pressure drop from the cycle before (measured against the source's last cycle)."""
+    def text(cycles, source=""):
+        t = DEMO.read_text().replace("cycles = 10", f"cycles = {cycles}")
+        t = t.replace("[output]\n", "[output]\nvtk = false\nplots = false\n", 1)
+        return t + (f'\n[initial_burden]\nfrom_run = "{source}"\n' if source else "")
+    whole = _run(tmp_path, "whole", text(3))
+    _run(tmp_path, "two", text(2))
+    one = _run(tmp_path, "one", text(1, "two"))
+    a, b = one["cycles"][0], whole["cycles"][2]
+    for k in ("pressure_drop_pa", "centre_flow_index", "wall_flow_index", "lo_lc", "change_from_previous"):
+        assert a[k] == b[k], k
+    assert a["change_from_previous"]["pressure_drop_rel"] > 0.0

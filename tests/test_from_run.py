@@ -261,3 +261,13 @@ def test_with_the_gas_solve_the_run_from_a_bed_is_the_rest_of_one_run_too(tmp_pa
     for k in ("pressure_drop_pa", "centre_flow_index", "wall_flow_index", "lo_lc", "change_from_previous"):
         assert a[k] == b[k], k
     assert a["change_from_previous"]["pressure_drop_rel"] > 0.0
+
+
+def test_a_run_with_other_stations_has_no_first_change(runs, tmp_path):
+    """Lo/Lc at 21 stations cannot be compared with the source's 11: the run's cycle 1 has no
+    change from the one before (not a made-up one), and its cycle 2 has."""
+    text = _text(2, source=str(runs["tmp"] / "first")).replace("radial_stations = 11", "radial_stations = 21")
+    assert "radial_stations = 21" in text
+    two = _run(tmp_path, "stations", text)
+    assert "last_cycle" not in two["from_run"]
+    assert two["cycles"][0].get("change_from_previous") is None and two["cycles"][1]["change_from_previous"]

@@ -264,11 +264,14 @@ def _buried(x0: float, z0: float, sr: np.ndarray, sz: np.ndarray) -> ValueError:
 
 def _landing_with_drag(sr, sz, wall_radius_m, x0, z0, vr, vt, vz, g, drag) -> Landing:
     """`landing_point` on the gas-drag flight (charging/flight_drag.py): integrated once to 1 m
-    below the lowest surface point or to the wall, and cached; the first root of the stream's
+    or more below the lowest surface point or to the wall, and cached; the first root of the stream's
     height above the surface bracketed on the flight's samples (flight_drag.SAMPLES) plus the times it
     passes the surface's break radii (its horizontal path is a straight line travelled
     outward, so r(t) increases and those times are interpolated), polished with brentq."""
-    fl = flight_drag.flight(x0, z0, vr, vt, vz, drag, float(sz.min()) - 1.0, float(wall_radius_m), g)
+    # to at least 1 m below the lowest surface point, on a 10 m grid so that the cached flight
+    # serves every later surface of the run (its key must not change with the surface)
+    floor = 10.0 * math.floor((float(sz.min()) - 1.0) / 10.0)
+    fl = flight_drag.flight(x0, z0, vr, vt, vz, drag, floor, float(wall_radius_m), g)
 
     def gap(t):
         s = fl.state(t)

@@ -131,3 +131,18 @@ def test_still_gas_is_the_low_end():
     """flight_gas_velocity_m_s = 0 (the bottom of its range): the gas only resists the fall."""
     case = loads_case(_case("flight_drag = true\nflight_gas_velocity_m_s = 0.0"), "d.toml")
     assert build_model(case).charger.flight_gas.velocity_m_s == 0.0
+
+
+def test_a_runs_later_dumps_reuse_its_flights():
+    """A flight does not depend on the surface it lands on, so a run integrates each once: the
+    demo's first cycle integrates its flights, and 3 more cycles on other surfaces none (the
+    cache's key once held the surface's lowest point, and every dump integrated them again)."""
+    from coupling.simulation import Simulation
+    case = loads_case(_case("flight_drag = true").replace("cycles = 10", "cycles = 1"), "d.toml")
+    fd.flight.cache_clear()
+    Simulation(build_model(case)).run()
+    first = fd.flight.cache_info().misses
+    more = loads_case(_case("flight_drag = true").replace("cycles = 10", "cycles = 4"), "d.toml")
+    Simulation(build_model(more)).run()
+    info = fd.flight.cache_info()
+    assert first > 10 and info.misses == first and info.hits > 3 * first

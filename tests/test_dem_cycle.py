@@ -520,3 +520,21 @@ def test_bed_porosity_materials_gives_the_gas_the_cases_porosity_in_the_parcels_
     assert last["stored"]["pressure_drop_pa"] == pytest.approx(fig0["pressure_drop_pa"], rel=1e-9)
     assert last["case porosity"]["pressure_drop_pa"] == pytest.approx(fig1["pressure_drop_pa"], rel=1e-9)
     assert last["case porosity"]["centre_flow_index"] == pytest.approx(fig1["centre_flow_index"], rel=1e-9)
+
+
+def test_a_run_from_a_dem_runs_bed_starts_on_its_layers(one_cycle, tmp_path):
+    """initial_burden.from_run naming a DEM run: the new run (here on the profile path) starts
+    from the layer stack the DEM run left, whose surface is the DEM run's last stock line, not
+    from its parcels; its mass balance holds from there."""
+    from coupling import from_run, records
+    from .helpers import run_text
+    case, out, summary = one_cycle
+    text = ONE_CYCLE.replace('charging = "dem"', 'charging = "profile"') + \
+        f'\n[initial_burden]\nfrom_run = "{out}"\n'
+    model = build_model(loads_case(text, str(tmp_path / "p.toml")))
+    burden, rec = from_run.source_bed(model)
+    assert rec["charging_model"] == "dem" and rec["checkpoint"] == "dump_00002.h5" and rec["cycles"] == 1
+    radii = np.asarray(summary["radii_m"])
+    assert records.surface_at(burden, burden.surface(), radii).tolist() == summary["dumps"][-1]["surface"]["z_m"]
+    run = run_text(tmp_path, "p", text)
+    assert run["from_run"] == rec and run["conservation"]["mass_rel_error"] < 1e-12

@@ -30,7 +30,7 @@ from .burden import Burden, LayerInfo
 from .mixed_layer import coke_collapse
 from .pile_kernel import crest_height, new_stock_line, pile_volume
 from .program import dump_schedule
-from .trajectory import chute_exit, stream_lines
+from .trajectory import chute_exit, flight_path, stream_lines
 
 G = 9.81
 
@@ -86,6 +86,35 @@ class ProfileCharger:
                              ch.pivot_height_m, thickness, r, z, float(r[-1]), friction_split_m=split,
                              which=("centre",), drag=self.flight_gas and self.flight_gas.on(mat))
         return lines["centre"]
+
+    def stream_paths(self, burden: Burden) -> list[dict]:
+        """The centre stream line of each ring of the program (its notches, not the sub-rings of
+        the tilt moves) onto ``burden``'s surface: material, notch, tilt, the chute's line from
+        pivot to tip, and the path to the landing (trajectories.png)."""
+        ch, case = self.case.chute, self.case
+        z = burden.surface()
+        r = burden.radii(z)
+        out = []
+        for d, dump in enumerate(case.program.dumps):
+            mat = self.materials[self.index[dump.material]]
+            _, rate = dump_schedule(dump.rings, ch.notch_angles_deg, ch.rpm, dump.mass_t * 1e3, ch.tilt_rate_deg_s,
+                                    case.model.tilt_step_deg)
+            mu_liner, mu_burden, split = self._frictions(mat)
+            for notch in dict.fromkeys(ring.notch for ring in dump.rings):
+                tilt = float(ch.notch_angles_deg[notch - 1])
+                # the exit and the stream thickness as `landing` and stream_lines' centre line take them
+                mean = chute_exit(ch.length_m, tilt, ch.rpm, 0.5 * (mu_liner + mu_burden), self.feed_speed_m_s,
+                                  ch.pivot_height_m)
+                thickness = rate / (mat.bulk_density_kg_m3 * max(mean.speed_m_s, 0.1) * ch.width_m)
+                ex = chute_exit(ch.length_m, tilt, ch.rpm, 0.5 * (mu_liner + mu_burden), self.feed_speed_m_s,
+                                ch.pivot_height_m, friction_upper=mu_burden if split is not None else None,
+                                friction_split_m=split)
+                pr, pz, land = flight_path(ex, r, z, float(r[-1]), 0.5 * thickness,
+                                           drag=self.flight_gas and self.flight_gas.on(mat))
+                out.append({"dump": d + 1, "material": dump.material, "notch": notch, "tilt_deg": tilt,
+                            "chute_r_m": [0.0, ex.tip_r_m], "chute_z_m": [ch.pivot_height_m, ex.tip_z_m],
+                            "r_m": pr, "z_m": pz, "landing_r_m": land.r_m})
+        return out
 
     def pile(self, burden: Burden, r_c: float, mat, volume_m3: float) -> np.ndarray:
         """New surface after one ring of `volume_m3` lands with its crest at r_c."""

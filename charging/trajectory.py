@@ -262,16 +262,41 @@ def _buried(x0: float, z0: float, sr: np.ndarray, sz: np.ndarray) -> ValueError:
                       f"below surface z={float(np.interp(x0, sr, sz)):.4g} m)")
 
 
+def _drag_flight(x0, z0, vr, vt, vz, sz, wall_radius_m, g, drag) -> "flight_drag.DragFlight":
+    """The cached drag flight, to at least 1 m below the lowest surface point, on a 10 m grid so
+    that it serves every later surface of the run (its key must not change with the surface)."""
+    floor = 10.0 * math.floor((float(sz.min()) - 1.0) / 10.0)
+    return flight_drag.flight(x0, z0, vr, vt, vz, drag, floor, float(wall_radius_m), g)
+
+
+def flight_path(exit: ChuteExit, surface_r_m, surface_z_m, wall_radius_m: float, offset_perp_m: float = 0.0,
+                g: float = 9.81, drag=None, n: int = 81) -> tuple[np.ndarray, np.ndarray, Landing]:
+    """(r, z, landing): the stream line's path from the chute tip to its landing (`landing_point`)
+    at ``n`` times, in the (r, z) plane: the parabola, or the drag flight's dense output; a stream
+    that hits the wall ends with its slide down the wall to the surface."""
+    land = landing_point(exit, surface_r_m, surface_z_m, wall_radius_m, offset_perp_m, g, drag)
+    alpha = math.radians(exit.tilt_deg)
+    x0 = exit.tip_r_m + offset_perp_m * math.cos(alpha)
+    z0 = exit.tip_z_m + offset_perp_m * math.sin(alpha)
+    vr, vt, vz = exit.v_radial_m_s, exit.v_tangential_m_s, exit.v_vertical_m_s
+    t = np.linspace(0.0, land.time_s, n)
+    if drag is None:
+        r, z = np.hypot(x0 + vr * t, vt * t), z0 + vz * t - 0.5 * g * t * t
+    else:
+        s = _drag_flight(x0, z0, vr, vt, vz, np.asarray(surface_z_m, float), wall_radius_m, g, drag).state(t)
+        r, z = np.hypot(s[0], s[1]), s[2]
+    if land.hit_wall:
+        r, z = np.append(r, land.r_m), np.append(z, land.z_m)
+    return r, z, land
+
+
 def _landing_with_drag(sr, sz, wall_radius_m, x0, z0, vr, vt, vz, g, drag) -> Landing:
     """`landing_point` on the gas-drag flight (charging/flight_drag.py): integrated once to 1 m
     or more below the lowest surface point or to the wall, and cached; the first root of the stream's
     height above the surface bracketed on the flight's samples (flight_drag.SAMPLES) plus the times it
     passes the surface's break radii (its horizontal path is a straight line travelled
     outward, so r(t) increases and those times are interpolated), polished with brentq."""
-    # to at least 1 m below the lowest surface point, on a 10 m grid so that the cached flight
-    # serves every later surface of the run (its key must not change with the surface)
-    floor = 10.0 * math.floor((float(sz.min()) - 1.0) / 10.0)
-    fl = flight_drag.flight(x0, z0, vr, vt, vz, drag, floor, float(wall_radius_m), g)
+    fl = _drag_flight(x0, z0, vr, vt, vz, sz, wall_radius_m, g, drag)
 
     def gap(t):
         s = fl.state(t)

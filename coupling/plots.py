@@ -25,7 +25,7 @@ from matplotlib.patches import Patch  # noqa: E402
 from matplotlib.ticker import MaxNLocator  # noqa: E402
 
 __all__ = ["material_colors", "plot_burden_section", "plot_curves", "plot_cycle_curves", "plot_periodic_approach",
-           "plot_stock_lines"]
+           "plot_stock_lines", "plot_trajectories"]
 
 DPI = 120
 _COKE = ["#262626", "#595959", "#0d0d0d", "#808080"]
@@ -285,3 +285,45 @@ def plot_stock_lines(
         ax.set_title(title)
     ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), frameon=False, fontsize="small")
     return _save_png(fig, path)
+
+
+def plot_trajectories(
+    path: str | os.PathLike,
+    streams: Sequence[dict],
+    surface_r_m,
+    surface_z_m,
+    wall_r_m,
+    wall_z_m,
+    title: str = "",
+) -> Path:
+    """The chute at each notch of the program (grey, pivot to tip) and the centre stream line
+    from its tip to the stock line (one colour per material, its notch written at the landing),
+    over the stock line (black) and the wall: the ``stream_paths`` of charging/profile.py."""
+    fig, ax = _new_axes((8.0, 6.0))
+    colors = material_colors([st["material"] for st in streams])
+    seen: set[str] = set()
+    for st in streams:
+        ax.plot(st["chute_r_m"], st["chute_z_m"], color="0.6", lw=1.6, solid_capstyle="round")
+        mat = st["material"]
+        ax.plot(st["r_m"], st["z_m"], color=colors[mat], lw=1.0, label=None if mat in seen else mat)
+        seen.add(mat)
+        ax.annotate(str(st["notch"]), (st["r_m"][-1], st["z_m"][-1]), textcoords="offset points",
+                    xytext=(0, 4 if mat == streams[0]["material"] else -10), ha="center", fontsize=7,
+                    color=colors[mat])
+    ax.plot(surface_r_m, surface_z_m, color="k", lw=1.0, label="stock line")
+    _draw_wall(ax, wall_r_m, wall_z_m, mirror=False)
+    z_top = max(max(max(st["chute_z_m"]) for st in streams), float(np.max(wall_z_m)))
+    z_low = float(np.min(surface_z_m))
+    pad = 0.05 * (z_top - z_low)
+    ax.set_ylim(z_low - 2 * pad, z_top + pad)
+    wr, wz = np.asarray(wall_r_m, float), np.asarray(wall_z_m, float)
+    ax.set_xlim(0.0, 1.04 * float(wr[wz >= z_low - 2 * pad].max() if (wz >= z_low - 2 * pad).any() else wr.max()))
+    ax.set_aspect("equal", adjustable="box")
+    ax.set_xlabel("radius r (m)")
+    ax.set_ylabel("height z (m)")
+    ax.grid(True, alpha=0.3)
+    if title:
+        ax.set_title(title)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), frameon=False, fontsize="small")
+    return _save_png(fig, path)
+

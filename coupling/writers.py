@@ -418,7 +418,8 @@ LEGEND_CYCLES = 12    # more cycles than this are drawn against a colour bar (pl
 
 
 class PlotWriter(Writer):
-    """section.png, stock_lines.png, lo_lc.png and o_c.png at the end of the run."""
+    """section.png, stock_lines.png, trajectories.png (profile path), periodic.png, lo_lc.png,
+    o_c.png and gas_distribution.png at the end of the run."""
 
     def __init__(self, out: Path):
         self.out = out
@@ -446,6 +447,11 @@ class PlotWriter(Writer):
                                    [(np.array(d["surface"]["radii_m"]), np.array(d["surface"]["z_m"]),
                                      f"c{d['cycle']} d{d['dump_in_cycle']} {d['material']}") for d in recent],
                                    wall_r, wall_z, title=f"{name}: stock line after each dump")
+        paths = getattr(sim.model.charger, "stream_paths", None)
+        if paths is not None and sim.model.case.program.dumps:     # the profile path's trajectory model
+            surf = b.surface()
+            plots.plot_trajectories(self.out / "trajectories.png", paths(b), b.radii(surf), surf, wall_r, wall_z,
+                                    title=f"{name}: the program's stream lines onto the last stock line")
         changed = [c for c in summary["cycles"] if c.get("change_from_previous")]
         if len(changed) >= 2:   # the approach to the periodic state (coupling/periodic.py)
             names = list(changed[0]["change_from_previous"])

@@ -146,3 +146,28 @@ def test_a_runs_later_dumps_reuse_its_flights():
     Simulation(build_model(more)).run()
     info = fd.flight.cache_info()
     assert first > 10 and info.misses == first and info.hits > 3 * first
+
+
+@pytest.mark.parametrize("drag", [False, True])
+def test_the_programs_stream_paths_end_where_its_rings_land(tmp_path, drag):
+    """trajectories.png's paths: each notch's centre line from the chute tip (offset by half the
+    stream) to the landing the profile model charges that ring at, with and without drag."""
+    from charging.program import dump_schedule
+    from .helpers import run_text
+    text = _case("flight_drag = true" if drag else "").replace("cycles = 10", "cycles = 1")
+    m = build_model(loads_case(text, "d.toml"))
+    burden = m.new_burden()
+    paths = m.charger.stream_paths(burden)
+    ch = m.case.chute
+    assert [p["notch"] for p in paths] == [r.notch for d in m.case.program.dumps for r in d.rings]
+    for p in paths:
+        dump = m.case.program.dumps[p["dump"] - 1]
+        mat = m.materials[m.index[dump.material]]
+        _, rate = dump_schedule(dump.rings, ch.notch_angles_deg, ch.rpm, dump.mass_t * 1e3, ch.tilt_rate_deg_s,
+                                m.case.model.tilt_step_deg)
+        land = m.charger.landing(burden, mat, p["tilt_deg"], rate)
+        assert p["landing_r_m"] == land.r_m
+        assert p["r_m"][-1] == pytest.approx(land.r_m, abs=1e-9) and p["z_m"][-1] == pytest.approx(land.z_m, abs=1e-9)
+        assert p["r_m"][0] == pytest.approx(p["chute_r_m"][1], abs=0.2) and p["z_m"][0] > p["z_m"][-1]
+    out = run_text(tmp_path, "t", text)
+    assert (tmp_path / "t" / "trajectories.png").stat().st_size > 10_000 and out["complete"]

@@ -87,7 +87,7 @@ ADDED_KEYS = {
     "output.periodic_stock_line_m": "3409aa3", "output.periodic_lo_lc": "3409aa3",
     "output.periodic_bed_gain": "3409aa3", "output.periodic_pressure_drop_rel": "3409aa3",
     "initial_burden.spin_up_cycles": "9ca7fa5", "initial_burden.from_run": "b57af75",
-    "model.flight_drag": "ffeec00", "model.flight_gas_velocity_m_s": "ffeec00",
+    "model.flight_drag": "ffeec00", "model.flight_gas_velocity_m_s": "ffeec00", "model.flight_drag_law": "law",
 }
 
 
@@ -271,6 +271,8 @@ def _cross_checks(case: Case, f: str) -> None:
     if mo.flight_drag and mo.charging == "dem":
         raise _err("the DEM's parcels fly without gas drag: set it false for model.charging = 'dem', or charge "
                    "with the profile model", f, "model.flight_drag", True)
+    if mo.flight_drag_law != "haider_levenspiel" and not mo.flight_drag:
+        raise _err("has no effect without model.flight_drag = true", f, "model.flight_drag_law", mo.flight_drag_law)
     if mo.flight_gas_velocity_m_s is not None and not mo.flight_drag:
         raise _err("has no effect without model.flight_drag = true", f, "model.flight_gas_velocity_m_s",
                    mo.flight_gas_velocity_m_s)

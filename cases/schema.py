@@ -151,8 +151,11 @@ class Model:
     tilt_step_deg: float = key(Num(0.1, 10.0, unit="deg", doc="sub-ring angle step while the chute tilts between notches"), 1.0)
     volume_rtol: float = key(Num(1e-14, 1e-3, unit="-", doc="relative tolerance of the ring volume match"), 1e-10)
     flight_drag: bool = key(Bool(doc="the rising top gas drags the burden in its free flight from the chute tip: "
-                                     "spheres of each material's Sauter diameter, Schiller-Naumann drag, in the gas "
-                                     "of [gas] at its top pressure (profile model; charging/flight_drag.py)"), False)
+                                     "lumps of each material's Sauter diameter and shape factor (flight_drag_law), "
+                                     "in the gas of [gas] at its top pressure (profile model; charging/flight_drag.py)"), False)
+    flight_drag_law: str = key(Str(choices=("haider_levenspiel", "sphere"), doc="model.flight_drag: Haider-Levenspiel's "
+                                   "drag of a lump of the material's shape factor as sphericity, or Schiller-Naumann's "
+                                   "of a sphere (a lower bound)"), "haider_levenspiel")
     flight_gas_velocity_m_s: float | None = key(Num(0.0, 30.0, unit="m/s", doc="model.flight_drag: the gas's upward "
                                                     "velocity over the stock line; default: [gas] flow_nm3_min over "
                                                     "the throat area at the top pressure and temperature"), None)

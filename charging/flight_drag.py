@@ -11,9 +11,18 @@ at w (inertial frame, z up), with the relative velocity v_rel = v − w·ẑ::
 
     C_d = 24/Re (1 + 0.15 Re^0.687)   for Re = ρ_g |v_rel| d / μ ≤ 1000,   0.44 above
 
-(Clift et al., Table 5.2; the two meet within 2 % at Re = 1000).  The burden is taken as
-spheres of its material's Sauter diameter: a real lump's drag is larger (its shape factor
-is below 1), so the effect computed is a lower bound of the drag's.  The gas velocity is
+(Clift et al., Table 5.2; the two meet within 2 % at Re = 1000), or, for a lump of sphericity
+φ < 1 (the material's shape factor; `model.flight_drag_law = "haider_levenspiel"`, the default),
+Haider & Levenspiel's correlation (Powder Technol. 58 (1989) 63–70, their Eq. 10)::
+
+    C_d = 24/Re (1 + A Re^B) + C / (1 + D/Re)
+    A = exp(2.3288 − 6.4581 φ + 2.4486 φ²),     B = 0.0964 + 0.5565 φ
+    C = exp(4.905 − 13.8944 φ + 18.4222 φ² − 10.2599 φ³)
+    D = exp(1.4681 + 12.2584 φ − 20.7322 φ² + 15.8855 φ³)
+
+with d the diameter of the sphere of the lump's volume, taken as the material's Sauter
+diameter of its sieve sizes.  At φ = 0.65 and Re = 2·10⁴ it gives C_d = 2.35, over five times
+the sphere's.  The gas velocity is
 uniform (the mean superficial velocity of the top gas over the throat area): the free
 board's real field, faster over the centre where the burden lets more gas through, is the
 gas solve's and is not fed back to the flight.
@@ -43,13 +52,16 @@ _MAX_FLIGHT_S = 60.0        # guard: a throat's flight takes about a second
 
 @dataclass(frozen=True)
 class FlightDrag:
-    """A spherical particle in the rising top gas (SI units; gas_velocity_m_s upward)."""
+    """A particle in the rising top gas (SI units; gas_velocity_m_s upward): a sphere
+    (Schiller–Naumann) if ``sphericity`` is None, else a lump of that sphericity
+    (Haider–Levenspiel)."""
 
     diameter_m: float
     particle_density_kg_m3: float
     gas_density_kg_m3: float
     gas_viscosity_pa_s: float
     gas_velocity_m_s: float
+    sphericity: float | None = None
 
     def __post_init__(self):
         for name in ("diameter_m", "particle_density_kg_m3", "gas_density_kg_m3", "gas_viscosity_pa_s"):
@@ -58,6 +70,8 @@ class FlightDrag:
                 raise ValueError(f"FlightDrag.{name} must be a positive finite number, got {v!r}")
         if not (math.isfinite(self.gas_velocity_m_s) and self.gas_velocity_m_s >= 0.0):
             raise ValueError(f"FlightDrag.gas_velocity_m_s must be >= 0, got {self.gas_velocity_m_s!r}")
+        if self.sphericity is not None and not 0.0 < self.sphericity <= 1.0:
+            raise ValueError(f"FlightDrag.sphericity must be in (0, 1], got {self.sphericity!r}")
 
 
 @dataclass(frozen=True)
@@ -67,18 +81,33 @@ class FlightGas:
     density_kg_m3: float
     viscosity_pa_s: float
     velocity_m_s: float
+    law: str = "haider_levenspiel"      # or "sphere" (model.flight_drag_law)
 
     def on(self, mat) -> FlightDrag:
-        """The drag on `mat` (charging.materials.MaterialProps): a sphere of its Sauter diameter."""
+        """The drag on `mat` (charging.materials.MaterialProps): of its Sauter diameter, and of its
+        shape factor as sphericity unless the law is the sphere's."""
         return FlightDrag(mat.sauter_diameter_m, mat.particle_density_kg_m3, self.density_kg_m3,
-                          self.viscosity_pa_s, self.velocity_m_s)
+                          self.viscosity_pa_s, self.velocity_m_s,
+                          None if self.law == "sphere" else float(mat.shape_factor))
 
 
-def drag_coefficient(re: float) -> float:
-    """Schiller–Naumann C_d(Re), Newton's 0.44 above Re = 1000 (module docstring)."""
+def drag_coefficient(re: float, sphericity: float | None = None) -> float:
+    """C_d(Re): Schiller–Naumann (Newton's 0.44 above Re = 1000) for a sphere, Haider–Levenspiel
+    for a lump of the given sphericity (module docstring)."""
     if re <= 0.0:
         return math.inf
-    return 24.0 / re * (1.0 + 0.15 * re**0.687) if re <= RE_NEWTON else CD_NEWTON
+    if sphericity is None:
+        return 24.0 / re * (1.0 + 0.15 * re**0.687) if re <= RE_NEWTON else CD_NEWTON
+    a, b, c, d = haider_levenspiel_coefficients(sphericity)
+    return 24.0 / re * (1.0 + a * re**b) + c / (1.0 + d / re)
+
+
+@lru_cache(maxsize=64)
+def haider_levenspiel_coefficients(phi: float) -> tuple[float, float, float, float]:
+    """(A, B, C, D) of Haider & Levenspiel's Eq. 10 at sphericity phi."""
+    return (math.exp(2.3288 - 6.4581 * phi + 2.4486 * phi**2), 0.0964 + 0.5565 * phi,
+            math.exp(4.905 - 13.8944 * phi + 18.4222 * phi**2 - 10.2599 * phi**3),
+            math.exp(1.4681 + 12.2584 * phi - 20.7322 * phi**2 + 15.8855 * phi**3))
 
 
 def acceleration(v: np.ndarray, drag: FlightDrag, g: float) -> np.ndarray:
@@ -96,7 +125,7 @@ def _cd_over_d_times_speed(speed: float, drag: FlightDrag) -> float:
     if speed == 0.0:
         return 24.0 * drag.gas_viscosity_pa_s / (drag.gas_density_kg_m3 * drag.diameter_m**2)
     re = drag.gas_density_kg_m3 * speed * drag.diameter_m / drag.gas_viscosity_pa_s
-    return drag_coefficient(re) * speed / drag.diameter_m
+    return drag_coefficient(re, drag.sphericity) * speed / drag.diameter_m
 
 
 def terminal_speed_m_s(drag: FlightDrag, g: float = 9.81) -> float:

@@ -77,13 +77,14 @@ def flight_gas(case: Case, throat: Throat, materials, index):
     if w is None:
         w = mass_flux_from_normal_flow(case.gas.flow_nm3_min, throat.area_m2, gp) / rho
         key, value = "gas.flow_nm3_min", case.gas.flow_nm3_min
-    fg = FlightGas(rho, gp.viscosity, w)
+    fg = FlightGas(rho, gp.viscosity, w, case.model.flight_drag_law)
     for name in sorted({d.material for d in case.program.dumps}):
         v_t = terminal_speed_m_s(fg.on(materials[index[name]]))
         if v_t <= w:
             raise _err(case, key, value, f"the gas rises at {w:.3g} m/s over the stock line, faster than {name} "
-                       f"(spheres of its Sauter diameter) falls through it ({v_t:.3g} m/s): the gas would carry it "
-                       "up; lower the gas velocity or set model.flight_drag = false")
+                       f"(lumps of its Sauter diameter, model.flight_drag_law = '{fg.law}') falls through it "
+                       f"({v_t:.3g} m/s): the gas would carry it up; lower the gas velocity or set "
+                       "model.flight_drag = false")
     return fg
 
 

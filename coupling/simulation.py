@@ -110,7 +110,7 @@ def _flight_gas_record(charger) -> dict | None:
     """The gas the free flight was dragged by (model.flight_drag; None: drag-free)."""
     fg = getattr(charger, "flight_gas", None)
     return None if fg is None else {"density_kg_m3": fg.density_kg_m3, "viscosity_pa_s": fg.viscosity_pa_s,
-                                    "velocity_m_s": fg.velocity_m_s}
+                                    "velocity_m_s": fg.velocity_m_s, "law": fg.law}
 
 
 class Simulation:

@@ -5,10 +5,11 @@
 
 1. The landing radius's shift (drag on minus off) of the stream's centre line on a flat
    surface at the case's set point, for notches of the case's chute, for its materials and a
-   5 mm sinter fine, at the case's gas velocity (from [gas]) and at 2 and 4 m/s.
-2. The case run --cycles cycles with its gas solve, drag off and on: the largest difference of
-   the last cycle's stock line and Lo/Lc at the output stations, and of its pressure drop and
-   centre flow index.
+   5 mm sinter fine, at the case's gas velocity (from [gas]) and at 2 and 4 m/s, with the drag of
+   a sphere and of a lump of the material's shape factor (`model.flight_drag_law`).
+2. The case run --cycles cycles with its gas solve, drag off and on (each law): the largest
+   difference of the last cycle's stock line and Lo/Lc at the output stations, and of its
+   pressure drop and centre flow index.
 """
 
 from __future__ import annotations
@@ -25,7 +26,8 @@ sys.path.insert(0, str(ROOT))
 
 
 def landing_shifts(case, velocities=(None, 2.0, 4.0), notches=(4, 7, 10)) -> list[dict]:
-    """Rows of (notch, tilt, material, d32, gas velocity, drag-free landing r, shift)."""
+    """Rows of (notch, tilt, material, d32, shape factor, gas velocity, drag-free landing r, shift
+    of a sphere's, shift of a lump's)."""
     from charging.flight_drag import FlightGas
     from charging.trajectory import stream_lines
     from coupling.model import build_model, flight_gas
@@ -46,22 +48,24 @@ def landing_shifts(case, velocities=(None, 2.0, 4.0), notches=(4, 7, 10)) -> lis
                     r, z, ch_r)
             free = stream_lines(*args, friction_split_m=split, which=("centre",))["centre"]
             for w in velocities:
-                gas = base if w is None else FlightGas(base.density_kg_m3, base.viscosity_pa_s, w)
-                land = stream_lines(*args, friction_split_m=split, which=("centre",), drag=gas.on(mat))["centre"]
-                rows.append({"notch": notch, "tilt_deg": tilt, "material": mat.name,
-                             "d32_mm": 1e3 * mat.sauter_diameter_m, "gas_m_s": gas.velocity_m_s,
-                             "r_m": free.r_m, "shift_m": land.r_m - free.r_m, "wall": free.hit_wall})
+                row = {"notch": notch, "tilt_deg": tilt, "material": mat.name, "d32_mm": 1e3 * mat.sauter_diameter_m,
+                       "shape_factor": mat.shape_factor, "r_m": free.r_m, "wall": free.hit_wall}
+                for law in ("sphere", "haider_levenspiel"):
+                    gas = FlightGas(base.density_kg_m3, base.viscosity_pa_s, base.velocity_m_s if w is None else w, law)
+                    land = stream_lines(*args, friction_split_m=split, which=("centre",), drag=gas.on(mat))["centre"]
+                    row[f"shift_{law}_m"], row["gas_m_s"] = land.r_m - free.r_m, gas.velocity_m_s
+                rows.append(row)
     return rows
 
 
-def run_pair(case, cycles: int) -> dict:
-    """The last cycle's figures, drag off and on, and their largest differences."""
+def run_pair(case, cycles: int, law: str = "haider_levenspiel") -> dict:
+    """The last cycle's figures, drag off and on (by `law`), and their largest differences."""
     from coupling.model import build_model
     from coupling.simulation import Simulation
     out = {}
     for on in (False, True):
         c = dataclasses.replace(case, case=dataclasses.replace(case.case, cycles=cycles),
-                                model=dataclasses.replace(case.model, flight_drag=on))
+                                model=dataclasses.replace(case.model, flight_drag=on, flight_drag_law=law))
         sim = Simulation(build_model(c))
         out[on] = sim.run()
     a, b = out[False], out[True]
@@ -83,15 +87,18 @@ def main(argv=None) -> int:
     a = p.parse_args(argv)
     case = load_case(a.case)
     rows = landing_shifts(case)
-    print("| notch (tilt) | material (d32 mm) | gas m/s | drag-free landing r m | shift with drag mm |")
-    print("|---|---|---|---|---|")
+    print("| notch (tilt) | material (d32 mm, shape factor) | gas m/s | drag-free landing r m | shift, sphere mm "
+          "| shift, lump (Haider-Levenspiel) mm |")
+    print("|---|---|---|---|---|---|")
     for row in rows:
-        print(f"| {row['notch']} ({row['tilt_deg']:g}°) | {row['material']} ({row['d32_mm']:.1f}) | "
-              f"{row['gas_m_s']:.2f} | {row['r_m']:.3f}{' (wall)' if row['wall'] else ''} | {1e3 * row['shift_m']:+.1f} |")
-    d = run_pair(case, a.cycles)
-    print(f"\nafter {a.cycles} cycles, drag on against off: stock line {1e3 * d['stock_line_m']:.1f} mm, "
-          f"Lo/Lc {d['lo_lc']:.3f}, pressure drop {100 * d['pressure_drop_rel']:+.2f} %, centre flow index "
-          f"{d['centre_flow_index']:+.4f}; periodic from cycle {d['periodic'][0]} / {d['periodic'][1]}")
+        print(f"| {row['notch']} ({row['tilt_deg']:g}°) | {row['material']} ({row['d32_mm']:.1f}, "
+              f"{row['shape_factor']:g}) | {row['gas_m_s']:.2f} | {row['r_m']:.3f}{' (wall)' if row['wall'] else ''} | "
+              f"{1e3 * row['shift_sphere_m']:+.1f} | {1e3 * row['shift_haider_levenspiel_m']:+.1f} |")
+    for law in ("sphere", "haider_levenspiel"):
+        d = run_pair(case, a.cycles, law)
+        print(f"\nafter {a.cycles} cycles, drag ({law}) on against off: stock line {1e3 * d['stock_line_m']:.1f} mm, "
+              f"Lo/Lc {d['lo_lc']:.3f}, pressure drop {100 * d['pressure_drop_rel']:+.2f} %, centre flow index "
+              f"{d['centre_flow_index']:+.4f}; periodic from cycle {d['periodic'][0]} / {d['periodic'][1]}")
     return 0
 
 

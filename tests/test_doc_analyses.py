@@ -856,6 +856,7 @@ def test_flight_drag_effect_measures_both_ways(capsys):
     out = capsys.readouterr().out
     rows = [ln for ln in out.splitlines() if ln.startswith("| ") and "°" in ln]
     assert len(rows) == 3 * 3 * 3
-    shifts = [float(ln.split("|")[-2]) for ln in rows]
-    assert all(abs(x) > 0.0 for x in shifts) and max(abs(x) for x in shifts) < 100.0
-    assert "after 2 cycles, drag on against off" in out
+    sphere, lump = ([float(ln.split("|")[k]) for ln in rows] for k in (-3, -2))
+    assert all(abs(x) > 0.0 for x in sphere) and max(abs(x) for x in lump) < 300.0
+    assert sum(abs(x) for x in lump) > sum(abs(x) for x in sphere)      # a lump drags more
+    assert "after 2 cycles, drag (sphere) on against off" in out and "drag (haider_levenspiel) on" in out

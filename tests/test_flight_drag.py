@@ -171,3 +171,29 @@ def test_the_programs_stream_paths_end_where_its_rings_land(tmp_path, drag):
         assert p["r_m"][0] == pytest.approx(p["chute_r_m"][1], abs=0.2) and p["z_m"][0] > p["z_m"][-1]
     out = run_text(tmp_path, "t", text)
     assert (tmp_path / "t" / "trajectories.png").stat().st_size > 10_000 and out["complete"]
+
+
+def test_haider_levenspiel_at_sphericity_one_is_the_drag_curve_of_a_sphere():
+    """Two fits of the standard drag curve: Haider-Levenspiel's general correlation at phi = 1
+    against Schiller-Naumann (with Newton's 0.44) within 12 % from Re = 0.01 to 10^5; its
+    coefficients at phi = 1 within 5 % of the same authors' fit for spheres alone (A 0.1806,
+    B 0.6459, C 0.4251, D 6880.95, as the `fluids` library quotes them)."""
+    for re in (1e-2, 0.1, 1.0, 10.0, 100.0, 1e3, 1e4, 1e5):
+        assert fd.drag_coefficient(re, 1.0) == pytest.approx(fd.drag_coefficient(re), rel=0.12)
+    for got, fit in zip(fd.haider_levenspiel_coefficients(1.0), (0.1806, 0.6459, 0.4251, 6880.95)):
+        assert got == pytest.approx(fit, rel=0.05)
+
+
+def test_a_lump_drags_more_than_a_sphere_and_falls_slower():
+    """Lower sphericity, more drag at a burden's Reynolds numbers (10^3-10^5), a lower terminal
+    speed, and a landing further inward in still gas."""
+    for re in (1e3, 1e4, 1e5):
+        cds = [fd.drag_coefficient(re, phi) for phi in (1.0, 0.85, 0.72, 0.65)]
+        assert all(a < b for a, b in zip(cds, cds[1:]))
+    sphere, lump = _drag(), fd.FlightDrag(0.04, 1050.0, RHO_G, MU, 0.0, 0.65)
+    assert fd.terminal_speed_m_s(lump) < 0.5 * fd.terminal_speed_m_s(sphere)
+    ex = chute_exit(4.3, 40.0, 8.0, 0.4, 5.0, 5.0)
+    r = np.linspace(0.0, 5.4, 201)
+    z = np.full_like(r, -2.0)
+    free = landing_point(ex, r, z, 5.4).r_m
+    assert landing_point(ex, r, z, 5.4, drag=lump).r_m < landing_point(ex, r, z, 5.4, drag=sphere).r_m < free

@@ -245,6 +245,18 @@ def plot_periodic_approach(
     return _save_png(fig, path)
 
 
+def _finish_section(fig, ax, path, title: str) -> Path:
+    """An (r, z) view true to scale, its labels, grid, title and legend, saved."""
+    ax.set_aspect("equal", adjustable="box")
+    ax.set_xlabel("radius r (m)")
+    ax.set_ylabel("height z (m)")
+    ax.grid(True, alpha=0.3)
+    if title:
+        ax.set_title(title)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), frameon=False, fontsize="small")
+    return _save_png(fig, path)
+
+
 def plot_stock_lines(
     path: str | os.PathLike,
     lines: Sequence[tuple[np.ndarray, np.ndarray, str]],
@@ -277,14 +289,7 @@ def plot_stock_lines(
     r_hi = max(float(wr[in_view].max()) if in_view.any() else 0.0, float(np.interp(z_lo, wz[order], wr[order])))
     ax.set_xlim(0.0, 1.04 * r_hi)
     ax.set_ylim(z_lo, z_hi)
-    ax.set_aspect("equal", adjustable="box")
-    ax.set_xlabel("radius r (m)")
-    ax.set_ylabel("height z (m)")
-    ax.grid(True, alpha=0.3)
-    if title:
-        ax.set_title(title)
-    ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), frameon=False, fontsize="small")
-    return _save_png(fig, path)
+    return _finish_section(fig, ax, path, title)
 
 
 def plot_trajectories(
@@ -318,12 +323,5 @@ def plot_trajectories(
     ax.set_ylim(z_low - 2 * pad, z_top + pad)
     wr, wz = np.asarray(wall_r_m, float), np.asarray(wall_z_m, float)
     ax.set_xlim(0.0, 1.04 * float(wr[wz >= z_low - 2 * pad].max() if (wz >= z_low - 2 * pad).any() else wr.max()))
-    ax.set_aspect("equal", adjustable="box")
-    ax.set_xlabel("radius r (m)")
-    ax.set_ylabel("height z (m)")
-    ax.grid(True, alpha=0.3)
-    if title:
-        ax.set_title(title)
-    ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), frameon=False, fontsize="small")
-    return _save_png(fig, path)
+    return _finish_section(fig, ax, path, title)
 

@@ -30,7 +30,7 @@ from .burden import Burden, LayerInfo
 from .mixed_layer import coke_collapse
 from .pile_kernel import crest_height, new_stock_line, pile_volume
 from .program import dump_schedule
-from .trajectory import chute_exit, flight_path, stream_lines
+from .trajectory import chute_exit, stream_lines
 
 G = 9.81
 
@@ -74,7 +74,9 @@ class ProfileCharger:
             return mat.burden_friction, mat.burden_friction, None
         return mat.chute_friction, mat.burden_friction, self.case.chute.hybrid_rib_fraction * self.case.chute.length_m
 
-    def landing(self, burden: Burden, mat, tilt_deg: float, mass_rate_kg_s: float):
+    def landing(self, burden: Burden, mat, tilt_deg: float, mass_rate_kg_s: float, path: bool = False):
+        """Where the stream's centre line lands on ``burden``'s surface (a Landing; with ``path``,
+        its (r, z, Landing) from the chute tip: trajectory.flight_path)."""
         ch = self.case.chute
         mu_liner, mu_burden, split = self._frictions(mat)
         z = burden.surface()
@@ -84,7 +86,7 @@ class ProfileCharger:
         thickness = mass_rate_kg_s / (mat.bulk_density_kg_m3 * max(exit_.speed_m_s, 0.1) * ch.width_m)
         lines = stream_lines(ch.length_m, tilt_deg, ch.rpm, mu_liner, mu_burden, self.feed_speed_m_s,
                              ch.pivot_height_m, thickness, r, z, float(r[-1]), friction_split_m=split,
-                             which=("centre",), drag=self.flight_gas and self.flight_gas.on(mat))
+                             which=("centre",), drag=self.flight_gas and self.flight_gas.on(mat), paths=path)
         return lines["centre"]
 
     def stream_paths(self, burden: Burden) -> list[dict]:
@@ -92,27 +94,18 @@ class ProfileCharger:
         the tilt moves) onto ``burden``'s surface: material, notch, tilt, the chute's line from
         pivot to tip, and the path to the landing (trajectories.png)."""
         ch, case = self.case.chute, self.case
-        z = burden.surface()
-        r = burden.radii(z)
         out = []
         for d, dump in enumerate(case.program.dumps):
             mat = self.materials[self.index[dump.material]]
             _, rate = dump_schedule(dump.rings, ch.notch_angles_deg, ch.rpm, dump.mass_t * 1e3, ch.tilt_rate_deg_s,
                                     case.model.tilt_step_deg)
-            mu_liner, mu_burden, split = self._frictions(mat)
             for notch in dict.fromkeys(ring.notch for ring in dump.rings):
                 tilt = float(ch.notch_angles_deg[notch - 1])
-                # the exit and the stream thickness as `landing` and stream_lines' centre line take them
-                mean = chute_exit(ch.length_m, tilt, ch.rpm, 0.5 * (mu_liner + mu_burden), self.feed_speed_m_s,
-                                  ch.pivot_height_m)
-                thickness = rate / (mat.bulk_density_kg_m3 * max(mean.speed_m_s, 0.1) * ch.width_m)
-                ex = chute_exit(ch.length_m, tilt, ch.rpm, 0.5 * (mu_liner + mu_burden), self.feed_speed_m_s,
-                                ch.pivot_height_m, friction_upper=mu_burden if split is not None else None,
-                                friction_split_m=split)
-                pr, pz, land = flight_path(ex, r, z, float(r[-1]), 0.5 * thickness,
-                                           drag=self.flight_gas and self.flight_gas.on(mat))
+                pr, pz, land = self.landing(burden, mat, tilt, rate, path=True)
+                a = math.radians(tilt)
                 out.append({"dump": d + 1, "material": dump.material, "notch": notch, "tilt_deg": tilt,
-                            "chute_r_m": [0.0, ex.tip_r_m], "chute_z_m": [ch.pivot_height_m, ex.tip_z_m],
+                            "chute_r_m": [0.0, ch.length_m * math.sin(a)],
+                            "chute_z_m": [ch.pivot_height_m, ch.pivot_height_m - ch.length_m * math.cos(a)],
                             "r_m": pr, "z_m": pz, "landing_r_m": land.r_m})
         return out
 

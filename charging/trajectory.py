@@ -335,7 +335,7 @@ def _landing_with_drag(sr, sz, wall_radius_m, x0, z0, vr, vt, vz, g, drag) -> La
 def stream_lines(length_m, tilt_deg, rpm, friction_liner, friction_burden, feed_speed_m_s,
                  pivot_z_m, stream_thickness_m, surface_r_m, surface_z_m, wall_radius_m,
                  start_m=0.0, friction_split_m=None,
-                 which=("lower", "centre", "upper"), drag=None) -> dict[str, Landing]:
+                 which=("lower", "centre", "upper"), drag=None, paths: bool = False) -> dict:
     """Landings of the lower, centre and upper stream lines (Park et al.).
 
     lower: slides on the liner (``friction_liner``; with a hybrid liner, ``friction_burden``
@@ -343,7 +343,8 @@ def stream_lines(length_m, tilt_deg, rpm, friction_liner, friction_burden, feed_
     everywhere), starts ``stream_thickness_m`` above the lower line.  centre: the mean of
     the lower and upper coefficients in each zone, offset by half the thickness.
     ``which`` picks the lines to compute (the profile model needs only the centre); ``drag``
-    (charging/flight_drag.FlightDrag) adds the rising gas's drag to the flight.
+    (charging/flight_drag.FlightDrag) adds the rising gas's drag to the flight.  Each value is
+    the line's Landing, or with ``paths`` its (r, z, Landing) from `flight_path`.
     """
     if stream_thickness_m < 0.0:
         raise ValueError("stream_thickness_m must be >= 0")
@@ -358,6 +359,7 @@ def stream_lines(length_m, tilt_deg, rpm, friction_liner, friction_burden, feed_
         ex = chute_exit(length_m, tilt_deg, rpm, mu, feed_speed_m_s, pivot_z_m, start_m,
                         friction_upper=mu_upper,
                         friction_split_m=friction_split_m if mu_upper is not None else None)
-        out[name] = landing_point(ex, surface_r_m, surface_z_m, wall_radius_m,
-                                  offset_perp_m=frac * stream_thickness_m, drag=drag)
+        land = flight_path if paths else landing_point
+        out[name] = land(ex, surface_r_m, surface_z_m, wall_radius_m, offset_perp_m=frac * stream_thickness_m,
+                         drag=drag)
     return out

@@ -187,9 +187,7 @@ def _fresh_state(model, quiet: bool):
     case = model.case
     try:
         state = fresh_state(model, None if quiet else SpinUpLines(case.case.name))
-    except CaseError:      # a source bed (initial_burden.from_run) that cannot be taken
-        raise
-    except (RuntimeError, ValueError) as exc:
+    except (RuntimeError, ValueError) as exc:     # (a CaseError of from_run is neither: it passes)
         if not case.initial_burden.spin_up_cycles:
             raise
         raise CaseError(f"the spin-up on the profile path stopped: {exc}; the profile path cannot charge this "

@@ -22,7 +22,6 @@ this bed.  Every refusal is a CaseError naming the key and the folder, before an
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 import numpy as np
@@ -148,7 +147,7 @@ def source_bed(model):
     docstring) if it cannot be taken."""
     from charging.burden import Burden
     from charging.setup import material_table
-    from . import h5io
+    from . import h5io, periodic
 
     case = model.case
     src_dir = folder(case)
@@ -166,12 +165,7 @@ def source_bed(model):
               "dumps": dumps_done, "cycles": dumps_done // n, "furnace_time_s": float(d["time_s"]),
               "charging_model": src.model.charging, "periodic_from_cycle": from_cycle}
     if last is not None and last_dump is not None and src.output.radial_stations == case.output.radial_stations:
-        # what the run's first cycle is measured against (Simulation.step); the DEM's parcel
-        # counts are left out: the new run's are its own, so its bed gain is counted in layers
-        record["last_cycle"] = {"cycle": last["cycle"], "lo_lc": last["lo_lc"]}
-        record["last_dump"] = {"surface": {"z_m": last_dump["surface"]["z_m"]}}
-        if last.get("pressure_drop_pa") and math.isfinite(last["pressure_drop_pa"]):
-            record["last_cycle"]["pressure_drop_pa"] = last["pressure_drop_pa"]
+        record.update(periodic.baseline(last, last_dump))    # what the run's first cycle is measured against
     return burden, record
 
 

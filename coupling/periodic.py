@@ -7,8 +7,9 @@ cases/demo.toml's fast path (no gas) the stock line after cycle 10 still moves 0
 cycle 9's and Lo/Lc by up to 0.11; the bed keeps 1.5 % of cycle 9's charge; from cycle 21 the
 cycles repeat to rounding (docs/physics.md, "The periodic state").
 
-Per cycle k >= 2 (and for cycle 1 of a spun-up run, against the spin-up's last cycle:
-coupling/spin_up.py), ``change_from_previous``:
+Per cycle k >= 2 (and for cycle 1 of a run started from another bed, against that bed's last
+cycle: a spin-up's, coupling/spin_up.py, or another run's, coupling/from_run.py; `baseline`),
+``change_from_previous``:
 
 * ``stock_line_m``: max over the output stations of |z_k(r) - z_(k-1)(r)|, the surface after
   each cycle's last dump;
@@ -86,6 +87,18 @@ def from_cycle(cycles: list[dict], tol: dict = TOLERANCES) -> int | None:
     for c in cycles:
         first = advance(first, c, tol)
     return first
+
+
+def baseline(last_cycle: dict, last_dump: dict) -> dict:
+    """What a run's cycle 1 is measured against when it starts from another bed (a spin-up's,
+    another run's): the last cycle's Lo/Lc (and pressure drop, where it solved the gas) and its
+    last dump's stock line.  The DEM's parcel counts are left out: the new run's are its own, so
+    its first bed gain is counted in layers (`_charged_removed_kg`)."""
+    cycle = {"cycle": last_cycle["cycle"], "lo_lc": last_cycle["lo_lc"]}
+    dp = last_cycle.get("pressure_drop_pa")
+    if dp and math.isfinite(dp):
+        cycle["pressure_drop_pa"] = dp
+    return {"last_cycle": cycle, "last_dump": {"surface": {"z_m": last_dump["surface"]["z_m"]}}}
 
 
 def outside(ch: dict, tol: dict) -> list[str]:

@@ -67,8 +67,7 @@ def spin_up(model, cycles: int, report=None, start=None):
               "periodic_from_cycle": periodic.from_cycle(sim.state.cycles, periodic.tolerances(case.output)),
               "last_change_from_previous": last.get("change_from_previous"),
               # what the run's first cycle is measured against (Simulation.step: change_from_previous)
-              "last_cycle": {"cycle": last["cycle"], "lo_lc": last["lo_lc"]},
-              "last_dump": {"surface": {"z_m": sim.state.dumps[-1]["surface"]["z_m"]}}}
+              **periodic.baseline(last, sim.state.dumps[-1])}
     return burden, record
 
 

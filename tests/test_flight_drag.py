@@ -128,9 +128,22 @@ def test_drag_settings_that_cannot_work_are_refused(extra, charging, key, words)
 
 
 def test_still_gas_is_the_low_end():
-    """flight_gas_velocity_m_s = 0 (the bottom of its range): the gas only resists the fall."""
+    """flight_gas_velocity_m_s = 0 (the bottom of its range): the case builds, and the gas only
+    resists the fall, so each material lands inward of its drag-free landing at notch 4."""
+    from charging.program import dump_schedule
     case = loads_case(_case("flight_drag = true\nflight_gas_velocity_m_s = 0.0"), "d.toml")
-    assert build_model(case).charger.flight_gas.velocity_m_s == 0.0
+    m = build_model(case)
+    assert m.charger.flight_gas.velocity_m_s == 0.0
+    burden, ch = m.new_burden(), case.chute
+    for dump in case.program.dumps:
+        mat = m.materials[m.index[dump.material]]
+        _, rate = dump_schedule(dump.rings, ch.notch_angles_deg, ch.rpm, dump.mass_t * 1e3, ch.tilt_rate_deg_s,
+                                case.model.tilt_step_deg)
+        dragged = m.charger.landing(burden, mat, ch.notch_angles_deg[3], rate)
+        m.charger.flight_gas, gas = None, m.charger.flight_gas
+        free = m.charger.landing(burden, mat, ch.notch_angles_deg[3], rate)
+        m.charger.flight_gas = gas
+        assert dragged.r_m < free.r_m - 0.01 and dragged.time_s > free.time_s
 
 
 def test_a_runs_later_dumps_reuse_its_flights():

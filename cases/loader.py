@@ -88,14 +88,21 @@ ADDED_KEYS = {
     "output.periodic_bed_gain": "3409aa3", "output.periodic_pressure_drop_rel": "3409aa3",
     "initial_burden.spin_up_cycles": "9ca7fa5", "initial_burden.from_run": "b57af75",
     "model.flight_drag": "ffeec00", "model.flight_gas_velocity_m_s": "ffeec00", "model.flight_drag_law": "6309338",
+    "materials.*.heap_segregation": "HEAPSEG",
 }
 
 
 def with_added_keys(ran: dict[str, str], as_read_now: dict[str, str]) -> dict[str, str]:
     """`ran` (a recorded resolved case's `flat_keys`) with each ADDED_KEYS key it lacks taken
     from `as_read_now`, its recorded text read today: that key's default (the text predates it)."""
-    missing = {k: as_read_now[k] for k in ADDED_KEYS if k not in ran and k in as_read_now}
+    missing = {k: v for k, v in as_read_now.items() if k not in ran and general_key(k) in ADDED_KEYS}
     return {**ran, **missing}
+
+
+def general_key(dotted: str) -> str:
+    """A material's key under the wildcard of ADDED_KEYS: materials.<name>.k → materials.*.k."""
+    parts = dotted.split(".")
+    return "materials.*." + ".".join(parts[2:]) if parts[0] == "materials" and len(parts) > 2 else dotted
 
 
 def describe_changes(ran: dict[str, str], now: dict[str, str], keys: list[str], at_most: int = 6) -> str:
@@ -271,6 +278,12 @@ def _cross_checks(case: Case, f: str) -> None:
     if mo.flight_drag and mo.charging == "dem":
         raise _err("the DEM's parcels fly without gas drag: set it false for model.charging = 'dem', or charge "
                    "with the profile model", f, "model.flight_drag", True)
+    if mo.charging == "dem":
+        for name, m in case.materials.items():
+            if m.heap_segregation > 0.0:
+                raise _err("is the profile path's size segregation; the DEM's particles segregate on their own "
+                           "(set it 0 for model.charging = 'dem')", f, f"materials.{name}.heap_segregation",
+                           m.heap_segregation)
     if mo.flight_drag_law != "haider_levenspiel" and not mo.flight_drag:
         raise _err("has no effect without model.flight_drag = true", f, "model.flight_drag_law", mo.flight_drag_law)
     if mo.flight_gas_velocity_m_s is not None and not mo.flight_drag:

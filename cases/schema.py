@@ -81,6 +81,7 @@ class Material:
     rolling_alpha_mean: float = key(Num(0.0, 100.0, unit="-", doc="DEM, dem.rolling = 'area_torque': mean of the per-parcel rolling coefficient alpha_i of M_r = -(3/8) alpha_i b F_n (seed 002)"), 0.0)
     rolling_alpha_spread: float = key(Num(0.0, 1.0, unit="-", doc="DEM, dem.rolling = 'area_torque': alpha_i uniform in mean*(1 -/+ spread)"), 0.0)
     size_drift: float = key(Num(0.0, 1.0, unit="-", doc="DEM: hopper segregation s: class fractions drift linearly over a dump from f_k(1 - s x_k) to f_k(1 + s x_k), x_k the centred cumulative mass share of class k (fines first)"), 0.0)
+    heap_segregation: float = key(Num(0.0, 1.0, unit="-", doc="profile path: segregation index s of each ring's pile, between mixed as charged (0) and sorted by size along the run-out from the crest (1, fines under the crest, coarse at the toes): local class fractions (1 - s) f_k + s [the class at the point's share of the ring's mass nearer the crest]; each ring keeps its mean size and specific surface"), 0.0)
 
 
 @dataclass(frozen=True, kw_only=True)

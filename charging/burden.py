@@ -9,7 +9,8 @@ the stretched depth zeta (geometry.py), which makes volumes exact:
     V_k = 2π·R²·Σ_i w_i·(zeta(top_k)_i − zeta(top_{k−1})_i),   w = xi_weights(xi).
 
 Each layer carries its material (an index into the case's material table),
-the dump, cycle and sub-ring that made it.  The DEM's particle bed (issue 4)
+the dump, cycle and sub-ring that made it, and where its sizes are segregated
+its size shift at the nodes (charging/heap_segregation.py).  The DEM's particle bed (issue 4)
 will hang off the same object.
 """
 
@@ -29,6 +30,7 @@ class LayerInfo:
     dump: int  # global dump number, 1-based; 0 for the initial bed
     cycle: int  # 1-based; 0 for the initial bed
     ring: int  # sub-ring index within the dump
+    size_shift: np.ndarray | None = None  # (2, nodes): δ(1/d32) [1/m], δd̄ [m] (charging/heap_segregation.py); None: uniform
 
 
 @dataclass
@@ -104,6 +106,8 @@ class Burden:
             "layer_dump": np.array([i.dump for i in self.info], dtype=np.int64),
             "layer_cycle": np.array([i.cycle for i in self.info], dtype=np.int64),
             "layer_ring": np.array([i.ring for i in self.info], dtype=np.int64),
+            "layer_size_shift": np.array([np.zeros((2, n)) if i.size_shift is None else i.size_shift
+                                          for i in self.info]).reshape(-1, 2, n),
             "removed_mass_kg": self.removed_mass_kg,
         }
 
@@ -111,5 +115,8 @@ class Burden:
     def from_arrays(cls, throat: Throat, materials: list[MaterialProps], a: dict) -> "Burden":
         info = [LayerInfo(int(m), int(d), int(c), int(r)) for m, d, c, r in
                 zip(a["layer_material"], a["layer_dump"], a["layer_cycle"], a["layer_ring"])]
+        for layer, shift in zip(info, a.get("layer_size_shift", ())):   # a checkpoint before HEAPSEG has none
+            if np.any(shift != 0.0):
+                layer.size_shift = np.asarray(shift, float)
         return cls(throat, materials, np.asarray(a["xi"], float), np.asarray(a["base_z_m"], float),
                    [np.asarray(t, float) for t in a["tops_z_m"]], info, np.asarray(a["removed_mass_kg"], float))

@@ -39,12 +39,18 @@ class MaterialProps:
     repose_constant: float = 4.5
     chute_friction: float = 0.35
     burden_friction: float = 0.55
+    ore_mean_diameter_m: float = 0.0   # mass-weighted mean diameter d̄ of the ore (a sieve analysis's); 0 for coke
+    heap_segregation: float = 0.0      # s of charging/heap_segregation.py (0: none)
+    class_diameters_m: tuple = ()      # the size classes, finest first
+    class_mass_fractions: tuple = ()   # their mass fractions (sum 1)
 
     @classmethod
     def from_case(cls, name: str, m) -> "MaterialProps":
         d = np.asarray(m.sizes_mm, dtype=float) * 1e-3
         x = np.asarray(m.mass_fractions, dtype=float)
         d32 = 1.0 / float(np.sum(x / d))
+        order = np.argsort(d, kind="stable")
+        ore = m.kind == "ore"
         eps = m.porosity if m.porosity is not None else 1.0 - m.bulk_density_kg_m3 / m.particle_density_kg_m3
         return cls(name=name, kind=m.kind, bulk_density_kg_m3=m.bulk_density_kg_m3,
                    particle_density_kg_m3=m.particle_density_kg_m3, porosity=float(eps),
@@ -54,7 +60,11 @@ class MaterialProps:
                    repose_model=m.repose_model, repose_inner_deg=m.repose_inner_deg,
                    repose_outer_deg=m.repose_outer_deg, repose_max_deg=m.repose_max_deg,
                    repose_constant=m.repose_constant, chute_friction=m.chute_friction,
-                   burden_friction=m.burden_friction)
+                   burden_friction=m.burden_friction,
+                   ore_mean_diameter_m=float(np.sum(x * d) / x.sum()) if ore else 0.0,
+                   heap_segregation=float(getattr(m, "heap_segregation", 0.0)),
+                   class_diameters_m=tuple(float(v) for v in d[order]),
+                   class_mass_fractions=tuple(float(v) for v in x[order] / x.sum()))
 
     def repose_angles_deg(self, landing_radius_m: float, throat_radius_m: float) -> tuple[float, float]:
         """(inner, outer) repose angles of a pile whose crest is at landing_radius_m."""
@@ -82,4 +92,5 @@ def mixed_props(coke: MaterialProps, ore: MaterialProps, ore_volume_fraction: fl
                          bulk_density_kg_m3=rho_p * (1.0 - porosity), particle_density_kg_m3=rho_p,
                          porosity=porosity, sauter_diameter_m=d32, shape_factor=phi, ore_solid_fraction=fo,
                          ore_mass_fraction=fo * ore.particle_density_kg_m3 / rho_p,
+                         ore_mean_diameter_m=ore.ore_mean_diameter_m,
                          repose_inner_deg=ore.repose_inner_deg, repose_outer_deg=ore.repose_outer_deg)

@@ -27,6 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .burden import Burden, LayerInfo
+from .heap_segregation import ring_shift
 from .mixed_layer import coke_collapse
 from .pile_kernel import crest_height, new_stock_line, pile_volume
 from .program import dump_schedule
@@ -136,6 +137,16 @@ class ProfileCharger:
                                "or model.radial_nodes)")
         return new_stock_line(h, z_old, slope, t.top_m)
 
+    def size_shift(self, burden: Burden, top: np.ndarray, r_c: float, mat) -> np.ndarray | None:
+        """The ring's size shift (δ(1/d32), δd̄) at the nodes, its crest at r_c (charging/heap_segregation.py)."""
+        if not mat.heap_segregation > 0.0:
+            return None
+        t = self.throat
+        z_old = burden.surface()
+        h = t.zeta(np.maximum(top, z_old)) - t.zeta(z_old)
+        return ring_shift(burden.xi, burden.radii(z_old), r_c, h, mat.heap_segregation, mat.class_diameters_m,
+                          mat.class_mass_fractions)
+
     def check_chute_clear(self, burden: Burden, tilt_deg: float) -> None:
         """Refuse a stock line that reaches the chute tip (the chute would be buried)."""
         ch = self.case.chute
@@ -173,7 +184,8 @@ class ProfileCharger:
             try:
                 land = self.landing(burden, mat, sub.tilt_deg, rate)
                 top = self.pile(burden, land.r_m, mat, vol)
-                burden.add_layer(top, LayerInfo(mi, dump_no, cycle_no, k + 1))
+                shift = self.size_shift(burden, top, land.r_m, mat)
+                burden.add_layer(top, LayerInfo(mi, dump_no, cycle_no, k + 1, shift))
                 self.check_chute_clear(burden, sub.tilt_deg)
             except (OverfillError, ValueError) as exc:
                 raise OverfillError(f"dump {dump_no} (cycle {cycle_no}, {dump.material}, {dump.mass_t:g} t), "

@@ -23,9 +23,12 @@ of the cycle in the bed (exact but for round-off: tests/test_mio_cases.py, 1e-9)
 Profile path (`layer_divisions`): M_k = ∫ q(r)·2πr dr over the division, q the cycle's
 ore and coke mass per area from the layer thicknesses × bulk densities
 (coupling.records.cycle_thickness, a mixed layer by its mass shares), integrated exactly
-(Simpson on the linear pieces between the burden's nodes and the edges).  The profile model has no radial size
-segregation, so d_norm = 1 in every division that holds ore (and `division_ore_d_mean_mm` is
-the ore materials' Sauter diameter, the only size a layer carries).
+(Simpson on the linear pieces between the burden's nodes and the edges).  d_i is the ore's
+mass-weighted mean diameter d̄ = Σ f_k·d_k (the sieve analysis's, as on the DEM path), and
+where a material has `heap_segregation` (charging/heap_segregation.py) a layer's d̄ + δd̄(r),
+δd̄ linear between the nodes, so Σ m·d is integrated exactly by the same Simpson's rule (a
+cubic on each piece).  Without segregation d_norm = 1 in every division that holds ore.
+Before HEAPSEG the profile path reported the ore's Sauter diameter as its d̄.
 """
 
 from __future__ import annotations
@@ -109,14 +112,12 @@ def layer_divisions(burden, cycle: int, edges_m: np.ndarray) -> dict:
         qa, qm, qb = q[:n] * a, q[n:2 * n] * m, q[2 * n:] * b
         return 2.0 * math.pi * (b - a) / 6.0 * (qa + 4.0 * qm + qb)
 
-    po, pc = piece(th["ore_kg_m2"]), piece(th["coke_kg_m2"])
+    po, pc, pd = piece(th["ore_kg_m2"]), piece(th["coke_kg_m2"]), piece(th["ore_dm_kg_m"])
     k = np.searchsorted(edges_m, m, side="right") - 1
     inside = (k >= 0) & (k < len(edges_m) - 1)
     nd = len(edges_m) - 1
     ore = np.bincount(k[inside], weights=po[inside], minlength=nd)
     coke = np.bincount(k[inside], weights=pc[inside], minlength=nd)
+    dm = np.bincount(k[inside], weights=pd[inside], minlength=nd)
     out = float(po[~inside].sum() + pc[~inside].sum())
-    # no radial segregation in the profile model: d̄ is the same everywhere (the ore materials'
-    # Sauter diameter, the only size a layer carries), so d_norm = 1 where there is ore
-    d_ore = [m.sauter_diameter_m for m in burden.materials if m.kind == "ore"]
-    return figures(ore, coke, ore * (float(np.mean(d_ore)) if d_ore else 0.0), out, edges_m, "layers")
+    return figures(ore, coke, dm, out, edges_m, "layers")

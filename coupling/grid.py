@@ -18,6 +18,12 @@ volume:
   particle density    = Σ s_k·ρ_p,k / Σ s_k
   material            = the material with the largest volume in the cell
 Cells with no burden (free board) get ε = 1, d = φ = 0, material −1.
+
+Heap segregation (charging/heap_segregation.py) shifts a layer's inverse Sauter diameter by
+δ_i at the nodes.  A group's shift in a cell is its thickness-weighted nodal mean
+δ̄_i = Σ_l Δζ_l,i·δ_l,i / Σ_l Δζ_l,i over the group's layers, taken at the cell centre's
+relative radius xi = r_c / r_w(z_c); the cell's s_k/d_k is then s_k·(1/d32 + δ̄).  The specific surface summed over the grid matches the
+layers' own to the grid's resolution (tests/test_heap_segregation.py).
 """
 
 from __future__ import annotations
@@ -86,6 +92,26 @@ def layer_groups(burden: Burden) -> list[tuple[int, int]]:
     return groups
 
 
+def group_shift_at_cells(burden: Burden, first: int, last: int, grid: CellGrid) -> np.ndarray | None:
+    """δ̄(1/d32) of layers first..last at the cell centres [1/m] (module docstring), or None where
+    none is segregated."""
+    layers = range(first, last + 1)
+    if all(burden.info[k].size_shift is None for k in layers):
+        return None
+    t = burden.throat
+    num = np.zeros_like(burden.xi)
+    den = np.zeros_like(burden.xi)
+    for k in layers:
+        h = np.maximum(t.zeta(burden.tops[k]) - t.zeta(burden.bottom_of(k)), 0.0)
+        den += h
+        if burden.info[k].size_shift is not None:
+            num += h * burden.info[k].size_shift[0]
+    nodal = np.where(den > 0.0, num / np.where(den > 0.0, den, 1.0), 0.0)
+    rc, zc = grid.centres()
+    xi = np.clip(rc[:, None] / t.wall_radius(zc)[None, :], 0.0, 1.0)
+    return np.interp(xi, burden.xi, nodal)
+
+
 def map_burden(burden: Burden, grid: CellGrid, layer_stack: dict | None = None) -> dict[str, np.ndarray]:
     """Cell fields of the burden (see the module docstring for the mixing rule).
 
@@ -106,6 +132,8 @@ def map_burden(burden: Burden, grid: CellGrid, layer_stack: dict | None = None) 
     solid_mass = np.zeros(shape)
     below = surface_volume_under(t, grid, burden.xi, burden.base_z)
     group_vols, group_mats = [], []
+    solid_mat, surf_mat = np.zeros((nmat,) + shape), np.zeros((nmat,) + shape)   # Σ s, Σ s/d per material
+    shifted = set()   # the materials with a segregated group
     for first, last in layer_groups(burden):
         above = surface_volume_under(t, grid, burden.xi, burden.tops[last])
         v = np.maximum(above - below, 0.0)
@@ -121,8 +149,14 @@ def map_burden(burden: Burden, grid: CellGrid, layer_stack: dict | None = None) 
         s = v * (1.0 - m.porosity)
         vol_mat[burden.info[first].material] += v
         solid += s
-        inv_d += s / m.sauter_diameter_m
-        inv_phid += s / (m.shape_factor * m.sauter_diameter_m)
+        shift = group_shift_at_cells(burden, first, last, grid)
+        surf = s / m.sauter_diameter_m if shift is None else s * (1.0 / m.sauter_diameter_m + shift)
+        if shift is not None:
+            shifted.add(burden.info[first].material)
+        solid_mat[burden.info[first].material] += s
+        surf_mat[burden.info[first].material] += surf
+        inv_d += surf
+        inv_phid += surf / m.shape_factor
         ore_solid += s * m.ore_solid_fraction
         solid_mass += s * m.particle_density_kg_m3
     burden_vol = vol_mat.sum(axis=0)
@@ -143,6 +177,13 @@ def map_burden(burden: Burden, grid: CellGrid, layer_stack: dict | None = None) 
         layer_stack["fractions"] = np.array(group_vols).reshape((-1,) + shape) * share
         layer_stack["porosity"] = np.array([m.porosity for m in mats])
         layer_stack["diameter_m"] = np.array([m.sauter_diameter_m for m in mats])
+        if shifted:   # a segregated material's diameter per cell: (G, nr, nz)
+            d_g = np.broadcast_to(layer_stack["diameter_m"][:, None, None], (len(mats),) + shape).copy()
+            for g, mi in enumerate(group_mats):
+                if mi in shifted:
+                    srf = surf_mat[mi]
+                    d_g[g] = np.where(srf > 0.0, solid_mat[mi] / np.where(srf > 0.0, srf, 1.0), d_g[g])
+            layer_stack["diameter_m"] = d_g
         layer_stack["shape_factor"] = np.array([m.shape_factor for m in mats])
         layer_stack["particle_density_kg_m3"] = np.array([m.particle_density_kg_m3 for m in mats])
     return {

@@ -176,6 +176,9 @@ def consolidate(path: Path, case, version: str, checkpoints: list[Path], cycles:
                     put(g, "surface_filled_below_m", rec["surface"]["filled_below_m"])
                 for k in ("tops_z_m", "layer_material", "layer_dump", "layer_cycle"):
                     f.copy(f["state"][k], g, name=k)
+                shift = f["state"].get("layer_size_shift")
+                if shift is not None and np.any(shift[()] != 0.0):   # heap segregation's σ (layers × nodes)
+                    f.copy(shift, g, name="layer_size_shift")
                 if "cells" in f:
                     f.copy(f["cells"], g, name="cells")
         cyc = out.create_group("cycles")

@@ -125,7 +125,10 @@ def build_medium(shape, porosity, diameter_m, shape_factor, burden_fraction, int
             raise ValueError(f"layer_fractions: expected shape (G, {shape[0]}, {shape[1]}), got {lam.shape}")
         ng = lam.shape[0]
         leps = _array("layer_porosity", layer_porosity, (ng,))
-        ld = _array("layer_diameter_m", layer_diameter_m, (ng,))
+        ld = _array("layer_diameter_m", layer_diameter_m)   # (G,), or (G, nr, nz) for a segregated group
+        if ld.shape not in ((ng,), (ng,) + tuple(shape)):
+            raise ValueError(f"layer_diameter_m: expected shape ({ng},) or ({ng}, {shape[0]}, {shape[1]}), "
+                             f"got {ld.shape}")
         lphi = _array("layer_shape_factor", layer_shape_factor, (ng,))
         _where_bad("layer_porosity", (leps <= 0) | (leps >= 1), leps, "must lie in (0, 1)")
         _where_bad("layer_diameter_m", ld <= 0, ld, "must be > 0")

@@ -146,7 +146,7 @@ def solve_gas(r_edges_m, z_edges_m, porosity, diameter_m, shape_factor, burden_f
       inlet_mass_flux_kg_m2_s: gas mass flux into the bottom faces, scalar or (nr,).
       top_pressure_pa: pressure on the top faces.
       gas: GasProperties (ideal gas unless fixed_density_kg_m3 is set).
-      layer_fractions (G, nr, nz) with layer_porosity, layer_diameter_m, layer_shape_factor (G,):
+      layer_fractions (G, nr, nz) with layer_porosity, layer_shape_factor (G,) and layer_diameter_m (G,) or (G, nr, nz):
         optional layer stack, shares of each cell's burden volume (the rest of the burden has
         the cell's own properties).  anisotropic=True (default): vertical flow crosses the
         layers in series, radial flow runs in parallel; False: series in both directions.

@@ -110,7 +110,8 @@ def test_profile_path_divisions_from_layers():
     recs = [sim.step() for _ in case.program.dumps]
     last = recs[-1]
     assert len(last["o_c_divisions"]) == 7 and last["division_source"] == "layers"
-    assert all(v == 1.0 for v in last["d_norm_divisions"] if v is not None)
+    # Σ m·d̄ / Σ m per division with one d̄: 1 to round-off (without heap segregation)
+    assert all(v == pytest.approx(1.0, abs=1e-14) for v in last["d_norm_divisions"] if v is not None)
     assert any(v is not None for v in last["d_norm_divisions"])
     held = sum(last["division_ore_kg"]) + sum(last["division_coke_kg"]) + last["division_outside_kg"]
     assert held == pytest.approx(sum(r["mass_kg"] for r in recs), rel=1e-9)

@@ -175,8 +175,12 @@ def test_a_run_made_before_a_key_was_added_resumes(reference, tmp_path):
 
     def older(rec):
         for k in ADDED_KEYS:
-            table, key = k.split(".")
-            del rec[table][key]
+            if k.startswith("materials.*."):
+                for mat in rec["materials"].values():
+                    del mat[k.split(".", 2)[2]]
+            else:
+                table, key = k.split(".")
+                del rec[table][key]
     out = _with_recorded(ref_out, tmp_path / "a", older)
     longer = tmp_path / "longer.toml"
     longer.write_text(SHORT.replace("cycles = 3", "cycles = 4"))

@@ -115,7 +115,7 @@ class Burden:
     def from_arrays(cls, throat: Throat, materials: list[MaterialProps], a: dict) -> "Burden":
         info = [LayerInfo(int(m), int(d), int(c), int(r)) for m, d, c, r in
                 zip(a["layer_material"], a["layer_dump"], a["layer_cycle"], a["layer_ring"])]
-        for layer, shift in zip(info, a.get("layer_size_shift", ())):   # a checkpoint before HEAPSEG has none
+        for layer, shift in zip(info, a.get("layer_size_shift", ())):   # a checkpoint before 06d70a3 has none
             if np.any(shift != 0.0):
                 layer.size_shift = np.asarray(shift, float)
         return cls(throat, materials, np.asarray(a["xi"], float), np.asarray(a["base_z_m"], float),

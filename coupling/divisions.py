@@ -28,7 +28,7 @@ mass-weighted mean diameter d̄ = Σ f_k·d_k (the sieve analysis's, as on the D
 where a material has `heap_segregation` (charging/heap_segregation.py) a layer's d̄ + δd̄(r),
 δd̄ linear between the nodes, so Σ m·d is integrated exactly by the same Simpson's rule (a
 cubic on each piece).  Without segregation d_norm = 1 in every division that holds ore.
-Before HEAPSEG the profile path reported the ore's Sauter diameter as its d̄.
+Before 06d70a3 the profile path reported the ore's Sauter diameter as its d̄.
 """
 
 from __future__ import annotations

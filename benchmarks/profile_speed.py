@@ -13,7 +13,10 @@ into a temporary folder.  And `drag_ms_per_dump`, the run without gas but with
 `model.flight_drag` (charging/flight_drag.py: each distinct flight integrated once, then
 cached), best of `repeat` after its own warm-up, with `drag_cold_ms_per_dump`, its first run
 with the flight cache emptied (every flight integrated); `drag_ratio` = drag_ms_per_dump /
-ms_per_dump, measured in the same process.
+ms_per_dump, measured in the same process.  And `seg_ms_per_dump` / `seg_ratio`, the run
+without gas with every material's `heap_segregation` = 0.4 (charging/heap_segregation.py: a
+size shift per ring, mapped into the cells), and `seg_gas_ratio`, the same with the gas solve
+against `gas_ms_per_cycle`.
 """
 
 from __future__ import annotations
@@ -67,6 +70,13 @@ def main(argv=None) -> int:
     flight_drag.flight.cache_clear()
     drag_cold = one_run(drag_case)[0]
     drag_best = min(one_run(drag_case)[0] for _ in range(args.repeat))
+    def segregated(c):
+        mats = {k: dataclasses.replace(m, heap_segregation=0.4) for k, m in c.materials.items()}
+        return dataclasses.replace(c, materials=mats)
+    seg_best = min(one_run(segregated(case))[0] for _ in range(args.repeat))
+    seg_gas = None
+    if gas_wall is not None:
+        seg_gas = min(one_run(segregated(with_gas))[0] for _ in range(max(1, args.repeat - 1)))
     from coupling.writers import CheckpointWriter, SummaryWriter, VtkWriter
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp)
@@ -79,6 +89,8 @@ def main(argv=None) -> int:
         "gas_ms_per_cycle": None if gas_wall is None else 1e3 * gas_wall / ncycles,
         "drag_ms_per_dump": 1e3 * drag_best / ndumps, "drag_cold_ms_per_dump": 1e3 * drag_cold / ndumps,
         "drag_ratio": drag_best / best,
+        "seg_ms_per_dump": 1e3 * seg_best / ndumps, "seg_ratio": seg_best / best,
+        "seg_gas_ratio": None if seg_gas is None else seg_gas / gas_wall,
     }
     if args.json:
         print(json.dumps(result))
@@ -91,6 +103,8 @@ def main(argv=None) -> int:
         print(f"  with output: {result['io_ms_per_dump']:.1f} ms per dump (gas, VTK, HDF5 checkpoint, summary.json)")
         print(f"  flight drag: {result['drag_ms_per_dump']:.1f} ms per dump, {result['drag_ratio']:.2f} x the model "
               f"only (first run, every flight integrated: {result['drag_cold_ms_per_dump']:.1f} ms per dump)")
+        print(f"  heap segregation 0.4: {result['seg_ms_per_dump']:.1f} ms per dump, {result['seg_ratio']:.2f} x the "
+              "model only" + ("" if seg_gas is None else f"; with gas {result['seg_gas_ratio']:.2f} x"))
     return 0
 
 

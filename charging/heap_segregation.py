@@ -49,8 +49,10 @@ def mass_coordinate(xi: np.ndarray, r_m: np.ndarray, r_crest_m: float, h: np.nda
     """u at the nodes: the share of the ring's volume nearer the crest than the node
     (midpoint rule with SUBSAMPLES points on each piece between nodes)."""
     q = (np.arange(SUBSAMPLES) + 0.5) / SUBSAMPLES
-    xs = (xi[:-1, None] + q[None, :] * np.diff(xi)[:, None]).ravel()
-    w = np.interp(xs, xi, h) * xs * np.repeat(np.diff(xi), SUBSAMPLES)
+    held = (h[:-1] > 0.0) | (h[1:] > 0.0)          # only the pieces that hold the ring
+    a, dxi = xi[:-1][held], np.diff(xi)[held]
+    xs = (a[:, None] + q[None, :] * dxi[:, None]).ravel()
+    w = np.interp(xs, xi, h) * xs * np.repeat(dxi, SUBSAMPLES)
     ts = np.abs(np.interp(xs, xi, r_m) - r_crest_m)
     order = np.argsort(ts, kind="stable")
     cum = np.concatenate([[0.0], np.cumsum(w[order])])

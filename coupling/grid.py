@@ -92,24 +92,27 @@ def layer_groups(burden: Burden) -> list[tuple[int, int]]:
     return groups
 
 
-def group_shift_at_cells(burden: Burden, first: int, last: int, grid: CellGrid) -> np.ndarray | None:
-    """δ̄(1/d32) of layers first..last at the cell centres [1/m] (module docstring), or None where
-    none is segregated."""
+def cell_xi(burden: Burden, grid: CellGrid) -> np.ndarray:
+    """The relative radius xi = r_c / r_w(z_c) of the cell centres, clipped to [0, 1]."""
+    rc, zc = grid.centres()
+    return np.clip(rc[:, None] / burden.throat.wall_radius(zc)[None, :], 0.0, 1.0)
+
+
+def group_shift_at_cells(burden: Burden, first: int, last: int, thickness: np.ndarray,
+                         xi_cells: np.ndarray) -> np.ndarray | None:
+    """δ̄(1/d32) of layers first..last at the cells [1/m] (module docstring), or None where none
+    is segregated; ``thickness`` (layers × nodes) the layers' ζ thickness, ``xi_cells`` cell_xi."""
     layers = range(first, last + 1)
     if all(burden.info[k].size_shift is None for k in layers):
         return None
-    t = burden.throat
     num = np.zeros_like(burden.xi)
     den = np.zeros_like(burden.xi)
     for k in layers:
-        h = np.maximum(t.zeta(burden.tops[k]) - t.zeta(burden.bottom_of(k)), 0.0)
-        den += h
+        den += thickness[k]
         if burden.info[k].size_shift is not None:
-            num += h * burden.info[k].size_shift[0]
+            num += thickness[k] * burden.info[k].size_shift[0]
     nodal = np.where(den > 0.0, num / np.where(den > 0.0, den, 1.0), 0.0)
-    rc, zc = grid.centres()
-    xi = np.clip(rc[:, None] / t.wall_radius(zc)[None, :], 0.0, 1.0)
-    return np.interp(xi, burden.xi, nodal)
+    return np.interp(xi_cells, burden.xi, nodal)
 
 
 def map_burden(burden: Burden, grid: CellGrid, layer_stack: dict | None = None) -> dict[str, np.ndarray]:
@@ -134,6 +137,10 @@ def map_burden(burden: Burden, grid: CellGrid, layer_stack: dict | None = None) 
     group_vols, group_mats = [], []
     solid_mat, surf_mat = np.zeros((nmat,) + shape), np.zeros((nmat,) + shape)   # Σ s, Σ s/d per material
     shifted = set()   # the materials with a segregated group
+    thickness = xi_cells = None
+    if any(info.size_shift is not None for info in burden.info):
+        thickness = np.maximum(np.diff(t.zeta(np.vstack([burden.base_z] + burden.tops)), axis=0), 0.0)
+        xi_cells = cell_xi(burden, grid)
     for first, last in layer_groups(burden):
         above = surface_volume_under(t, grid, burden.xi, burden.tops[last])
         v = np.maximum(above - below, 0.0)
@@ -149,7 +156,7 @@ def map_burden(burden: Burden, grid: CellGrid, layer_stack: dict | None = None) 
         s = v * (1.0 - m.porosity)
         vol_mat[burden.info[first].material] += v
         solid += s
-        shift = group_shift_at_cells(burden, first, last, grid)
+        shift = None if thickness is None else group_shift_at_cells(burden, first, last, thickness, xi_cells)
         surf = s / m.sauter_diameter_m if shift is None else s * (1.0 / m.sauter_diameter_m + shift)
         if shift is not None:
             shifted.add(burden.info[first].material)

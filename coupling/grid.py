@@ -22,8 +22,9 @@ Cells with no burden (free board) get ε = 1, d = φ = 0, material −1.
 Heap segregation (charging/heap_segregation.py) shifts a layer's inverse Sauter diameter by
 δ_i at the nodes.  A group's shift in a cell is its thickness-weighted nodal mean
 δ̄_i = Σ_l Δζ_l,i·δ_l,i / Σ_l Δζ_l,i over the group's layers, taken at the cell centre's
-relative radius xi = r_c / r_w(z_c); the cell's s_k/d_k is then s_k·(1/d32 + δ̄).  The specific surface summed over the grid matches the
-layers' own to the grid's resolution (tests/test_heap_segregation.py).
+relative radius xi = r_c / r_w(z_c); the cell's s_k/d_k is then s_k·(1/d32 + δ̄).  The
+specific surface summed over the grid matches the layers' own to the grid's resolution
+(tests/test_heap_segregation.py).
 """
 
 from __future__ import annotations
@@ -135,12 +136,12 @@ def map_burden(burden: Burden, grid: CellGrid, layer_stack: dict | None = None) 
     solid_mass = np.zeros(shape)
     below = surface_volume_under(t, grid, burden.xi, burden.base_z)
     group_vols, group_mats = [], []
-    solid_mat, surf_mat = np.zeros((nmat,) + shape), np.zeros((nmat,) + shape)   # Σ s, Σ s/d per material
     shifted = set()   # the materials with a segregated group
     thickness = xi_cells = None
     if any(info.size_shift is not None for info in burden.info):
         thickness = np.maximum(np.diff(t.zeta(np.vstack([burden.base_z] + burden.tops)), axis=0), 0.0)
         xi_cells = cell_xi(burden, grid)
+        solid_mat, surf_mat = np.zeros((nmat,) + shape), np.zeros((nmat,) + shape)   # Σ s, Σ s/d per material
     for first, last in layer_groups(burden):
         above = surface_volume_under(t, grid, burden.xi, burden.tops[last])
         v = np.maximum(above - below, 0.0)
@@ -158,10 +159,11 @@ def map_burden(burden: Burden, grid: CellGrid, layer_stack: dict | None = None) 
         solid += s
         shift = None if thickness is None else group_shift_at_cells(burden, first, last, thickness, xi_cells)
         surf = s / m.sauter_diameter_m if shift is None else s * (1.0 / m.sauter_diameter_m + shift)
-        if shift is not None:
-            shifted.add(burden.info[first].material)
-        solid_mat[burden.info[first].material] += s
-        surf_mat[burden.info[first].material] += surf
+        if thickness is not None:
+            if shift is not None:
+                shifted.add(burden.info[first].material)
+            solid_mat[burden.info[first].material] += s
+            surf_mat[burden.info[first].material] += surf
         inv_d += surf
         inv_phid += surf / m.shape_factor
         ore_solid += s * m.ore_solid_fraction

@@ -19,7 +19,8 @@ Errors of a rung against the reference, from the last cycle of `summary.json`:
 * centre flow index [-] and pressure drop [Pa] (when the case solves the gas);
 * the ore mass fraction M_ore/(M_ore + M_coke) in the radial divisions of the last dump
   (RMS), when the case reports divisions (``output.division_width_m``; seed 002's O/C in a
-  bounded form);
+  bounded form), and d_norm in the same divisions (RMS weighted by the reference's ore mass
+  per division, ``d_norm_divisions_rms``: seed 002's other measure, the radial size trend);
 
 and its wall time (the sum of its dumps' wall times) and the CPU seconds of the process
 that ran it (``time.process_time``; on a shared machine the fairer cost).  Output: ``tradeoff.csv``, ``tradeoff.md`` (the table and the
@@ -151,7 +152,19 @@ def errors(summary: dict, ref: dict) -> dict:
     a, b = _ore_fraction(summary["dumps"][-1]), _ore_fraction(ref["dumps"][-1])
     both = [(x, y) for x, y in zip(a, b) if x is not None and y is not None]
     out["ore_fraction_divisions_rms"] = float(np.sqrt(np.mean([(x - y) ** 2 for x, y in both]))) if both else math.nan
+    out["d_norm_divisions_rms"] = d_norm_rms(summary["dumps"][-1], ref["dumps"][-1])
     return out
+
+
+def d_norm_rms(dump: dict, ref_dump: dict) -> float:
+    """RMS of d_norm − d_norm(reference) per radial division, weighted by the reference's ore
+    mass there, over the divisions where both hold ore (NaN where none does)."""
+    a, b = dump.get("d_norm_divisions") or [], ref_dump.get("d_norm_divisions") or []
+    w = ref_dump.get("division_ore_kg") or []
+    both = [(x, y, m) for x, y, m in zip(a, b, w) if x is not None and y is not None and m > 0.0]
+    if not both:
+        return math.nan
+    return float(math.sqrt(sum(m * (x - y) ** 2 for x, y, m in both) / sum(m for *_, m in both)))
 
 
 def _ore_fraction(dump: dict) -> list:
@@ -228,7 +241,8 @@ def recommend(rows: list[dict], tol_m: float, tol_lolc: float, key: str = "wall_
 
 
 COLUMNS = ("rung", "status", "wall_s", "cpu_s", "stockline_max_m", "stockline_rms_m", "stockline_outside_max_m", "lo_lc_rms",
-           "centre_flow_index_abs", "pressure_drop_pa_abs", "ore_fraction_divisions_rms", "error")
+           "centre_flow_index_abs", "pressure_drop_pa_abs", "ore_fraction_divisions_rms", "d_norm_divisions_rms",
+           "error")
 
 
 def _fmt(v):

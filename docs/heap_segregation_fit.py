@@ -46,12 +46,9 @@ def profile_divisions(case_path: Path, material: str, s: float) -> dict:
 
 def error(dem: dict, prof: dict) -> float:
     """RMS of d_norm(profile) − d_norm(DEM) over the divisions where both hold ore, weighted by
-    the DEM's ore mass there."""
-    a, b = dem["d_norm_divisions"], prof["d_norm_divisions"]
-    w = np.array([m if (x is not None and y is not None) else 0.0
-                  for x, y, m in zip(a, b, dem["division_ore_kg"])])
-    diff = np.array([(y - x) if (x is not None and y is not None) else 0.0 for x, y in zip(a, b)])
-    return float(np.sqrt(np.sum(w * diff**2) / np.sum(w)))
+    the DEM's ore mass there (the trade-off's `d_norm_divisions_rms`)."""
+    from coupling.tradeoff import d_norm_rms
+    return d_norm_rms(prof, dem)
 
 
 def main(argv=None) -> int:

@@ -87,6 +87,17 @@ def test_ore_fraction_error_in_the_divisions():
     assert math.isnan(errors({"dumps": [{"surface": {"z_m": [0.0]}}], "cycles": []}, s)["ore_fraction_divisions_rms"])
 
 
+def test_d_norm_error_in_the_divisions_is_weighted_by_the_reference_ore():
+    """RMS of d_norm against the reference's, weighted by the reference's ore mass per division,
+    over the divisions where both hold ore."""
+    ref = {"surface": {"z_m": [0.0]}, "division_ore_kg": [0.0, 1.0, 3.0], "d_norm_divisions": [None, 1.2, 0.9]}
+    run = dict(ref, d_norm_divisions=[1.0, 1.0, 1.0])
+    s, t = {"dumps": [ref], "cycles": []}, {"dumps": [run], "cycles": []}
+    assert errors(s, s)["d_norm_divisions_rms"] == 0.0
+    assert errors(t, s)["d_norm_divisions_rms"] == pytest.approx(((1 * 0.2**2 + 3 * 0.1**2) / 4) ** 0.5)
+    assert math.isnan(errors({"dumps": [{"surface": {"z_m": [0.0]}}], "cycles": []}, s)["d_norm_divisions_rms"])
+
+
 def test_tradeoff_runs_the_ladder(tmp_path):
     case = tmp_path / "small.toml"
     case.write_text(SMALL)
@@ -159,7 +170,8 @@ def test_a_noise_rung_is_the_floor_and_never_the_recommendation(tmp_path):
 
 
 @pytest.mark.parametrize("ladder, case", [("quick.toml", "demo-dem-quick.toml"), ("quick-cg.toml", "demo-dem-quick.toml"),
-                                          ("mio.toml", "mio-1to3.toml"), ("mio-cg5.toml", "mio-1to3.toml")])
+                                          ("mio.toml", "mio-1to3.toml"), ("mio-cg5.toml", "mio-1to3.toml"),
+                                          ("mio-segregation.toml", "mio-1to3.toml")])
 def test_shipped_ladders_give_valid_rungs_of_their_case(ladder, case):
     """Every rung of a shipped ladder (docs/tradeoff.md) is a valid case: rung_text refuses a bad one."""
     from coupling.tradeoff import load_ladder

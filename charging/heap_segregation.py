@@ -34,51 +34,21 @@ from __future__ import annotations
 
 import numpy as np
 
+from .segregation_kernel import ring_shift_kernel, volume_integral
+
 #: midpoint sub-samples per piece between nodes for the mass coordinate u
 SUBSAMPLES = 32
-
-
-def volume_integral(xi: np.ndarray, h: np.ndarray, g: np.ndarray) -> float:
-    """∫₀¹ h·g·ξ dξ for h, g linear between the nodes ξ (Simpson on each piece: exact)."""
-    a, b = xi[:-1], xi[1:]
-    hm, gm = 0.5 * (h[:-1] + h[1:]), 0.5 * (g[:-1] + g[1:])
-    return float(np.sum((b - a) / 6.0 * (h[:-1] * g[:-1] * a + 4.0 * hm * gm * 0.5 * (a + b) + h[1:] * g[1:] * b)))
-
-
-def mass_coordinate(xi: np.ndarray, r_m: np.ndarray, r_crest_m: float, h: np.ndarray) -> np.ndarray:
-    """u at the nodes: the share of the ring's volume nearer the crest than the node
-    (midpoint rule with SUBSAMPLES points on each piece between nodes)."""
-    q = (np.arange(SUBSAMPLES) + 0.5) / SUBSAMPLES
-    held = (h[:-1] > 0.0) | (h[1:] > 0.0)          # only the pieces that hold the ring
-    a, dxi = xi[:-1][held], np.diff(xi)[held]
-    xs = (a[:, None] + q[None, :] * dxi[:, None]).ravel()
-    w = np.interp(xs, xi, h) * xs * np.repeat(dxi, SUBSAMPLES)
-    ts = np.abs(np.interp(xs, xi, r_m) - r_crest_m)
-    order = np.argsort(ts, kind="stable")
-    cum = np.concatenate([[0.0], np.cumsum(w[order])])
-    k = np.searchsorted(ts[order], np.abs(r_m - r_crest_m), side="left")
-    return cum[k] / cum[-1]
 
 
 def ring_shift(xi: np.ndarray, r_m: np.ndarray, r_crest_m: float, thickness: np.ndarray, s: float,
                diameters_m, mass_fractions) -> np.ndarray | None:
     """(δ(1/d32) [1/m], δd̄ [m]) at the nodes ξ (radii r_m) of a ring of nodal thickness h with
     its crest at r_crest_m, for classes d_k (finest first) of mass fractions f_k: shape (2, n);
-    None where there is nothing to shift (s = 0, an empty ring, or a single class)."""
+    None where there is nothing to shift (s = 0, an empty ring, or a single class).  The
+    arithmetic is the numba kernel charging/segregation_kernel.py."""
     xi, r_m = np.asarray(xi, float), np.asarray(r_m, float)
     d, f = np.asarray(diameters_m, float), np.asarray(mass_fractions, float)
     h = np.maximum(np.asarray(thickness, float), 0.0)
-    vol = volume_integral(xi, h, np.ones_like(h))
-    if not s > 0.0 or not vol > 0.0 or len(d) < 2:
+    if not s > 0.0 or len(d) < 2 or not volume_integral(xi, h, np.ones_like(h)) > 0.0:
         return None
-    u = mass_coordinate(xi, r_m, r_crest_m, h)
-    mid = np.cumsum(f) - 0.5 * f
-    raw = np.array([s * (np.interp(u, mid, 1.0 / d) - float(f @ (1.0 / d))),
-                    s * (np.interp(u, mid, d) - float(f @ d))])
-    support = h > 0.0            # the nodes of the pieces that hold the ring
-    support[:-1] |= h[1:] > 0.0
-    support[1:] |= h[:-1] > 0.0
-    raw = np.where(support, raw, 0.0)
-    for row in raw:
-        row -= np.where(support, volume_integral(xi, h, row) / vol, 0.0)
-    return raw
+    return ring_shift_kernel(xi, r_m, float(r_crest_m), h, float(s), d, f, SUBSAMPLES)

@@ -20,6 +20,30 @@ SINTER_MM = (6, 8, 10, 12, 14, 16, 18, 20)            # seed 002's sinter classe
 SINTER_F = (0.028, 0.087, 0.254, 0.190, 0.272, 0.113, 0.048, 0.008)
 
 
+def ring_shift_numpy(xi, r_m, r_crest_m, h, s, d, f, sub=32):
+    """The kernel's arithmetic in numpy (the first form of charging/heap_segregation.py)."""
+    h = np.maximum(np.asarray(h, float), 0.0)
+    vol = volume_integral(xi, h, np.ones_like(h))
+    q = (np.arange(sub) + 0.5) / sub
+    held = (h[:-1] > 0.0) | (h[1:] > 0.0)
+    a, dxi = xi[:-1][held], np.diff(xi)[held]
+    xs = (a[:, None] + q[None, :] * dxi[:, None]).ravel()
+    w = np.interp(xs, xi, h) * xs * np.repeat(dxi, sub)
+    ts = np.abs(np.interp(xs, xi, r_m) - r_crest_m)
+    order = np.argsort(ts, kind="stable")
+    cum = np.concatenate([[0.0], np.cumsum(w[order])])
+    u = cum[np.searchsorted(ts[order], np.abs(r_m - r_crest_m), side="left")] / cum[-1]
+    mid = np.cumsum(f) - 0.5 * f
+    raw = np.array([s * (np.interp(u, mid, 1.0 / d) - float(f @ (1.0 / d))), s * (np.interp(u, mid, d) - float(f @ d))])
+    support = h > 0.0
+    support[:-1] |= h[1:] > 0.0
+    support[1:] |= h[:-1] > 0.0
+    raw = np.where(support, raw, 0.0)
+    for row in raw:
+        row -= np.where(support, volume_integral(xi, h, row) / vol, 0.0)
+    return raw
+
+
 def reference_shift(xi, r, r_c, h, s, d, f, sub=400):
     """ring_shift by plain loops: the mass coordinate by a finer midpoint rule, the sorted
     diameter by walking the class intervals, the means by the same fine rule."""
@@ -80,6 +104,8 @@ def test_ring_shift_matches_a_plain_loop_reference(seed):
     h = np.where(rng.uniform(size=11) < 0.3, 0.0, rng.uniform(0, 1, 11))
     r_c, s = rng.uniform(0, 1), rng.uniform(0.05, 1.0)
     got = ring_shift(xi, 5.0 * xi, 5.0 * r_c, h, s, D_SINTER, F_SINTER)
+    np.testing.assert_allclose(got, ring_shift_numpy(xi, 5.0 * xi, 5.0 * r_c, h, s, D_SINTER, F_SINTER),
+                               rtol=1e-12, atol=1e-12 * np.abs(got).max())      # the kernel against numpy
     want = reference_shift(xi, 5.0 * xi, 5.0 * r_c, h, s, D_SINTER, F_SINTER)
     # the mass coordinate from 32 against 400 points a piece: within 2 % of the classes' span
     np.testing.assert_allclose(got[1], want[1], rtol=0, atol=0.02 * s * (D_SINTER[-1] - D_SINTER[0]))

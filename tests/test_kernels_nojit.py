@@ -51,7 +51,11 @@ z_old = rng.uniform(-2, -1, 21); slope = np.abs(np.linspace(-1, 1, 21)); w = np.
 h = crest_height(z_old, slope, w, 1.0, -3.0, 5.0, 0.1, 0.01, -2.0, 3.0)
 rp = np.sort(rng.uniform(0, 2, 9)); rp[0] = 0; rp[-1] = 2; zp = rng.uniform(-1, 1, 9)
 G = column_integrals(rp, zp, np.linspace(0, 2, 5), np.linspace(-1, 1, 6))
-print(json.dumps({"h": h, "v": pile_volume(h, z_old, slope, w, 1.0, -3.0, 5.0, 0.1), "G": G.tolist()}))
+from charging.segregation_kernel import ring_shift_kernel
+xi = np.linspace(0, 1, 21); hh = np.maximum(1 - np.abs(xi - 0.6) / 0.3, 0)
+S = ring_shift_kernel(xi, 4 * xi, 2.4, hh, 0.5, np.array([0.006, 0.01, 0.014, 0.02]), np.array([0.1, 0.4, 0.4, 0.1]), 32)
+print(json.dumps({"h": h, "v": pile_volume(h, z_old, slope, w, 1.0, -3.0, 5.0, 0.1), "G": G.tolist(),
+                  "S": S.tolist()}))
 """
 
 
@@ -67,3 +71,4 @@ def test_kernels_agree_with_jit_disabled():
     assert out["0"]["h"] == pytest.approx(out["1"]["h"], abs=1e-14)
     assert out["0"]["v"] == pytest.approx(out["1"]["v"], rel=1e-13)
     np.testing.assert_allclose(out["0"]["G"], out["1"]["G"], rtol=1e-13, atol=1e-15)
+    np.testing.assert_allclose(out["0"]["S"], out["1"]["S"], rtol=1e-12, atol=1e-15)

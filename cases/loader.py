@@ -278,6 +278,10 @@ def _cross_checks(case: Case, f: str) -> None:
     if mo.flight_drag and mo.charging == "dem":
         raise _err("the DEM's parcels fly without gas drag: set it false for model.charging = 'dem', or charge "
                    "with the profile model", f, "model.flight_drag", True)
+    for name, m in case.materials.items():
+        if m.heap_segregation > 0.0 and len(set(m.sizes_mm)) < 2:
+            raise _err(f"has no effect on one size class (sizes_mm = {list(m.sizes_mm)}): nothing to sort by size",
+                       f, f"materials.{name}.heap_segregation", m.heap_segregation)
     if mo.charging == "dem":
         for name, m in case.materials.items():
             if m.heap_segregation > 0.0:

@@ -252,6 +252,13 @@ def test_a_segregated_run_resumes_to_the_bit(tmp_path):
     assert a["dumps"][-1]["d_norm_divisions"] == b["dumps"][-1]["d_norm_divisions"]
 
 
+def test_refused_on_one_size_class():
+    from coupling.tradeoff import with_keys
+    with pytest.raises(CaseError, match=r"materials.coke.heap_segregation.*one size class"):
+        with_keys(DEMO.read_text(), str(DEMO), {"materials.coke.sizes_mm": [45.0], "materials.coke.mass_fractions": [1.0],
+                                                 "materials.coke.heap_segregation": 0.5})
+
+
 def test_refused_on_the_dem_path():
     text = (ROOT / "cases" / "demo-dem-quick.toml").read_text()
     assert "[materials.sinter]" in text

@@ -40,6 +40,7 @@ class MaterialProps:
     chute_friction: float = 0.35
     burden_friction: float = 0.55
     ore_mean_diameter_m: float = 0.0   # mass-weighted mean diameter d̄ of the ore (a sieve analysis's); 0 for coke
+    coke_mean_diameter_m: float = 0.0  # the same of the coke; 0 for ore
     heap_segregation: float = 0.0      # s of charging/heap_segregation.py (0: none)
     class_diameters_m: tuple = ()      # the size classes, finest first
     class_mass_fractions: tuple = ()   # their mass fractions (sum 1)
@@ -62,6 +63,7 @@ class MaterialProps:
                    repose_constant=m.repose_constant, chute_friction=m.chute_friction,
                    burden_friction=m.burden_friction,
                    ore_mean_diameter_m=float(np.sum(x * d) / x.sum()) if ore else 0.0,
+                   coke_mean_diameter_m=0.0 if ore else float(np.sum(x * d) / x.sum()),
                    heap_segregation=float(getattr(m, "heap_segregation", 0.0)),
                    class_diameters_m=tuple(float(v) for v in d[order]),
                    class_mass_fractions=tuple(float(v) for v in x[order] / x.sum()))
@@ -92,5 +94,5 @@ def mixed_props(coke: MaterialProps, ore: MaterialProps, ore_volume_fraction: fl
                          bulk_density_kg_m3=rho_p * (1.0 - porosity), particle_density_kg_m3=rho_p,
                          porosity=porosity, sauter_diameter_m=d32, shape_factor=phi, ore_solid_fraction=fo,
                          ore_mass_fraction=fo * ore.particle_density_kg_m3 / rho_p,
-                         ore_mean_diameter_m=ore.ore_mean_diameter_m,
+                         ore_mean_diameter_m=ore.ore_mean_diameter_m, coke_mean_diameter_m=coke.coke_mean_diameter_m,
                          repose_inner_deg=ore.repose_inner_deg, repose_outer_deg=ore.repose_outer_deg)

@@ -11,6 +11,7 @@ what the current cycle has charged so far (not the initial bed):
     d̄_k          = Σ m_i·d_i / Σ m_i  over the ore in division k  (mass-weighted, as a sieve
                                                     analysis of a dug-up sample gives it)
     d_norm,k     = d̄_k / mean_k(d̄_k)             (the mean over the divisions that hold ore)
+    the same of the coke: `division_coke_d_mean_mm`, `coke_d_norm_divisions`
 
 DEM path (`dem_divisions`): every parcel of the cycle's dumps in the bed counts with its
 mass in the division of its centre's radius r = sqrt(x² + y²); d_i is the parcel's *true*
@@ -50,31 +51,43 @@ def division_edges(width_m: float, count: int) -> np.ndarray:
     return width_m * np.arange(count + 1, dtype=float)
 
 
-def figures(ore_kg: np.ndarray, coke_kg: np.ndarray, dm_kg_m: np.ndarray, outside_kg: float,
-            edges_m: np.ndarray, source: str) -> dict:
-    """The per-dump record from the mass of ore and coke and Σ m·d of the ore per division."""
-    ore_kg, coke_kg, dm_kg_m = (np.asarray(a, float) for a in (ore_kg, coke_kg, dm_kg_m))
-    oc = [float(o / c) if c > 0.0 else None for o, c in zip(ore_kg, coke_kg)]
-    dbar = np.where(ore_kg > 0.0, dm_kg_m / np.where(ore_kg > 0.0, ore_kg, 1.0), np.nan)
+def _mean_and_norm(mass_kg: np.ndarray, dm_kg_m: np.ndarray) -> tuple[list, list]:
+    """(d̄_k in mm, d_norm_k) per division from the mass and Σ m·d there (None where empty)."""
+    dbar = np.where(mass_kg > 0.0, dm_kg_m / np.where(mass_kg > 0.0, mass_kg, 1.0), np.nan)
     ok = np.isfinite(dbar)
     mean = float(dbar[ok].mean()) if ok.any() else math.nan
-    dnorm = [float(d / mean) if np.isfinite(d) else None for d in dbar]
-    return {"division_edges_m": edges_m.tolist(), "o_c_divisions": oc, "d_norm_divisions": dnorm,
-            "division_ore_kg": ore_kg.tolist(), "division_coke_kg": coke_kg.tolist(),
-            "division_ore_d_mean_mm": [float(d * 1e3) if np.isfinite(d) else None for d in dbar],
-            "division_outside_kg": float(outside_kg), "division_source": source}
+    return ([float(d * 1e3) if np.isfinite(d) else None for d in dbar],
+            [float(d / mean) if np.isfinite(d) else None for d in dbar])
+
+
+def figures(ore_kg: np.ndarray, coke_kg: np.ndarray, dm_kg_m: np.ndarray, outside_kg: float,
+            edges_m: np.ndarray, source: str, coke_dm_kg_m: np.ndarray | None = None) -> dict:
+    """The per-dump record from the mass of ore and coke and Σ m·d of the ore (and of the coke)
+    per division."""
+    ore_kg, coke_kg, dm_kg_m = (np.asarray(a, float) for a in (ore_kg, coke_kg, dm_kg_m))
+    oc = [float(o / c) if c > 0.0 else None for o, c in zip(ore_kg, coke_kg)]
+    d_mm, dnorm = _mean_and_norm(ore_kg, dm_kg_m)
+    out = {"division_edges_m": edges_m.tolist(), "o_c_divisions": oc, "d_norm_divisions": dnorm,
+           "division_ore_kg": ore_kg.tolist(), "division_coke_kg": coke_kg.tolist(), "division_ore_d_mean_mm": d_mm,
+           "division_outside_kg": float(outside_kg), "division_source": source}
+    if coke_dm_kg_m is not None:
+        out["division_coke_d_mean_mm"], out["coke_d_norm_divisions"] = _mean_and_norm(
+            coke_kg, np.asarray(coke_dm_kg_m, float))
+    return out
 
 
 def bin_parcels(r_m: np.ndarray, mass_kg: np.ndarray, is_ore: np.ndarray, true_d_m: np.ndarray,
-                edges_m: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
-    """(ore mass, coke mass, Σ m·d of the ore, mass outside) per division [kg, kg, kg·m, kg]."""
+                edges_m: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, float, np.ndarray]:
+    """(ore mass, coke mass, Σ m·d of the ore, mass outside, Σ m·d of the coke) per division
+    [kg, kg, kg·m, kg, kg·m]."""
     n = len(edges_m) - 1
     k = np.searchsorted(edges_m, r_m, side="right") - 1     # r in [r_k, r_k+1)
     inside = (k >= 0) & (k < n)
     ore = np.bincount(k[inside & is_ore], weights=mass_kg[inside & is_ore], minlength=n)
     coke = np.bincount(k[inside & ~is_ore], weights=mass_kg[inside & ~is_ore], minlength=n)
     dm = np.bincount(k[inside & is_ore], weights=(mass_kg * true_d_m)[inside & is_ore], minlength=n)
-    return ore, coke, dm, float(mass_kg[~inside].sum())
+    dm_coke = np.bincount(k[inside & ~is_ore], weights=(mass_kg * true_d_m)[inside & ~is_ore], minlength=n)
+    return ore, coke, dm, float(mass_kg[~inside].sum()), dm_coke
 
 
 def dem_divisions(charger, first_dump: int, edges_m: np.ndarray) -> dict:
@@ -88,9 +101,9 @@ def dem_divisions(charger, first_dump: int, edges_m: np.ndarray) -> dict:
     is_ore = np.array([charger.materials[m].kind == "ore" for m in mats], bool)
     scale = 360.0 / charger.case.dem.sector_deg
     r = np.hypot(p.position_m[:, 0], p.position_m[:, 1])
-    ore, coke, dm, out = bin_parcels(r, p.mass_kg * scale, is_ore, 2.0 * p.radius_m / cg[mats] if len(p) else r,
-                                     edges_m)
-    return figures(ore, coke, dm, out, edges_m, "parcels")
+    ore, coke, dm, out, dm_coke = bin_parcels(r, p.mass_kg * scale, is_ore,
+                                              2.0 * p.radius_m / cg[mats] if len(p) else r, edges_m)
+    return figures(ore, coke, dm, out, edges_m, "parcels", dm_coke)
 
 
 def layer_divisions(burden, cycle: int, edges_m: np.ndarray) -> dict:
@@ -112,12 +125,13 @@ def layer_divisions(burden, cycle: int, edges_m: np.ndarray) -> dict:
         qa, qm, qb = q[:n] * a, q[n:2 * n] * m, q[2 * n:] * b
         return 2.0 * math.pi * (b - a) / 6.0 * (qa + 4.0 * qm + qb)
 
-    po, pc, pd = piece(th["ore_kg_m2"]), piece(th["coke_kg_m2"]), piece(th["ore_dm_kg_m"])
+    po, pc, pd, pdc = (piece(th[k]) for k in ("ore_kg_m2", "coke_kg_m2", "ore_dm_kg_m", "coke_dm_kg_m"))
     k = np.searchsorted(edges_m, m, side="right") - 1
     inside = (k >= 0) & (k < len(edges_m) - 1)
     nd = len(edges_m) - 1
     ore = np.bincount(k[inside], weights=po[inside], minlength=nd)
     coke = np.bincount(k[inside], weights=pc[inside], minlength=nd)
     dm = np.bincount(k[inside], weights=pd[inside], minlength=nd)
+    dm_coke = np.bincount(k[inside], weights=pdc[inside], minlength=nd)
     out = float(po[~inside].sum() + pc[~inside].sum())
-    return figures(ore, coke, dm, out, edges_m, "layers")
+    return figures(ore, coke, dm, out, edges_m, "layers", dm_coke)

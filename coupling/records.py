@@ -34,9 +34,10 @@ def surface_at(burden: Burden, z: np.ndarray, radii: np.ndarray) -> np.ndarray:
 
 def cycle_thickness(burden: Burden, cycle: int, radii: np.ndarray) -> dict[str, np.ndarray]:
     """Vertical ore and coke thickness (m) and mass per area (kg/m²) of one cycle's layers, and
-    the ore's Σ mass·d̄ per area (kg/m, `ore_dm_kg_m`): d̄ the ore's mass-weighted mean diameter,
-    plus a segregated layer's δd̄ (charging/heap_segregation.py)."""
-    out = {k: np.zeros_like(radii) for k in ("ore_m", "coke_m", "ore_kg_m2", "coke_kg_m2", "ore_dm_kg_m")}
+    the ore's and the coke's Σ mass·d̄ per area (kg/m, `ore_dm_kg_m`, `coke_dm_kg_m`): d̄ their
+    mass-weighted mean diameter, plus a segregated layer's δd̄ (charging/heap_segregation.py)."""
+    out = {k: np.zeros_like(radii) for k in ("ore_m", "coke_m", "ore_kg_m2", "coke_kg_m2", "ore_dm_kg_m",
+                                             "coke_dm_kg_m")}
     mine = [k for k, info in enumerate(burden.info) if info.cycle == cycle]
     if not mine:
         return out
@@ -51,11 +52,12 @@ def cycle_thickness(burden: Burden, cycle: int, radii: np.ndarray) -> dict[str, 
             out["ore_m"] += h * f_ore
             out["coke_m"] += h * (1.0 - f_ore)
             out["ore_kg_m2"] += h * m.bulk_density_kg_m3 * m.ore_mass_fraction
-            d_ore = m.ore_mean_diameter_m
-            if info.size_shift is not None:
-                d_ore = d_ore + np.interp(radii, burden.radii(burden.tops[k]), info.size_shift[1])
-            out["ore_dm_kg_m"] += h * m.bulk_density_kg_m3 * m.ore_mass_fraction * d_ore
+            shift = 0.0 if info.size_shift is None else np.interp(radii, burden.radii(burden.tops[k]),
+                                                                   info.size_shift[1])   # a mixed layer has none
+            out["ore_dm_kg_m"] += h * m.bulk_density_kg_m3 * m.ore_mass_fraction * (m.ore_mean_diameter_m + shift)
             out["coke_kg_m2"] += h * m.bulk_density_kg_m3 * (1.0 - m.ore_mass_fraction)
+            out["coke_dm_kg_m"] += h * m.bulk_density_kg_m3 * (1.0 - m.ore_mass_fraction) * (m.coke_mean_diameter_m
+                                                                                             + shift)
         below = top
     return out
 

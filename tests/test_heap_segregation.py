@@ -172,7 +172,7 @@ def run_sim(text: str) -> Simulation:
 
 @pytest.mark.parametrize("s", [0.3, 1.0])
 def test_a_cycle_keeps_the_ore_mean_diameter_over_the_throat(s):
-    """Every ring keeps its classes' masses, so the cycle's ore in the seven divisions, which
+    """Every ring keeps its classes' masses, so the cycle's ore (and coke) in the seven divisions, which
     cover the throat, has the sinter's mean diameter (exact quadrature: to round-off), while
     the divisions' own means spread around it."""
     sim = run_sim(seg_text(s))
@@ -182,6 +182,16 @@ def test_a_cycle_keeps_the_ore_mean_diameter_over_the_throat(s):
     assert rec["division_outside_kg"] < 1e-9 * ore.sum()
     sinter = sim.model.materials[sim.model.index["sinter"]]
     assert (ore @ d) / ore.sum() == pytest.approx(sinter.ore_mean_diameter_m * 1e3, rel=1e-11)
+    # the coke's too, but for the coke that coke collapse moves into the mixed layer: it takes the
+    # coke's mean size there, not the sizes of the slice it came from (0.05 % at s = 0.3)
+    coke_d = sim.model.materials[sim.model.index["coke"]].coke_mean_diameter_m * 1e3
+    for collapse, rel in ((True, 2e-3 * s), (False, 1e-11)):
+        r = rec if collapse else run_sim(seg_text(s).replace("coke_collapse = true", "coke_collapse = false", 1)).state.dumps[-1]
+        coke = np.array(r["division_coke_kg"])
+        dc = np.array([0.0 if v is None else v for v in r["division_coke_d_mean_mm"]])
+        assert (coke @ dc) / coke.sum() == pytest.approx(coke_d, rel=rel), collapse
+        dn = [v for v in r["coke_d_norm_divisions"] if v is not None]
+        assert max(dn) - min(dn) > 0.02 * s
     dn = [v for v in rec["d_norm_divisions"] if v is not None]
     assert max(dn) - min(dn) > 0.02 * s
     assert any(info.size_shift is not None for info in sim.state.burden.info)

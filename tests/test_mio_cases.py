@@ -125,8 +125,8 @@ def test_bin_parcels_against_a_loop():
     ore = rng.random(n) < 0.6
     d = rng.uniform(0.005, 0.02, n)
     edges = divisions.division_edges(0.262, 7)
-    o, c, dm, out = divisions.bin_parcels(r, m, ore, d, edges)
-    o2, c2, dm2, out2 = np.zeros(7), np.zeros(7), np.zeros(7), 0.0
+    o, c, dm, out, dmc = divisions.bin_parcels(r, m, ore, d, edges)
+    o2, c2, dm2, out2, dmc2 = np.zeros(7), np.zeros(7), np.zeros(7), 0.0, np.zeros(7)
     for i in range(n):
         k = next((k for k in range(7) if edges[k] <= r[i] < edges[k + 1]), None)
         if k is None:
@@ -136,11 +136,16 @@ def test_bin_parcels_against_a_loop():
             dm2[k] += m[i] * d[i]
         else:
             c2[k] += m[i]
+            dmc2[k] += m[i] * d[i]
     assert np.allclose(o, o2, rtol=1e-13) and np.allclose(c, c2, rtol=1e-13) and np.allclose(dm, dm2, rtol=1e-13)
+    assert np.allclose(dmc, dmc2, rtol=1e-13)
     assert out == pytest.approx(out2, rel=1e-13)
-    fig = divisions.figures(o, c, dm, out, edges, "parcels")
+    fig = divisions.figures(o, c, dm, out, edges, "parcels", dmc)
     dbar = dm2 / o2
     assert np.allclose(fig["d_norm_divisions"], dbar / dbar.mean(), rtol=1e-12)
+    dbar = dmc2 / c2
+    assert np.allclose(fig["coke_d_norm_divisions"], dbar / dbar.mean(), rtol=1e-12)
+    assert np.allclose(fig["division_coke_d_mean_mm"], 1e3 * dbar, rtol=1e-12)
 
 
 def test_drift_keeps_class_mass_and_releases_fines_first():

@@ -6,7 +6,8 @@
         [--s 0,0.1,...,1] [--out docs/figures/heap_segregation_fit.png]
 
 Each scene is a case file, the output folder of its finished DEM run (`bfsim run CASE`), and
-the ore material to segregate.  For every s the same case runs on the fast path
+the material to segregate (an ore: its d_norm per division; a coke: the coke's,
+`coke_d_norm_divisions`; a scene may be given once per material).  For every s the same case runs on the fast path
 (model.charging = "profile", heap_segregation = s on that material; seconds each), and its
 d_norm per radial division after the last dump is compared with the DEM's: the RMS of the
 difference weighted by the DEM's ore mass in each division.  Prints the table of
@@ -44,9 +45,16 @@ def profile_divisions(case_path: Path, material: str, s: float) -> dict:
     return rec
 
 
+def as_ore(dump: dict, kind: str) -> dict:
+    """The dump record with the coke's d_norm and mass in the ore's keys, for a coke scene."""
+    if kind != "coke":
+        return dump
+    return dict(dump, d_norm_divisions=dump["coke_d_norm_divisions"], division_ore_kg=dump["division_coke_kg"])
+
+
 def error(dem: dict, prof: dict) -> float:
-    """RMS of d_norm(profile) − d_norm(DEM) over the divisions where both hold ore, weighted by
-    the DEM's ore mass there (the trade-off's `d_norm_divisions_rms`)."""
+    """RMS of d_norm(profile) − d_norm(DEM) over the divisions where both hold the material,
+    weighted by the DEM's mass of it there (the trade-off's `d_norm_divisions_rms`)."""
     from coupling.tradeoff import d_norm_rms
     return d_norm_rms(prof, dem)
 
@@ -62,8 +70,10 @@ def main(argv=None) -> int:
     for item in args.scenes:
         name, spec = item.split("=", 1)
         case, run, material = spec.rsplit(":", 2)
-        dem = json.loads((Path(run) / "summary.json").read_text())["dumps"][-1]
-        profs = {s: profile_divisions(Path(case), material, s) for s in grid}
+        from cases import load_case
+        kind = load_case(case).materials[material].kind
+        dem = as_ore(json.loads((Path(run) / "summary.json").read_text())["dumps"][-1], kind)
+        profs = {s: as_ore(profile_divisions(Path(case), material, s), kind) for s in grid}
         errs = {s: error(dem, p) for s, p in profs.items()}
         scenes[name] = dict(dem=dem, profs=profs, errs=errs, best=min(errs, key=errs.get), material=material)
     print("| scene | s | RMS d_norm error (DEM ore mass weighted) |")

@@ -73,7 +73,7 @@ def _new_axes(figsize=(8.0, 5.0)):
     return fig, fig.add_subplot()
 
 
-def _save_png(fig: Figure, path: str | os.PathLike) -> Path:
+def save_png(fig: Figure, path: str | os.PathLike) -> Path:
     """Save ``fig`` atomically as PNG (``.png`` appended if missing) and release it."""
     path = Path(path)
     if path.suffix.lower() != ".png":
@@ -133,7 +133,7 @@ def plot_burden_section(
     ax.set_ylabel("height z (m)")
     if title:
         ax.set_title(title)
-    return _save_png(fig, path)
+    return save_png(fig, path)
 
 
 def plot_curves(
@@ -162,7 +162,7 @@ def plot_curves(
         ax.set_title(title)
     if curves or ref is not None:
         ax.legend(loc="best", fontsize="small")
-    return _save_png(fig, path)
+    return save_png(fig, path)
 
 
 def plot_cycle_curves(
@@ -203,7 +203,7 @@ def plot_cycle_curves(
     if title:
         ax.set_title(title)
     ax.legend(loc="best", fontsize="small")
-    return _save_png(fig, path)
+    return save_png(fig, path)
 
 
 PERIODIC_FLOOR = 1e-6   # plot_periodic_approach: changes below this share of their tolerance are drawn on it
@@ -242,7 +242,7 @@ def plot_periodic_approach(
     if title:
         ax.set_title(title)
     ax.legend(loc="best", fontsize="small")
-    return _save_png(fig, path)
+    return save_png(fig, path)
 
 
 def _finish_section(fig, ax, path, title: str) -> Path:
@@ -254,7 +254,7 @@ def _finish_section(fig, ax, path, title: str) -> Path:
     if title:
         ax.set_title(title)
     ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), frameon=False, fontsize="small")
-    return _save_png(fig, path)
+    return save_png(fig, path)
 
 
 def plot_stock_lines(

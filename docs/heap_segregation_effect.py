@@ -90,9 +90,8 @@ def main(argv=None) -> int:
     bx.set_ylabel("z (m)")
     bx.set_title(f"cells' Sauter diameter against their material's, {name}", fontsize=9)
     fig.tight_layout()
-    Path(a.out).parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(a.out, dpi=110)
-    print("wrote", a.out)
+    from coupling.plots import save_png
+    print("wrote", save_png(fig, a.out))
     return 0
 
 

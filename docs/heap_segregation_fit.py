@@ -118,9 +118,8 @@ def main(argv=None) -> int:
         ax.set_title(f"{name}: mean {sc['material']} size per division / mean")
         ax.legend(fontsize=8)
     fig.tight_layout()
-    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(args.out, dpi=110)
-    print("wrote", args.out)
+    from coupling.plots import save_png
+    print("wrote", save_png(fig, args.out))
     return 0
 
 

@@ -61,7 +61,7 @@ def _spy_axes(monkeypatch) -> dict:
     """What the next figure's axes show, read as it is saved (the save releases the figure):
     {axes label: {"xlim", "ylim", "yticks", "legend"}}."""
     seen = {}
-    save = plots._save_png
+    save = plots.save_png
 
     def spy(fig, path):
         fig.canvas.draw()
@@ -71,7 +71,7 @@ def _spy_axes(monkeypatch) -> dict:
                                    "legend": [t.get_text() for t in legend.get_texts()] if legend else []}
         return save(fig, path)
 
-    monkeypatch.setattr(plots, "_save_png", spy)
+    monkeypatch.setattr(plots, "save_png", spy)
     return seen
 
 

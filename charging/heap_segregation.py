@@ -23,8 +23,9 @@ so the local mean diameter and inverse Sauter diameter are
 taken at the nodes and linear between them, each less its mean over the ring's volume
 ⟨g⟩ = ∫ h·g·ξ dξ / ∫ h·ξ dξ (h the ring's thickness; exact by Simpson on each piece, where
 h·g·ξ is a cubic).  With ⟨δ⟩ = 0 the ring keeps its mean diameter and specific surface
-exactly (the smoothing and the nodes would otherwise shift them by a little: the mean
-removed is reported by the tests).  Fines sit under the crest, the coarse classes at the
+exactly (the smoothing and the nodes would otherwise shift them by a little; removing that
+mean lets the toes' sizes pass the coarsest class by a few per cent at s = 1: the tests bound
+it).  Fines sit under the crest, the coarse classes at the
 toes.  s = 0 leaves the layer uniform (nothing stored: the old model to the bit).  The
 mixed layer of coke collapse is not segregated.  What it reproduces of the DEM, and at
 what s: docs/physics.md ("Radial size segregation on the fast path").

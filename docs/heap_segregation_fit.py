@@ -13,7 +13,8 @@ d_norm per radial division after the last dump is compared with the DEM's: the R
 difference weighted by the DEM's ore mass in each division.  Prints the table of
 docs/physics.md ("Radial size segregation on the fast path"): the error at s = 0 (no
 segregation), the best s per scene, and each scene's error at the other scenes' best s (the
-test of one coefficient for several scenes); draws d_norm against radius for each scene.
+test of one coefficient for several scenes); draws d_norm against radius for each scene (the
+DEM, the profile without segregation and at the scene's best s).
 """
 
 from __future__ import annotations
@@ -98,8 +99,12 @@ def main(argv=None) -> int:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    fig, axes = plt.subplots(1, len(scenes), figsize=(5.2 * len(scenes), 4.0), squeeze=False)
-    for ax, (name, sc) in zip(axes[0], scenes.items()):
+    cols = min(len(scenes), 2)
+    rows = -(-len(scenes) // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(5.6 * cols, 4.0 * rows), squeeze=False)
+    for ax in axes.ravel()[len(scenes):]:
+        ax.set_visible(False)
+    for ax, (name, sc) in zip(axes.ravel(), scenes.items()):
         e = np.array(sc["dem"]["division_edges_m"])
         rc = 0.5 * (e[1:] + e[:-1])
         val = lambda row: np.array([np.nan if v is None else v for v in row])
@@ -107,11 +112,6 @@ def main(argv=None) -> int:
         ax.plot(rc, val(sc["profs"][0.0]["d_norm_divisions"]), "-", color="0.6", label="profile, s = 0")
         b = sc["best"]
         ax.plot(rc, val(sc["profs"][b]["d_norm_divisions"]), "s-", color="C0", label=f"profile, best s = {b:.2f}")
-        for o in scenes:
-            if o != name and scenes[o]["best"] != b:
-                s = scenes[o]["best"]
-                ax.plot(rc, val(sc["profs"][s]["d_norm_divisions"]), "--", color="C1",
-                        label=f"profile, {o}'s s = {s:.2f}")
         ax.axhline(1.0, color="0.85", lw=0.8, zorder=0)
         ax.set_xlabel("division centre r (m)")
         ax.set_ylabel(f"d_norm of the {sc['material']}")

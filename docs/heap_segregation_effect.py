@@ -2,12 +2,11 @@
 (docs/physics.md, "Radial size segregation on the fast path").
 
     .venv/bin/python docs/heap_segregation_effect.py [--case cases/demo.toml] [--cycles 20]
-                     [--s 0.4] [--out docs/figures/heap_segregation_gas.png]
+                     [--s 0.4] [--s-coke 0.8] [--out docs/figures/heap_segregation_gas.png]
 
 The case runs --cycles cycles with its gas solve: without segregation, with the ore at s
-(the index fitted to the DEM of seed 002's furnace, docs/heap_segregation_fit.py), and with
-the ore and the coke at s (the coke's index is not fitted: no DEM run here gives the coke's
-sizes per division).  Prints the last cycle's pressure drop, centre and wall flow indices and
+(the index fitted to the sinter of seed 002's furnace's DEM, docs/heap_segregation_fit.py), and
+with the coke at --s-coke too (0.8: the index fitted to that DEM's coke).  Prints the last cycle's pressure drop, centre and wall flow indices and
 the gas velocity at the probe per station, and the cells' Sauter diameter range; draws the
 probe's gas velocity against radius and the cells' Sauter diameter of the ore run.
 """
@@ -43,10 +42,12 @@ def main(argv=None) -> int:
     p.add_argument("--case", default=str(ROOT / "cases" / "demo.toml"))
     p.add_argument("--cycles", type=int, default=20)
     p.add_argument("--s", type=float, default=0.4)
+    p.add_argument("--s-coke", type=float, default=0.8)
     p.add_argument("--out", default=str(ROOT / "docs" / "figures" / "heap_segregation_gas.png"))
     a = p.parse_args(argv)
     case = load_case(a.case)
-    variants = {"none": (0.0, 0.0), f"ore s = {a.s:g}": (a.s, 0.0), f"ore and coke s = {a.s:g}": (a.s, a.s)}
+    variants = {"none": (0.0, 0.0), f"ore s = {a.s:g}": (a.s, 0.0),
+                f"ore s = {a.s:g}, coke s = {a.s_coke:g}": (a.s, a.s_coke)}
     res = {name: run(case, a.cycles, *ss) for name, ss in variants.items()}
     ref = res["none"][0]["cycles"][-1]
     radii = res["none"][0]["radii_m"]

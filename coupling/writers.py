@@ -419,8 +419,8 @@ LEGEND_CYCLES = 12    # more cycles than this are drawn against a colour bar (pl
 
 class PlotWriter(Writer):
     """section.png, stock_lines.png, trajectories.png (profile path), periodic.png, lo_lc.png,
-    o_c.png, gas_distribution.png and d_norm.png (where the ore's size varies with radius: a DEM
-    run, or heap segregation) at the end of the run."""
+    o_c.png, gas_distribution.png, d_norm.png and d_norm_coke.png (where the ore's or the coke's
+    size varies with radius: a DEM run, or heap segregation) at the end of the run."""
 
     def __init__(self, out: Path):
         self.out = out
@@ -477,20 +477,23 @@ class PlotWriter(Writer):
         self.d_norm(summary, name)
 
     def d_norm(self, summary: dict, name: str) -> None:
-        """d_norm.png: each cycle's d_norm per radial division after its last dump, over the
-        divisions' centres, where it differs from 1 anywhere (coupling/divisions.py)."""
+        """d_norm.png (the ore) and d_norm_coke.png: each cycle's d_norm per radial division after
+        its last dump, over the divisions' centres, each where it differs from 1 anywhere
+        (coupling/divisions.py)."""
         from . import plots
-        last = {d["cycle"]: d for d in summary["dumps"] if d.get("d_norm_divisions")}
-        rows = {c: np.array([np.nan if v is None else v for v in d["d_norm_divisions"]]) for c, d in last.items()}
-        if not any(np.nanmax(np.abs(row - 1.0), initial=0.0) > 1e-9 for row in rows.values()):
-            return
-        e = np.array(next(iter(last.values()))["division_edges_m"])
-        centres = 0.5 * (e[1:] + e[:-1])
-        label = "d_norm: mean ore diameter in the division / mean over the divisions (-)"
-        title = f"{name}: d_norm per radial division after each cycle's last dump"
-        if len(rows) > LEGEND_CYCLES:
-            plots.plot_cycle_curves(self.out / "d_norm.png", centres, list(rows), np.array(list(rows.values())),
-                                    label, title=title)
-        else:
-            plots.plot_curves(self.out / "d_norm.png", centres, {f"cycle {k}": v for k, v in rows.items()}, label,
-                              title=title, ref=1.0)
+        for key, png, what in (("d_norm_divisions", "d_norm.png", "ore"),
+                               ("coke_d_norm_divisions", "d_norm_coke.png", "coke")):
+            last = {d["cycle"]: d for d in summary["dumps"] if d.get(key)}
+            rows = {c: np.array([np.nan if v is None else v for v in d[key]]) for c, d in last.items()}
+            if not any(np.nanmax(np.abs(row - 1.0), initial=0.0) > 1e-9 for row in rows.values()):
+                continue
+            e = np.array(next(iter(last.values()))["division_edges_m"])
+            centres = 0.5 * (e[1:] + e[:-1])
+            label = f"d_norm: mean {what} diameter in the division / mean over the divisions (-)"
+            title = f"{name}: the {what}'s d_norm per radial division after each cycle's last dump"
+            if len(rows) > LEGEND_CYCLES:
+                plots.plot_cycle_curves(self.out / png, centres, list(rows), np.array(list(rows.values())), label,
+                                        title=title)
+            else:
+                plots.plot_curves(self.out / png, centres, {f"cycle {k}": v for k, v in rows.items()}, label,
+                                  title=title, ref=1.0)

@@ -249,7 +249,8 @@ def test_a_segregated_run_resumes_to_the_bit(tmp_path):
     from .helpers import run_text
     text = seg_text(0.5, gas=True, cycles=2)
     a = run_text(tmp_path, "whole", text)
-    assert (tmp_path / "whole" / "d_norm.png").stat().st_size > 0       # the sizes vary with radius
+    for png in ("d_norm.png", "d_norm_coke.png"):                        # the sizes vary with radius
+        assert (tmp_path / "whole" / png).stat().st_size > 0
     run_text(tmp_path, "cut", text.replace("cycles = 2", "cycles = 1", 1))
     b = run_text(tmp_path, "cut", text, resume=True)
     assert len(b["cycles"]) == 2

@@ -39,7 +39,7 @@ def test_outputs_are_complete_and_readable(reference):
     for name in ("summary.json", "run.h5", "cells.pvd", "stocklines.pvd", "section.png", "stock_lines.png",
                  "lo_lc.png", "o_c.png", "periodic.png"):
         assert (out / name).stat().st_size > 0, name
-    assert not (out / "d_norm.png").exists()     # one size of ore everywhere: nothing to draw
+    assert not (out / "d_norm.png").exists() and not (out / "d_norm_coke.png").exists()   # one size everywhere
     s = json.loads((out / "summary.json").read_text())
     for key in ("case", "seed", "version", "radii_m", "dumps", "cycles", "conservation"):
         assert key in s

@@ -279,15 +279,15 @@ def _cross_checks(case: Case, f: str) -> None:
         raise _err("the DEM's parcels fly without gas drag: set it false for model.charging = 'dem', or charge "
                    "with the profile model", f, "model.flight_drag", True)
     for name, m in case.materials.items():
-        if m.heap_segregation > 0.0 and len(set(m.sizes_mm)) < 2:
+        if not m.heap_segregation > 0.0:
+            continue
+        if mo.charging == "dem":
+            raise _err("is the profile path's size segregation; the DEM's particles segregate on their own "
+                       "(set it 0 for model.charging = 'dem')", f, f"materials.{name}.heap_segregation",
+                       m.heap_segregation)
+        if len(set(m.sizes_mm)) < 2:
             raise _err(f"has no effect on one size class (sizes_mm = {list(m.sizes_mm)}): nothing to sort by size",
                        f, f"materials.{name}.heap_segregation", m.heap_segregation)
-    if mo.charging == "dem":
-        for name, m in case.materials.items():
-            if m.heap_segregation > 0.0:
-                raise _err("is the profile path's size segregation; the DEM's particles segregate on their own "
-                           "(set it 0 for model.charging = 'dem')", f, f"materials.{name}.heap_segregation",
-                           m.heap_segregation)
     if mo.flight_drag_law != "haider_levenspiel" and not mo.flight_drag:
         raise _err("has no effect without model.flight_drag = true", f, "model.flight_drag_law", mo.flight_drag_law)
     if mo.flight_gas_velocity_m_s is not None and not mo.flight_drag:

@@ -215,10 +215,7 @@ def landing_point(exit: ChuteExit, surface_r_m: np.ndarray, surface_z_m: np.ndar
         raise ValueError("surface_r_m/surface_z_m: equal-length 1-D arrays, r increasing")
     if not (np.all(np.isfinite(sr)) and np.all(np.isfinite(sz))):
         raise ValueError("surface arrays must be finite")
-    alpha = math.radians(exit.tilt_deg)
-    x0 = exit.tip_r_m + offset_perp_m * math.cos(alpha)
-    z0 = exit.tip_z_m + offset_perp_m * math.sin(alpha)
-    vr, vt, vz = exit.v_radial_m_s, exit.v_tangential_m_s, exit.v_vertical_m_s
+    x0, z0, vr, vt, vz = _start(exit, offset_perp_m)
     if not abs(x0) < wall_radius_m:
         raise ValueError(f"stream starts at r={x0:.4g} m, outside the wall {wall_radius_m} m")
     if drag is not None:
@@ -257,6 +254,13 @@ def landing_point(exit: ChuteExit, surface_r_m: np.ndarray, surface_z_m: np.ndar
                    hit_wall=hit_wall)
 
 
+def _start(exit: ChuteExit, offset_perp_m: float) -> tuple[float, float, float, float, float]:
+    """(x0, z0, v_r, v_t, v_z): a stream line's start, offset perpendicular to the chute from its tip."""
+    alpha = math.radians(exit.tilt_deg)
+    return (exit.tip_r_m + offset_perp_m * math.cos(alpha), exit.tip_z_m + offset_perp_m * math.sin(alpha),
+            exit.v_radial_m_s, exit.v_tangential_m_s, exit.v_vertical_m_s)
+
+
 def _buried(x0: float, z0: float, sr: np.ndarray, sz: np.ndarray) -> ValueError:
     return ValueError(f"chute tip is buried in the burden (stream start z={z0:.4g} m "
                       f"below surface z={float(np.interp(x0, sr, sz)):.4g} m)")
@@ -275,10 +279,7 @@ def flight_path(exit: ChuteExit, surface_r_m, surface_z_m, wall_radius_m: float,
     at ``n`` times, in the (r, z) plane: the parabola, or the drag flight's dense output; a stream
     that hits the wall ends with its slide down the wall to the surface."""
     land = landing_point(exit, surface_r_m, surface_z_m, wall_radius_m, offset_perp_m, g, drag)
-    alpha = math.radians(exit.tilt_deg)
-    x0 = exit.tip_r_m + offset_perp_m * math.cos(alpha)
-    z0 = exit.tip_z_m + offset_perp_m * math.sin(alpha)
-    vr, vt, vz = exit.v_radial_m_s, exit.v_tangential_m_s, exit.v_vertical_m_s
+    x0, z0, vr, vt, vz = _start(exit, offset_perp_m)
     t = np.linspace(0.0, land.time_s, n)
     if drag is None:
         r, z = np.hypot(x0 + vr * t, vt * t), z0 + vz * t - 0.5 * g * t * t

@@ -468,19 +468,13 @@ class PlotWriter(Writer):
         for key, label in plotted:
             curves = {c["cycle"]: np.array([np.nan if v is None else v for v in c[key]]) for c in summary["cycles"]}
             png = self.out / ("gas_distribution.png" if key == "gas_velocity_m_s" else f"{key}.png")
-            if len(curves) > LEGEND_CYCLES:   # a colour bar, not a legend of hundreds
-                plots.plot_cycle_curves(png, radii, list(curves), np.array(list(curves.values())), label,
-                                        title=f"{name}: {label} by cycle")
-            elif curves:
-                plots.plot_curves(png, radii, {f"cycle {k}": v for k, v in curves.items()}, label,
-                                  title=f"{name}: {label} by cycle")
+            _by_cycle(png, radii, curves, label, f"{name}: {label} by cycle")
         self.d_norm(summary, name)
 
     def d_norm(self, summary: dict, name: str) -> None:
         """d_norm.png (the ore) and d_norm_coke.png: each cycle's d_norm per radial division after
         its last dump, over the divisions' centres, each where it differs from 1 anywhere
         (coupling/divisions.py)."""
-        from . import plots
         for key, png, what in (("d_norm_divisions", "d_norm.png", "ore"),
                                ("coke_d_norm_divisions", "d_norm_coke.png", "coke")):
             last = {d["cycle"]: d for d in summary["dumps"] if d.get(key)}
@@ -489,11 +483,16 @@ class PlotWriter(Writer):
                 continue
             e = np.array(next(iter(last.values()))["division_edges_m"])
             centres = 0.5 * (e[1:] + e[:-1])
-            label = f"d_norm: mean {what} diameter in the division / mean over the divisions (-)"
-            title = f"{name}: the {what}'s d_norm per radial division after each cycle's last dump"
-            if len(rows) > LEGEND_CYCLES:
-                plots.plot_cycle_curves(self.out / png, centres, list(rows), np.array(list(rows.values())), label,
-                                        title=title)
-            else:
-                plots.plot_curves(self.out / png, centres, {f"cycle {k}": v for k, v in rows.items()}, label,
-                                  title=title, ref=1.0)
+            _by_cycle(self.out / png, centres, rows, f"d_norm: mean {what} diameter in the division / mean over "
+                      "the divisions (-)", f"{name}: the {what}'s d_norm per radial division after each cycle's last "
+                      "dump", ref=1.0)
+
+
+def _by_cycle(png: Path, radii, rows: dict, label: str, title: str, ref: float | None = None) -> None:
+    """One radial curve per cycle (``rows``: cycle → values over ``radii``): a legend of the cycles,
+    or beyond LEGEND_CYCLES a colour bar (plots.plot_cycle_curves); nothing without cycles."""
+    from . import plots
+    if len(rows) > LEGEND_CYCLES:   # a colour bar, not a legend of hundreds
+        plots.plot_cycle_curves(png, radii, list(rows), np.array(list(rows.values())), label, title=title)
+    elif rows:
+        plots.plot_curves(png, radii, {f"cycle {k}": v for k, v in rows.items()}, label, title=title, ref=ref)

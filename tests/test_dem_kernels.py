@@ -290,7 +290,7 @@ def test_kick_drift_matches_reference():
     pt = (p.position_m, p.velocity_m_s, p.omega_rad_s, p.force_n, p.torque_n_m, p.radius_m, p.mass_kg,
           p.inertia_kg_m2, p.material, p.rolling_coef, p.frozen, p.position_at_build_m, p.velocity_pred_m_s,
           p.omega_pred_rad_s)
-    far = kick_drift_serial(pt, dt, *g, gam, 0.0)
+    far = kick_drift_serial(pt, dt, *g, gam, np.zeros((0, 10)), 0.0)
     acc = (p.force_n - gam * v0) / p.mass_kg[:, None] + g
     v_half = v0 + 0.5 * dt * acc
     w_half = w0 + 0.5 * dt * p.torque_n_m / p.inertia_kg_m2[:, None]

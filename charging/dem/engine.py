@@ -13,7 +13,8 @@ periodic sector about the furnace axis (``sector=Sector(Θ)``, sector.py: seam c
 the wrap at each rebuild).  The cost controls are described in docs/dem-costs.md.
 
 Construction refuses an unsafe Δt (timestep.UnsafeTimestepError names the safe value) and
-material pairs without a contact model.  ``run`` stops with OverlapError, naming the
+material pairs without a contact model.  ``drag`` (gas_drag.drag_table) lets the rising gas drag
+the particles in free flight.  ``run`` stops with OverlapError, naming the
 particle, when a contact overlaps more than ``overlap_guard`` × the smaller radius.
 """
 
@@ -26,6 +27,7 @@ import numpy as np
 from . import neighbours as nbm
 from . import threads as dem_threads
 from .forces import forces_parallel, forces_serial
+from .gas_drag import NCOL, no_drag
 from .particles import Particles
 from .registry import NORMAL_HERTZ, ContactRegistry, P_KN
 from .sector import SeamList, Sector, seam_forces
@@ -69,7 +71,7 @@ class Engine:
     def __init__(self, particles: Particles, registry: ContactRegistry, walls=(), dt_s: float | None = None,
                  gravity_m_s2=(0.0, 0.0, -9.81), skin_m: float | None = None, overlap_guard: float = 0.1,
                  parallel: bool | None = None, viscous_kg_s: float = 0.0, max_impact_speed_m_s: float = 5.0,
-                 template: Particles | None = None, sector: Sector | None = None):
+                 template: Particles | None = None, sector: Sector | None = None, drag: np.ndarray | None = None):
         n = len(particles)
         probe = particles if template is None else Particles.concat([particles, template])
         if len(probe) == 0:
@@ -99,6 +101,7 @@ class Engine:
         # None: the process's setting (charging.dem.threads, `bfsim run --threads N`)
         self._parallel = dem_threads.parallel() if parallel is None else bool(parallel)
         self.viscous_kg_s = float(viscous_kg_s)
+        self.drag = self._checked_drag(drag)
         nw = len(self.walls)
         self.wall_hist = np.zeros((n * nw, 6))
         self.wall_touch = np.zeros(n * nw, np.uint8)
@@ -115,6 +118,16 @@ class Engine:
         self.rebuild()
         if n:
             self._evaluate_forces()
+
+    def _checked_drag(self, drag) -> np.ndarray:
+        """The gas-drag table (gas_drag.drag_table; None: no drag), one row per registry material."""
+        if drag is None or len(drag) == 0:
+            return no_drag()
+        drag = np.ascontiguousarray(drag, np.float64)
+        if drag.shape != (len(self.registry.materials), NCOL) or not np.all(np.isfinite(drag)):
+            raise ValueError(f"drag: a finite ({len(self.registry.materials)}, {NCOL}) table (gas_drag.drag_table) "
+                             f"is needed, got shape {drag.shape}")
+        return drag
 
     @property
     def parallel(self) -> bool:
@@ -358,7 +371,7 @@ class Engine:
         cs, sn = self._cs()
         while left > 0:
             done, status, _slot = runner(left, resume, self._pt(), self.nlist.as_tuple(), self._wl(),
-                                         self._md(), self.dt_s, gx, gy, gz, self.viscous_kg_s,
+                                         self._md(), self.dt_s, gx, gy, gz, self.viscous_kg_s, self.drag,
                                          half_skin2, self.overlap_guard, self.worst, self.seam.as_tuple(), cs, sn,
                                          self.peak_overlap)
             left -= done

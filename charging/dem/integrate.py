@@ -8,7 +8,10 @@ One step n → n+1:
     a_{n+1}, T_{n+1} from the contacts at x_{n+1}, v*, ω*   (forces.py)
     v ← v + (Δt/2)·a_{n+1},  ω ← ...                  (second half kick, forces.kick)
 
-with a = F/m + g − (γ/m)·v.  LAMMPS gives the dashpots the half-step velocity v_{n+1/2},
+with a = F/m + g − (γ/m)·v, plus the gas's drag on a parcel in free flight where the engine has
+a drag table (gas_drag.py: in this half kick at v_n; in ``drag_kick_*``, after the contacts of
+the step have been summed, at v*).
+LAMMPS gives the dashpots the half-step velocity v_{n+1/2},
 which is first order in Δt: a head-on Hertz–Tsuji collision with e = 0.1 at
 Δt = T_Rayleigh/10 came back with e = 0.093 (−7 %, −1 % only at T_R/80).  The predicted
 v* = v_n + Δt·a_n makes the velocity-dependent forces second order; what is left depends
@@ -20,15 +23,21 @@ have moved more than skin/2 since the last neighbour-list build.
 from __future__ import annotations
 
 from ._jit import jit, jit_inline, jit_parallel, prange
+from .gas_drag import free_flight_drag
 
 
 @jit
-def kick_drift_rows(i0, i1, pos, vel, omg, f, tq, mass, inertia, frozen, pos0, velp, omgp, dt, gx, gy, gz,
-                    viscous_kg_s, half_skin2):
+def kick_drift_rows(i0, i1, pos, vel, omg, f, tq, rad, mass, inertia, mat, frozen, pos0, velp, omgp, dt, gx, gy,
+                    gz, viscous_kg_s, drag, half_skin2):
     """First half kick, drift and prediction of slots i0..i1; returns how many moved > skin/2."""
     far = 0
+    with_drag = drag.shape[0] > 0
     for i in range(i0, i1):
-        far += _kick_drift_one(i, pos, vel, omg, f, tq, mass, inertia, frozen, pos0, velp, omgp, dt, gx, gy, gz,
+        ax, ay, az = gx, gy, gz
+        if with_drag and not frozen[i]:
+            dx, dy, dz = free_flight_drag(i, vel, f, rad, mass, mat, drag, gx, gy, gz)
+            ax, ay, az = gx + dx, gy + dy, gz + dz
+        far += _kick_drift_one(i, pos, vel, omg, f, tq, mass, inertia, frozen, pos0, velp, omgp, dt, ax, ay, az,
                                viscous_kg_s, half_skin2)
     return far
 
@@ -65,21 +74,50 @@ def _kick_drift_one(i, pos, vel, omg, f, tq, mass, inertia, frozen, pos0, velp, 
 
 
 @jit
-def kick_drift_serial(pt, dt, gx, gy, gz, viscous_kg_s, half_skin2):
+def kick_drift_serial(pt, dt, gx, gy, gz, viscous_kg_s, drag, half_skin2):
     """First half kick and drift; returns how many particles moved beyond skin/2."""
-    pos, vel, omg, f, tq, _r, mass, inertia, _m, _a, frozen, pos0, velp, omgp = pt
-    return kick_drift_rows(0, pos.shape[0], pos, vel, omg, f, tq, mass, inertia, frozen, pos0, velp, omgp, dt,
-                           gx, gy, gz, viscous_kg_s, half_skin2)
+    pos, vel, omg, f, tq, rad, mass, inertia, mat, _a, frozen, pos0, velp, omgp = pt
+    return kick_drift_rows(0, pos.shape[0], pos, vel, omg, f, tq, rad, mass, inertia, mat, frozen, pos0, velp, omgp,
+                           dt, gx, gy, gz, viscous_kg_s, drag, half_skin2)
 
 
 @jit_parallel
-def kick_drift_parallel(pt, dt, gx, gy, gz, viscous_kg_s, half_skin2):
+def kick_drift_parallel(pt, dt, gx, gy, gz, viscous_kg_s, drag, half_skin2):
     """kick_drift_serial with prange (a sum reduction: independent of thread count)."""
-    pos, vel, omg, f, tq, _r, mass, inertia, _m, _a, frozen, pos0, velp, omgp = pt
+    pos, vel, omg, f, tq, rad, mass, inertia, mat, _a, frozen, pos0, velp, omgp = pt
     n = pos.shape[0]
     block = 2048
     far = 0
     for b in prange((n + block - 1) // block):
-        far += kick_drift_rows(b * block, min(n, (b + 1) * block), pos, vel, omg, f, tq, mass, inertia, frozen,
-                               pos0, velp, omgp, dt, gx, gy, gz, viscous_kg_s, half_skin2)
+        far += kick_drift_rows(b * block, min(n, (b + 1) * block), pos, vel, omg, f, tq, rad, mass, inertia, mat,
+                               frozen, pos0, velp, omgp, dt, gx, gy, gz, viscous_kg_s, drag, half_skin2)
     return far
+
+
+@jit
+def drag_kick_rows(i0, i1, velp, vel, f, rad, mass, mat, frozen, dt, drag, gx, gy, gz):
+    """The gas drag's share of the second half kick of slots i0..i1: v ← v + (Δt/2)·a_drag(v*)
+    for a parcel in free flight (its contact force of this step is zero; gas_drag.py)."""
+    h = 0.5 * dt
+    for i in range(i0, i1):
+        if frozen[i]:
+            continue
+        ax, ay, az = free_flight_drag(i, velp, f, rad, mass, mat, drag, gx, gy, gz)
+        vel[i, 0] += h * ax
+        vel[i, 1] += h * ay
+        vel[i, 2] += h * az
+
+
+@jit
+def drag_kick_serial(pt, dt, drag, gx, gy, gz):
+    pos, vel, _o, f, _t, rad, mass, _i, mat, _a, frozen, _x0, velp, _wp = pt
+    drag_kick_rows(0, pos.shape[0], velp, vel, f, rad, mass, mat, frozen, dt, drag, gx, gy, gz)
+
+
+@jit_parallel
+def drag_kick_parallel(pt, dt, drag, gx, gy, gz):
+    pos, vel, _o, f, _t, rad, mass, _i, mat, _a, frozen, _x0, velp, _wp = pt
+    n = pos.shape[0]
+    block = 2048
+    for b in prange((n + block - 1) // block):
+        drag_kick_rows(b * block, min(n, (b + 1) * block), velp, vel, f, rad, mass, mat, frozen, dt, drag, gx, gy, gz)

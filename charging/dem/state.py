@@ -27,6 +27,8 @@ Layout (format ``bfsim-dem-state``, version 1; every dataset has a ``units`` att
     /walls/            kind, material, geometry (walls.pack layout), hist, touch; attrs: repr
     /registry/         codes, params, attrs: material_names (checked on restore)
     /scratch/worst     largest overlap/radius per slot at the last evaluation
+    /drag              the gas-drag table of the parcels in free flight (gas_drag.py), where the
+                       engine has one (a state without it restores an engine without drag)
 """
 
 from __future__ import annotations
@@ -134,6 +136,8 @@ def save_state(path: str | os.PathLike, engine: Engine, rng: np.random.Generator
             _put(g, "params", engine.registry.params, "SI (registry P_* slots)")
             g = f.create_group("scratch")
             _put(g, "worst", engine.worst, "1")
+            if len(engine.drag):
+                _put(f, "drag", engine.drag, "SI (gas_drag C_* columns)")
             if engine.sector is not None:   # the periodic sector's seam list and its springs
                 g = f.create_group("sector")
                 g.attrs["theta_deg"] = float(engine.sector.theta_deg)
@@ -235,6 +239,7 @@ def restore_engine(path: str | os.PathLike, registry, walls=(), template: Partic
         whist = np.ascontiguousarray(f["walls"]["hist"][()], np.float64).reshape(-1, 6)
         wtouch = np.ascontiguousarray(f["walls"]["touch"][()], np.uint8)
         worst = np.ascontiguousarray(f["scratch"]["worst"][()], np.float64)
+        drag = np.ascontiguousarray(f["drag"][()], np.float64) if "drag" in f else None
         seam = None
         if "sector" in f:
             gs = f["sector"]
@@ -264,7 +269,8 @@ def restore_engine(path: str | os.PathLike, registry, walls=(), template: Partic
     eng = Engine(Particles.empty(), registry, walls, dt_s=float(h["dt_s"]),
                  gravity_m_s2=tuple(h["gravity_m_s2"]), skin_m=float(h["skin_m"]),
                  overlap_guard=float(h["overlap_guard"]), parallel=par, viscous_kg_s=float(h["viscous_kg_s"]),
-                 max_impact_speed_m_s=float(h["max_impact_speed_m_s"]), template=probe, sector=sector)
+                 max_impact_speed_m_s=float(h["max_impact_speed_m_s"]), template=probe, sector=sector,
+                 drag=drag)
     # hand the engine the saved arrays as they are: no rebuild, no force evaluation
     if par:
         rstart, rentry = nbm.reverse_index(start, partner, n)

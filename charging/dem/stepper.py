@@ -9,6 +9,8 @@
 * ``OVERLAP``: after the last completed step some contact overlapped more than
   ``guard`` × the smaller radius; ``slot`` is the particle (the caller names it).
 
+``drag`` is the gas-drag table of the parcels in free flight (gas_drag.py; no rows: none): its
+second half kick comes after all contacts, the seam's too, have been summed.
 ``sm`` is the seam list of a periodic sector (sector.py; empty arrays without one) and
 (cs, sn) = (cos Θ, sin Θ): its contacts are added after the ordinary forces and kick.
 """
@@ -17,7 +19,7 @@ from __future__ import annotations
 
 from ._jit import jit
 from .forces import forces_parallel, forces_serial
-from .integrate import kick_drift_parallel, kick_drift_serial
+from .integrate import drag_kick_parallel, drag_kick_serial, kick_drift_parallel, kick_drift_serial
 from .sector import seam_forces
 
 OK, REBUILD, OVERLAP = 0, 1, 2
@@ -35,15 +37,17 @@ def _worst(worst):
 
 
 @jit
-def run_serial(nsteps, resume, pt, nb, wl, md, dt, gx, gy, gz, viscous_kg_s, half_skin2, guard, worst, sm, cs, sn,
-               peak):
+def run_serial(nsteps, resume, pt, nb, wl, md, dt, gx, gy, gz, viscous_kg_s, drag, half_skin2, guard, worst, sm,
+               cs, sn, peak):
     for s in range(nsteps):
         if not (resume and s == 0):
-            if kick_drift_serial(pt, dt, gx, gy, gz, viscous_kg_s, half_skin2) > 0:
+            if kick_drift_serial(pt, dt, gx, gy, gz, viscous_kg_s, drag, half_skin2) > 0:
                 return s, REBUILD, 0
         forces_serial(pt, nb, wl, md, dt, gx, gy, gz, viscous_kg_s, worst)
         if sm[0].shape[0] > 0:
             seam_forces(pt, sm, md, dt, cs, sn, worst)
+        if drag.shape[0] > 0:
+            drag_kick_serial(pt, dt, drag, gx, gy, gz)
         m, k = _worst(worst)
         if m > peak[0]:
             peak[0] = m
@@ -53,15 +57,17 @@ def run_serial(nsteps, resume, pt, nb, wl, md, dt, gx, gy, gz, viscous_kg_s, hal
 
 
 @jit
-def run_parallel(nsteps, resume, pt, nb, wl, md, dt, gx, gy, gz, viscous_kg_s, half_skin2, guard, worst, sm, cs, sn,
-                 peak):
+def run_parallel(nsteps, resume, pt, nb, wl, md, dt, gx, gy, gz, viscous_kg_s, drag, half_skin2, guard, worst,
+                 sm, cs, sn, peak):
     for s in range(nsteps):
         if not (resume and s == 0):
-            if kick_drift_parallel(pt, dt, gx, gy, gz, viscous_kg_s, half_skin2) > 0:
+            if kick_drift_parallel(pt, dt, gx, gy, gz, viscous_kg_s, drag, half_skin2) > 0:
                 return s, REBUILD, 0
         forces_parallel(pt, nb, wl, md, dt, gx, gy, gz, viscous_kg_s, worst)
         if sm[0].shape[0] > 0:
             seam_forces(pt, sm, md, dt, cs, sn, worst)
+        if drag.shape[0] > 0:
+            drag_kick_parallel(pt, dt, drag, gx, gy, gz)
         m, k = _worst(worst)
         if m > peak[0]:
             peak[0] = m

@@ -275,9 +275,6 @@ def _cross_checks(case: Case, f: str) -> None:
                    f, "output.division_count", out.division_count)
 
     mo = case.model
-    if mo.flight_drag and mo.charging == "dem":
-        raise _err("the DEM's parcels fly without gas drag: set it false for model.charging = 'dem', or charge "
-                   "with the profile model", f, "model.flight_drag", True)
     for name, m in case.materials.items():
         if not m.heap_segregation > 0.0:
             continue

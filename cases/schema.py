@@ -153,7 +153,9 @@ class Model:
     volume_rtol: float = key(Num(1e-14, 1e-3, unit="-", doc="relative tolerance of the ring volume match"), 1e-10)
     flight_drag: bool = key(Bool(doc="the rising top gas drags the burden in its free flight from the chute tip: "
                                      "lumps of each material's Sauter diameter and shape factor (flight_drag_law), "
-                                     "in the gas of [gas] at its top pressure (profile model; charging/flight_drag.py)"), False)
+                                     "in the gas of [gas] at its top pressure (charging/flight_drag.py); on the DEM "
+                                     "path every parcel in free flight at its own size (charging/dem/gas_drag.py)"),
+                            False)
     flight_drag_law: str = key(Str(choices=("haider_levenspiel", "sphere"), doc="model.flight_drag: Haider-Levenspiel's "
                                    "drag of a lump of the material's shape factor as sphericity, or Schiller-Naumann's "
                                    "of a sphere (a lower bound)"), "haider_levenspiel")

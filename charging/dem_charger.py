@@ -21,6 +21,9 @@ output work as on the fast path:
    model (relative radius kept, stretched depth ζ lowered by u(ξR)·t, descent.kinematic);
    parcels whose centre leaves the domain bottom are removed and their mass counted.
 
+With `model.flight_drag` the rising gas drags the parcels in free flight, each at its own true
+diameter (charging/dem/gas_drag.py).
+
 The freezing and the bank: charging.dem_bed.  Checkpoints: charging.dem_restart.
 
 Mass accounting: parcels in the engine + in the bank + removed = initial bed parcels +
@@ -41,6 +44,7 @@ from cases.spec import CaseError
 from .burden import Burden, LayerInfo
 from .dem import Cone, Cylinder, Engine, Plane
 from .dem.chute import ChuteDriver, TiltProgram, UChute
+from .dem.gas_drag import drag_table
 from .dem.insertion import place_kernel
 from .dem.particles import Particles
 from .dem.sector import Sector
@@ -177,6 +181,20 @@ class DemCharger(FrozenBed, Restartable, ProfileCharger):
             walls.append(Cone(t.radius_m, t.throat_bottom_m, t.max_radius_m, t.domain_bottom_m, material="steel"))
         return walls
 
+    def _drag_table(self):
+        """model.flight_drag: the gas's drag on the parcels in free flight (charging/dem/gas_drag.py),
+        each material at its coarse-graining and, unless the law is the sphere's, its shape factor
+        as sphericity; None without drag."""
+        fg = getattr(self, "flight_gas", None)
+        if fg is None:
+            return None
+        rows = {}
+        for mi, classes in self.classes.items():
+            name = next(n for n, i in self.index.items() if i == mi)
+            cg = self.case.materials[name].coarse_grain or self.case.dem.coarse_grain
+            rows[classes[0].dem_material] = (cg, None if fg.law == "sphere" else float(self.materials[mi].shape_factor))
+        return drag_table(len(self.registry.materials), rows, fg.density_kg_m3, fg.viscosity_pa_s, fg.velocity_m_s)
+
     def _template(self):
         """The engine's template: every class at the lightest density the program's dumps give it."""
         share = self.case.dem.sector_deg / 360.0
@@ -197,7 +215,7 @@ class DemCharger(FrozenBed, Restartable, ProfileCharger):
         # the frozen bed included) every few steps with the engine's default 0.4·R_max
         self.engine = Engine(bed, self.registry, walls=self._walls(), template=tmpl, dt_s=None,
                              overlap_guard=d.overlap_guard, max_impact_speed_m_s=d.max_impact_speed_m_s,
-                             sector=self.sector, skin_m=float(tmpl.radius_m.max()))
+                             sector=self.sector, skin_m=float(tmpl.radius_m.max()), drag=self._drag_table())
         self.engine.dt_s *= d.time_step_fraction   # below the recommended value: safe
         self.case_material = mats.copy()
         self.slow_s = np.zeros(len(mats))

@@ -10,7 +10,7 @@ no output behind.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from cases import Case, CaseError
 from charging.geometry import Throat
@@ -66,7 +66,8 @@ def flight_gas(case: Case, throat: Throat, materials, index):
     """The gas of `model.flight_drag` (charging/flight_drag.py): [gas]'s density at the top
     pressure and its viscosity, rising at model.flight_gas_velocity_m_s or, by default, at the
     superficial velocity of gas.flow_nm3_min over the throat area.  A gas that would carry a
-    charged material up (its terminal speed at or below the gas velocity) is refused."""
+    charged material up (its terminal speed at or below the gas velocity) is refused: on the
+    profile path a lump of its Sauter diameter, on the DEM path its finest size class."""
     from charging.flight_drag import FlightGas, terminal_speed_m_s
     from gasflow import mass_flux_from_normal_flow
     from .gas_stage import gas_properties
@@ -79,10 +80,16 @@ def flight_gas(case: Case, throat: Throat, materials, index):
         key, value = "gas.flow_nm3_min", case.gas.flow_nm3_min
     fg = FlightGas(rho, gp.viscosity, w, case.model.flight_drag_law)
     for name in sorted({d.material for d in case.program.dumps}):
-        v_t = terminal_speed_m_s(fg.on(materials[index[name]]))
+        mat = materials[index[name]]
+        if case.model.charging == "dem":     # every parcel flies at its own size: the finest must fall
+            d_m = min(s for s, f in zip(case.materials[name].sizes_mm, case.materials[name].mass_fractions) if f > 0)
+            lump, what = replace(fg.on(mat), diameter_m=d_m * 1e-3), f"lumps of its finest size, {d_m:g} mm"
+        else:
+            lump, what = fg.on(mat), "lumps of its Sauter diameter"
+        v_t = terminal_speed_m_s(lump)
         if v_t <= w:
             raise _err(case, key, value, f"the gas rises at {w:.3g} m/s over the stock line, faster than {name} "
-                       f"(lumps of its Sauter diameter, model.flight_drag_law = '{fg.law}') falls through it "
+                       f"({what}, model.flight_drag_law = '{fg.law}') falls through it "
                        f"({v_t:.3g} m/s): the gas would carry it up; lower the gas velocity or set "
                        "model.flight_drag = false")
     return fg

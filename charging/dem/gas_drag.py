@@ -103,13 +103,11 @@ def drag_acceleration(vx, vy, vz, radius, mass, row, gx, gy, gz):
 
 
 @jit_inline
-def free_flight_drag(i, vel, f, rad, mass, mat, drag, gx, gy, gz):
-    """The drag acceleration of slot i at velocity vel[i] if it flies free (zero contact force
-    f[i]) and its material has drag; else zeros.  (An array argument of an inlined function
-    costs a reference-count pair, so this is called only where the table has rows.)"""
-    m = mat[i]
-    if drag[m, C_ON] == 0.0 or f[i, 0] != 0.0 or f[i, 1] != 0.0 or f[i, 2] != 0.0:
+def free_flight_drag(fx, fy, fz, vx, vy, vz, radius, mass, row, gx, gy, gz):
+    """drag_acceleration if the parcel flies free (its contact force (fx, fy, fz) is zero) and
+    its material has drag (row[C_ON]); else zeros.  Scalars and a tuple only: an array argument
+    of an inlined function costs a reference-count pair per call (charging/dem/_jit.py), which
+    made the first version of this test cost 3x the step of a resting bed."""
+    if row[C_ON] == 0.0 or fx != 0.0 or fy != 0.0 or fz != 0.0:
         return 0.0, 0.0, 0.0
-    row = (drag[m, 0], drag[m, 1], drag[m, 2], drag[m, 3], drag[m, 4], drag[m, 5], drag[m, 6], drag[m, 7],
-           drag[m, 8], drag[m, 9])
-    return drag_acceleration(vel[i, 0], vel[i, 1], vel[i, 2], rad[i], mass[i], row, gx, gy, gz)
+    return drag_acceleration(vx, vy, vz, radius, mass, row, gx, gy, gz)

@@ -35,7 +35,10 @@ def kick_drift_rows(i0, i1, pos, vel, omg, f, tq, rad, mass, inertia, mat, froze
     for i in range(i0, i1):
         ax, ay, az = gx, gy, gz
         if with_drag and not frozen[i]:
-            dx, dy, dz = free_flight_drag(i, vel, f, rad, mass, mat, drag, gx, gy, gz)
+            m = mat[i]
+            dx, dy, dz = free_flight_drag(f[i, 0], f[i, 1], f[i, 2], vel[i, 0], vel[i, 1], vel[i, 2], rad[i], mass[i],
+                                          (drag[m, 0], drag[m, 1], drag[m, 2], drag[m, 3], drag[m, 4], drag[m, 5],
+                                           drag[m, 6], drag[m, 7], drag[m, 8], drag[m, 9]), gx, gy, gz)
             ax, ay, az = gx + dx, gy + dy, gz + dz
         far += _kick_drift_one(i, pos, vel, omg, f, tq, mass, inertia, frozen, pos0, velp, omgp, dt, ax, ay, az,
                                viscous_kg_s, half_skin2)
@@ -102,7 +105,10 @@ def drag_kick_rows(i0, i1, velp, vel, f, rad, mass, mat, frozen, dt, drag, gx, g
     for i in range(i0, i1):
         if frozen[i]:
             continue
-        ax, ay, az = free_flight_drag(i, velp, f, rad, mass, mat, drag, gx, gy, gz)
+        m = mat[i]
+        ax, ay, az = free_flight_drag(f[i, 0], f[i, 1], f[i, 2], velp[i, 0], velp[i, 1], velp[i, 2], rad[i], mass[i],
+                                      (drag[m, 0], drag[m, 1], drag[m, 2], drag[m, 3], drag[m, 4], drag[m, 5],
+                                       drag[m, 6], drag[m, 7], drag[m, 8], drag[m, 9]), gx, gy, gz)
         vel[i, 0] += h * ax
         vel[i, 1] += h * ay
         vel[i, 2] += h * az

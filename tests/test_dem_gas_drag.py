@@ -2,6 +2,7 @@
 fast path's drag (charging/flight_drag.py, a numpy reference), the closed-form fall under
 quadratic drag, and the DOP853 flight of the same lump; a parcel in contact feels none."""
 
+import json
 import math
 import os
 import subprocess
@@ -174,3 +175,42 @@ def test_the_kernel_without_the_jit_is_the_same():
         assert res.returncode == 0, res.stderr
         got[flag] = json.loads(res.stdout)
     np.testing.assert_allclose(got["0"], got["1"], rtol=1e-13, atol=1e-16)
+
+
+QUICK = (ROOT / "cases" / "demo-dem-quick.toml").read_text()
+
+
+def _quick(extra: str) -> str:
+    return QUICK.replace("cycles = 2", "cycles = 1").replace('charging = "dem"', 'charging = "dem"\n' + extra)
+
+
+def test_a_dem_cycle_with_drag_conserves_mass_and_drags_each_material_at_its_size(tmp_path):
+    """demo-dem-quick's cycle in gas rising at 4 m/s: parcel mass conserved, the gas recorded as
+    on the fast path, and the engine's table that of each material's coarse-graining (coke 4x,
+    sinter 6x) and shape factor; the walls' materials get none."""
+    import h5py
+    from charging.flight_drag import haider_levenspiel_coefficients
+    from .helpers import run_text
+    s = run_text(tmp_path, "on", _quick("flight_drag = true\nflight_gas_velocity_m_s = 4.0"))
+    assert s["conservation"]["parcel_mass_rel_error"] <= 1e-9
+    assert s["flight_gas"]["velocity_m_s"] == 4.0 and s["flight_gas"]["law"] == "haider_levenspiel"
+    with h5py.File(tmp_path / "on" / "checkpoints" / "dem_00002.h5") as f:
+        table = f["drag"][()]
+        names = json.loads(f["registry"].attrs["material_names"])
+    assert names == ["coke", "sinter", "steel", "pole"]
+    assert table[0, 1] == pytest.approx(2 / 4) and table[1, 1] == pytest.approx(2 / 6)
+    assert tuple(table[1, 3:7]) == pytest.approx(haider_levenspiel_coefficients(0.65))
+    assert np.all(table[:2, 9] == 4.0) and np.all(table[2:] == 0.0)
+
+
+def test_the_dem_refuses_a_gas_that_carries_its_finest_parcels_up():
+    """Gas at 11.8 m/s (1.72 kg/m3): a 36 mm coke lump (the Sauter diameter, the fast path's) falls
+    through it at 12.3 m/s, a 30 mm one (the DEM's finest class) only at 11.2 m/s: the profile path builds,
+    the DEM path is refused before any work, naming the key and the class."""
+    from cases import CaseError, loads_case
+    from coupling.model import build_model
+    extra = "flight_drag = true\nflight_gas_velocity_m_s = 11.8"
+    build_model(loads_case(_quick(extra).replace('charging = "dem"', 'charging = "profile"'), "q.toml"))
+    with pytest.raises(CaseError) as err:
+        build_model(loads_case(_quick(extra), "q.toml"))
+    assert err.value.key == "model.flight_gas_velocity_m_s" and "finest size, 30 mm" in str(err.value)

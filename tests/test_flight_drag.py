@@ -116,7 +116,6 @@ def test_a_run_with_drag_records_its_gas(tmp_path):
 
 
 @pytest.mark.parametrize("extra, charging, key, words", [
-    ("flight_drag = true", "dem", "model.flight_drag", "fly without gas drag"),
     ("flight_gas_velocity_m_s = 1.0", "profile", "model.flight_gas_velocity_m_s", "has no effect"),
     ("flight_drag = true\nflight_gas_velocity_m_s = 30.0", "profile", "model.flight_gas_velocity_m_s",
      "the gas would carry it up"),

@@ -9,7 +9,9 @@ trade-off ladder edits a case): the case as shipped; coarse-graining `--cg` (def
 90°, 30°, at the case's own coarse-graining; `sectorΘ` fed the case's stream, gated by
 default, and `sectorΘ-spread` the spread one; only where the case's chute mode allows a
 sector: `dem.chute = "trajectory"`); freezing off (the case's own coarse-graining: no parcel
-freezes; the support of the initial bed stays frozen, it is the boundary).
+freezes; the support of the initial bed stays frozen, it is the boundary); and `drag`, the
+case with `model.flight_drag` in gas rising at 2 m/s (a physics option, not a cost control:
+what the gas's drag on the parcels in flight costs).
 A variant runs the case's first dump (or with `--dump N` the dumps before N unmeasured,
 then dump N: freezing matters once there is a bed of earlier parcels) from its start
 until `--window-s` seconds of simulated time or `--max-wall-s` of wall time, whichever
@@ -55,6 +57,9 @@ def variants(cgs=(4, 3, 2, 1), sectors=(180, 90, 30)) -> dict:
         out[f"sector{sec:g}"] = {"dem.sector_deg": float(sec)}
         out[f"sector{sec:g}-spread"] = {"dem.sector_deg": float(sec), "dem.sector_stream": "spread"}
     out["nofreeze"] = {"dem.freeze": False}
+    # not a cost control but a physics option whose cost is asked: the gas's drag on the parcels in
+    # free flight (charging/dem/gas_drag.py), in gas rising at 2 m/s
+    out["drag"] = {"model.flight_drag": True, "model.flight_gas_velocity_m_s": 2.0}
     return out
 
 

@@ -1,12 +1,10 @@
 """The rising gas's drag on DEM parcels in free flight (charging/dem/gas_drag.py), against the
 fast path's drag (charging/flight_drag.py, a numpy reference), the closed-form fall under
-quadratic drag, and the DOP853 flight of the same lump; a parcel in contact feels none."""
+quadratic drag, and the DOP853 flight of the same lump; a parcel in contact feels none.  (With
+the JIT off: tests/test_kernels_nojit.py.)"""
 
 import json
 import math
-import os
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -150,31 +148,6 @@ def test_bad_tables_are_refused():
             drag_table(2, bad, RHO_G, MU, 1.0)
     with pytest.raises(ValueError, match="gas_velocity"):
         drag_table(2, {0: (1.0, None)}, RHO_G, MU, -1.0)
-
-
-SCRIPT = """
-import json, math
-import numpy as np
-from charging.dem.gas_drag import drag_acceleration, drag_table
-out = []
-for phi in (None, 0.6):
-    t = drag_table(1, {0: (2.0, phi)}, 2.1, 2.2e-5, 1.5)
-    for v in ((0.0, 0.0, 0.0), (3.0, -1.0, -7.0), (1e-4, 0.0, 2e-4)):
-        out.append(drag_acceleration(*v, 0.03, 1050.0 * 4 / 3 * math.pi * 0.03**3, tuple(t[0]), 0.0, 0.0, -9.81))
-print(json.dumps(out))
-"""
-
-
-def test_the_kernel_without_the_jit_is_the_same():
-    import json
-    got = {}
-    for flag in ("0", "1"):
-        env = dict(os.environ, NUMBA_DISABLE_JIT=flag, PYTHONPATH=str(ROOT))
-        res = subprocess.run([sys.executable, "-c", SCRIPT], capture_output=True, text=True, env=env, cwd=ROOT,
-                             timeout=120)
-        assert res.returncode == 0, res.stderr
-        got[flag] = json.loads(res.stdout)
-    np.testing.assert_allclose(got["0"], got["1"], rtol=1e-13, atol=1e-16)
 
 
 QUICK = (ROOT / "cases" / "demo-dem-quick.toml").read_text()

@@ -1,4 +1,5 @@
-"""The fast path's numba kernels against plain-numpy references, jitted and with NUMBA_DISABLE_JIT=1."""
+"""The fast path's numba kernels against plain-numpy references, jitted and with NUMBA_DISABLE_JIT=1
+(and the DEM's gas-drag kernel, charging/dem/gas_drag.py, with the JIT off)."""
 
 import json
 import os
@@ -54,8 +55,15 @@ G = column_integrals(rp, zp, np.linspace(0, 2, 5), np.linspace(-1, 1, 6))
 from charging.segregation_kernel import ring_shift_kernel
 xi = np.linspace(0, 1, 21); hh = np.maximum(1 - np.abs(xi - 0.6) / 0.3, 0)
 S = ring_shift_kernel(xi, 4 * xi, 2.4, hh, 0.5, np.array([0.006, 0.01, 0.014, 0.02]), np.array([0.1, 0.4, 0.4, 0.1]), 32)
+import math
+from charging.dem.gas_drag import drag_acceleration, drag_table
+D = []
+for phi in (None, 0.6):
+    t = drag_table(1, {0: (2.0, phi)}, 2.1, 2.2e-5, 1.5)
+    for v in ((0.0, 0.0, 0.0), (3.0, -1.0, -7.0), (1e-4, 0.0, 2e-4)):
+        D.append(drag_acceleration(*v, 0.03, 1050.0 * 4 / 3 * math.pi * 0.03**3, tuple(t[0]), 0.0, 0.0, -9.81))
 print(json.dumps({"h": h, "v": pile_volume(h, z_old, slope, w, 1.0, -3.0, 5.0, 0.1), "G": G.tolist(),
-                  "S": S.tolist()}))
+                  "S": S.tolist(), "D": D}))
 """
 
 
@@ -72,3 +80,4 @@ def test_kernels_agree_with_jit_disabled():
     assert out["0"]["v"] == pytest.approx(out["1"]["v"], rel=1e-13)
     np.testing.assert_allclose(out["0"]["G"], out["1"]["G"], rtol=1e-13, atol=1e-15)
     np.testing.assert_allclose(out["0"]["S"], out["1"]["S"], rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(out["0"]["D"], out["1"]["D"], rtol=1e-13, atol=1e-16)   # the DEM's gas drag

@@ -103,11 +103,15 @@ def drag_acceleration(vx, vy, vz, radius, mass, row, gx, gy, gz):
 
 
 @jit_inline
-def free_flight_drag(fx, fy, fz, vx, vy, vz, radius, mass, row, gx, gy, gz):
-    """drag_acceleration if the parcel flies free (its contact force (fx, fy, fz) is zero) and
-    its material has drag (row[C_ON]); else zeros.  Scalars and a tuple only: an array argument
-    of an inlined function costs a reference-count pair per call (charging/dem/_jit.py), which
-    made the first version of this test cost 3x the step of a resting bed."""
-    if row[C_ON] == 0.0 or fx != 0.0 or fy != 0.0 or fz != 0.0:
+def parcel_drag(i, vel, rad, mass, mat, drag, gx, gy, gz):
+    """drag_acceleration of slot i at velocity vel[i], from its material's row (zeros where the
+    material has no drag).  The callers test first that the parcel flies free (its contact force
+    is exactly zero): an array argument of an inlined function costs a reference-count pair per
+    call (charging/dem/_jit.py), so it is paid for the parcels in flight only; made for every
+    parcel, it tripled the step of a resting bed."""
+    m = mat[i]
+    if drag[m, C_ON] == 0.0:
         return 0.0, 0.0, 0.0
-    return drag_acceleration(vx, vy, vz, radius, mass, row, gx, gy, gz)
+    row = (drag[m, 0], drag[m, 1], drag[m, 2], drag[m, 3], drag[m, 4], drag[m, 5], drag[m, 6], drag[m, 7],
+           drag[m, 8], drag[m, 9])
+    return drag_acceleration(vel[i, 0], vel[i, 1], vel[i, 2], rad[i], mass[i], row, gx, gy, gz)

@@ -23,7 +23,7 @@ have moved more than skin/2 since the last neighbour-list build.
 from __future__ import annotations
 
 from ._jit import jit, jit_inline, jit_parallel, prange
-from .gas_drag import free_flight_drag
+from .gas_drag import parcel_drag
 
 
 @jit
@@ -34,11 +34,8 @@ def kick_drift_rows(i0, i1, pos, vel, omg, f, tq, rad, mass, inertia, mat, froze
     with_drag = drag.shape[0] > 0
     for i in range(i0, i1):
         ax, ay, az = gx, gy, gz
-        if with_drag and not frozen[i]:
-            m = mat[i]
-            dx, dy, dz = free_flight_drag(f[i, 0], f[i, 1], f[i, 2], vel[i, 0], vel[i, 1], vel[i, 2], rad[i], mass[i],
-                                          (drag[m, 0], drag[m, 1], drag[m, 2], drag[m, 3], drag[m, 4], drag[m, 5],
-                                           drag[m, 6], drag[m, 7], drag[m, 8], drag[m, 9]), gx, gy, gz)
+        if with_drag and not frozen[i] and f[i, 0] == 0.0 and f[i, 1] == 0.0 and f[i, 2] == 0.0:   # in flight
+            dx, dy, dz = parcel_drag(i, vel, rad, mass, mat, drag, gx, gy, gz)
             ax, ay, az = gx + dx, gy + dy, gz + dz
         far += _kick_drift_one(i, pos, vel, omg, f, tq, mass, inertia, frozen, pos0, velp, omgp, dt, ax, ay, az,
                                viscous_kg_s, half_skin2)
@@ -103,12 +100,9 @@ def drag_kick_rows(i0, i1, velp, vel, f, rad, mass, mat, frozen, dt, drag, gx, g
     for a parcel in free flight (its contact force of this step is zero; gas_drag.py)."""
     h = 0.5 * dt
     for i in range(i0, i1):
-        if frozen[i]:
+        if frozen[i] or f[i, 0] != 0.0 or f[i, 1] != 0.0 or f[i, 2] != 0.0:   # at rest, or touching
             continue
-        m = mat[i]
-        ax, ay, az = free_flight_drag(f[i, 0], f[i, 1], f[i, 2], velp[i, 0], velp[i, 1], velp[i, 2], rad[i], mass[i],
-                                      (drag[m, 0], drag[m, 1], drag[m, 2], drag[m, 3], drag[m, 4], drag[m, 5],
-                                       drag[m, 6], drag[m, 7], drag[m, 8], drag[m, 9]), gx, gy, gz)
+        ax, ay, az = parcel_drag(i, velp, rad, mass, mat, drag, gx, gy, gz)
         vel[i, 0] += h * ax
         vel[i, 1] += h * ay
         vel[i, 2] += h * az

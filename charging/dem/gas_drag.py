@@ -22,7 +22,9 @@ coarse-grained parcel's dynamics are the particle's, charging/dem_setup.py).
 Where the drag acts.  Only on a parcel without contacts: in the bed and on the chute the gas's
 force on a lump is the bed's pressure gradient, which this model leaves out (1–4 kPa/m in
 the lumpy zone against a sinter bed's weight of 17–20 kPa/m; DESIGN.md's figures), and a
-lump in the stream that is touching another feels no drag for those steps.  The same test
+lump in the stream that is touching another feels no drag for those steps.  Between contacts a
+parcel is dragged, so one hopping down the heap is too; the fast path's flight ends where it
+meets the surface.  The same test
 (the force of the last evaluation) is made in both half kicks of a step: the first half
 kick with the velocity at the step's start, the second with the predicted velocity v* the
 dashpots see (charging/dem/integrate.py), so the drag is integrated to second order.

@@ -190,9 +190,9 @@ class DemCharger(FrozenBed, Restartable, ProfileCharger):
             return None
         rows = {}
         for mi, classes in self.classes.items():
-            name = next(n for n, i in self.index.items() if i == mi)
-            cg = self.case.materials[name].coarse_grain or self.case.dem.coarse_grain
-            rows[classes[0].dem_material] = (cg, None if fg.law == "sphere" else float(self.materials[mi].shape_factor))
+            c = classes[0]      # a material's classes share its coarse-graining
+            rows[c.dem_material] = (c.diameter_m / c.true_diameter_m,
+                                    None if fg.law == "sphere" else float(self.materials[mi].shape_factor))
         return drag_table(len(self.registry.materials), rows, fg.density_kg_m3, fg.viscosity_pa_s, fg.velocity_m_s)
 
     def _template(self):

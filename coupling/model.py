@@ -62,12 +62,13 @@ def _check_dem_size(case: Case, throat: Throat, charger, index) -> None:
                    "(dem.sector_deg), fewer cycles, or raise dem.max_particles")
 
 
-def flight_gas(case: Case, throat: Throat, materials, index):
+def flight_gas(case: Case, throat: Throat, materials, index, classes: dict | None = None):
     """The gas of `model.flight_drag` (charging/flight_drag.py): [gas]'s density at the top
     pressure and its viscosity, rising at model.flight_gas_velocity_m_s or, by default, at the
     superficial velocity of gas.flow_nm3_min over the throat area.  A gas that would carry a
-    charged material up (its terminal speed at or below the gas velocity) is refused: on the
-    profile path a lump of its Sauter diameter, on the DEM path its finest size class."""
+    charged material up (its terminal speed at or below the gas velocity) is refused: a lump of
+    its Sauter diameter, or with the DEM's parcel ``classes`` (charging.dem_setup.parcel_classes)
+    the finest of them."""
     from charging.flight_drag import FlightGas, terminal_speed_m_s
     from gasflow import mass_flux_from_normal_flow
     from .gas_stage import gas_properties
@@ -81,9 +82,9 @@ def flight_gas(case: Case, throat: Throat, materials, index):
     fg = FlightGas(rho, gp.viscosity, w, case.model.flight_drag_law)
     for name in sorted({d.material for d in case.program.dumps}):
         mat = materials[index[name]]
-        if case.model.charging == "dem":     # every parcel flies at its own size: the finest must fall
-            d_m = min(s for s, f in zip(case.materials[name].sizes_mm, case.materials[name].mass_fractions) if f > 0)
-            lump, what = replace(fg.on(mat), diameter_m=d_m * 1e-3), f"lumps of its finest size, {d_m:g} mm"
+        if classes is not None:     # every parcel flies at its own size: the finest must fall
+            d_m = min(c.true_diameter_m for c in classes[index[name]])
+            lump, what = replace(fg.on(mat), diameter_m=d_m), f"lumps of its finest size, {d_m * 1e3:g} mm"
         else:
             lump, what = fg.on(mat), "lumps of its Sauter diameter"
         v_t = terminal_speed_m_s(lump)
@@ -142,7 +143,8 @@ def build_model(case: Case) -> ThroatModel:
                     raise _err(case, f"program.dumps[{i + 1}].rings[{j + 1}].notch", ring.notch,
                                f"at {tilt:g} deg {exc}") from None
     if case.model.flight_drag:
-        charger.flight_gas = flight_gas(case, throat, materials, index)
+        charger.flight_gas = flight_gas(case, throat, materials, index,
+                                        charger.classes if case.model.charging == "dem" else None)
     grid = CellGrid.for_throat(throat, case.grid.nr, case.grid.nz)
     gas = None
     if case.gas.enabled:

@@ -1,7 +1,7 @@
 """The analysis scripts of docs/ on hand-made inputs: tata_spread.py (seed 003's radial-spread
 claim), tata_resolution.py, tata_rpm.py (seed 003 at several chute speeds), tata_rings.py (narrower rings), tata_geometry.py (rib dimensions), tata_roll.py (rolling models), tata_evenness.py (evenness over the plane), mio_variants.py, yu_rings.py
 (seed 001's ring coverage), yu_cover.py (its top view), tata_seed_pairs.py (single scenes, seed by seed, ring by ring and pooled by scene),
-make_dem_runs_figure.py, coke_collapse.py, dem_packing.py, sector_surface.py, sector_stream.py and centre_flow.py (the DEM runs against the profile model and each other), transition.py (a charging change from another run's bed), flight_drag_effect.py (what the drag-free flight costs)."""
+make_dem_runs_figure.py, coke_collapse.py, dem_packing.py, sector_surface.py, sector_stream.py and centre_flow.py (the DEM runs against the profile model and each other), transition.py (a charging change from another run's bed), flight_drag_effect.py (what the drag-free flight costs), dem_drag_contact.py (where the DEM's drag moves a dump)."""
 
 import importlib.util
 import json
@@ -860,3 +860,54 @@ def test_flight_drag_effect_measures_both_ways(capsys):
     assert all(abs(x) > 0.0 for x in sphere) and max(abs(x) for x in lump) < 300.0
     assert sum(abs(x) for x in lump) > sum(abs(x) for x in sphere)      # a lump drags more
     assert "after 2 cycles, drag (sphere) on against off" in out and "drag (haider_levenspiel) on" in out
+
+
+def test_dem_drag_contact_notes_each_parcels_release_first_contact_and_leaves_the_run_as_it_was():
+    """docs/dem_drag_contact.py's watch on an engine: a sphere dropped 0.98 m onto a floor beside a
+    resting one (older: not watched) is seen released in its first block, last free in the block
+    before t = sqrt(2h/g) and touching in the block after; the watched run ends where the same run
+    unwatched ends, to the bit."""
+    from charging.dem import ContactRegistry, Engine, Material, PairModel, Particles, Plane
+    mod = _load("dem_drag_contact")
+    mat, wall = Material("coke", 1.0e7, 0.25, 1050.0), Material("wall", 1.0e7, 0.25, 7800.0)
+    model = PairModel("hertz", "tsuji", "mindlin", "none", restitution=0.3, friction=0.5)
+    reg = ContactRegistry([mat, wall], pairs={("coke", "coke"): model, ("coke", "wall"): model})
+    floor = [Plane((0.0, 0.0, 0.0), (0.0, 0.0, 1.0), material="wall")]
+    ends = []
+    for watched in (True, False):
+        eng = Engine(Particles.create([[0.0, 0.0, 0.0199]], 0.02, 1050.0), reg, walls=floor, dt_s=1e-5,
+                     overlap_guard=0.5)
+        log = mod.ContactLog(eng) if watched else log
+        eng.add_particles(Particles.create([[0.5, 0.0, 1.0]], 0.02, 1050.0))
+        eng.run(46003)
+        ends.append(eng.particles.by_pid("position_m"))
+    assert np.array_equal(*ends)
+    rows = log.rows(np.array([1]))
+    t_hit = np.sqrt(2.0 * 0.98 / 9.81)
+    block = mod.BLOCK_STEPS * 1e-5
+    assert rows["release"][0, 0] == pytest.approx(block) and rows["release"][0, 3] < 1.0
+    assert rows["release"][0, 7:] == pytest.approx([0.02, 1050.0 * np.pi / 6.0 * 0.04**3])
+    assert t_hit - block < rows["free"][0, 0] <= t_hit < rows["contact"][0, 0] <= t_hit + block
+    assert rows["contact"][0, 3] < 0.02 < rows["free"][0, 3]
+    assert log.pid0 == 1 and np.isnan(log.release[1:]).all()      # the resting sphere is not watched
+
+
+def test_dem_drag_contact_shifts_are_mass_weighted_per_class():
+    """The report's shifts on hand-made runs: every parcel 10 mm further out at its first contact
+    and 20 mm at rest in the second run gives 10 and 20 mm in each class and for the dump."""
+    mod = _load("dem_drag_contact")
+    n = 6
+    rel = np.zeros((n, 9))
+    rel[:, 1], rel[:, 7], rel[:, 8] = 2.0, [0.01, 0.01, 0.01, 0.02, 0.02, 0.02], [1, 2, 3, 8, 16, 24]
+    con = np.zeros((n, 7))
+    con[:, 1] = np.linspace(3.0, 4.0, n)
+    rest = np.zeros((n, 3))
+    rest[:, 0] = np.linspace(2.5, 3.5, n)
+    off = {"pid": np.arange(n), "release": rel, "contact": con, "rest_m": rest, "coarse_grain": np.full(n, 2.0)}
+    on = dict(off, contact=con + [0, 0.01, 0, 0, 0, 0, 0], rest_m=rest + [0.02, 0, 0])
+    rows = mod.shifts(off, on)
+    assert [r["class_mm"] for r in rows] == [10.0, 20.0, "all"]
+    for r in rows:
+        assert r["contact_shift_mm"] == pytest.approx(10.0) and r["rest_shift_mm"] == pytest.approx(20.0)
+        assert r["rest_moved_median_mm"] == pytest.approx(20.0)
+    assert rows[0]["rest_r_off_m"] == pytest.approx(np.average(rest[:3, 0], weights=[1, 2, 3]))

@@ -187,8 +187,9 @@ def ode_check(on: dict) -> dict:
 
 def shifts(off: dict, other: dict) -> list[dict]:
     """Per size class and for the dump: the shift (other − off) of the mass-weighted mean radius at the
-    first contact (of the parcels released at the same time in both) and at rest, and the median
-    distance between a parcel's two places of rest."""
+    first contact (of the parcels released at the same time in both) and at rest, the median
+    distance between a parcel's two places of rest, and in each run the mean speed just before the
+    first contact and the mean radial run-out from it to rest (all means weighted by mass)."""
     assert np.array_equal(off["pid"], other["pid"])
     mass = off["release"][:, 8]
     d_mm = np.round(2e3 * off["release"][:, 7] / off["coarse_grain"], 6)
@@ -207,6 +208,12 @@ def shifts(off: dict, other: dict) -> list[dict]:
         r_off = np.average(_radius(off["rest_m"][sel]), weights=mass[sel])
         row["rest_r_off_m"] = float(r_off)
         row["rest_shift_mm"] = 1e3 * float(np.average(_radius(other["rest_m"][sel]), weights=mass[sel]) - r_off)
+        for name, run in (("off", off), ("other", other)):   # speed just before the first contact; the run-out after it
+            ok = sel & np.isfinite(run["free"][:, 0])
+            row[f"impact_speed_{name}_m_s"] = float(np.average(np.linalg.norm(run["free"][ok, 4:7], axis=1),
+                                                               weights=mass[ok]))
+            row[f"runout_{name}_m"] = float(np.average(_radius(run["rest_m"][sel]) - _radius(run["contact"][sel, 1:4]),
+                                                       weights=mass[sel]))
         moved = np.linalg.norm(other["rest_m"][sel] - off["rest_m"][sel], axis=1)
         row["rest_moved_median_mm"] = 1e3 * float(np.median(moved))
         rows.append(row)

@@ -894,7 +894,8 @@ def test_dem_drag_contact_notes_each_parcels_release_first_contact_and_leaves_th
 
 def test_dem_drag_contact_shifts_are_mass_weighted_per_class():
     """The report's shifts on hand-made runs: every parcel 10 mm further out at its first contact
-    and 20 mm at rest in the second run gives 10 and 20 mm in each class and for the dump."""
+    and 20 mm at rest in the second run gives 10 and 20 mm in each class and for the dump, and
+    its run-out 10 mm shorter; its impact at 8 m/s against 10."""
     mod = _load("dem_drag_contact")
     n = 6
     rel = np.zeros((n, 9))
@@ -903,11 +904,16 @@ def test_dem_drag_contact_shifts_are_mass_weighted_per_class():
     con[:, 1] = np.linspace(3.0, 4.0, n)
     rest = np.zeros((n, 3))
     rest[:, 0] = np.linspace(2.5, 3.5, n)
-    off = {"pid": np.arange(n), "release": rel, "contact": con, "rest_m": rest, "coarse_grain": np.full(n, 2.0)}
-    on = dict(off, contact=con + [0, 0.01, 0, 0, 0, 0, 0], rest_m=rest + [0.02, 0, 0])
+    free = np.zeros((n, 7))
+    free[:, 6] = -10.0
+    off = {"pid": np.arange(n), "release": rel, "free": free, "contact": con, "rest_m": rest,
+           "coarse_grain": np.full(n, 2.0)}
+    on = dict(off, contact=con + [0, 0.01, 0, 0, 0, 0, 0], rest_m=rest + [0.02, 0, 0], free=free * 0.8)
     rows = mod.shifts(off, on)
     assert [r["class_mm"] for r in rows] == [10.0, 20.0, "all"]
     for r in rows:
         assert r["contact_shift_mm"] == pytest.approx(10.0) and r["rest_shift_mm"] == pytest.approx(20.0)
         assert r["rest_moved_median_mm"] == pytest.approx(20.0)
+        assert (r["impact_speed_off_m_s"], r["impact_speed_other_m_s"]) == pytest.approx((10.0, 8.0))
+        assert (r["runout_off_m"], r["runout_other_m"]) == pytest.approx((-0.5, -0.49))
     assert rows[0]["rest_r_off_m"] == pytest.approx(np.average(rest[:3, 0], weights=[1, 2, 3]))

@@ -8,20 +8,27 @@
 A run of the first form recharges dump K of the DEM run in BASE_RUN (made without drag) twice
 from that run's checkpoint after dump K−1 (or from the start for K = 1): once with the run's
 own case (no drag) and once with ON_CASE (the same case with `model.flight_drag`), so both
-charge the same bed, with the same seed, the parcels leaving in the same order.  For every
-parcel of the dump it records where it was released (the chute tip's stream), where its
-**first contact** began (the first step block of 10 steps, 1.6 ms on demo-dem, after which its
-contact force is nonzero) and where it came to rest.  DIR/off.npz and DIR/on.npz hold them.
+charge the same bed, with the same seed, the parcels leaving in the same order.  The second
+form recharges it once more without drag, with the dump's first parcel moved 1 µm once it
+is in flight: what the chaos of a heap alone does to the same figures.  For every parcel of
+the dump it records where it was released (the chute tip's stream), its last state before
+its first contact, where its **first contact** began (the first step block of 10 steps,
+1.6 ms on demo-dem, after which its contact force is nonzero) and where it came to rest.
+DIR/off.npz, DIR/on.npz and DIR/nudged.npz hold them.
 
-The report compares, per size class and for the dump, the shift (on − off) of the
-mass-weighted mean radius
+The report gives, per size class and for the dump, against the run without drag:
 
-* at the first contact: the drag's effect on the flight, which the fast path models, and
-* at rest: the flight and everything after it (hops down the heap, the bed kicked up),
+* the shift of the mass-weighted mean radius at the first contact (the flight, and where the
+  stream meets a heap that the dump's earlier parcels have built differently), beside the
+  flight's own share: the fast path's flight with drag from each parcel's release state to
+  the height of its first contact without drag, against the drag-free parabola's;
+* the shift at rest, and the median distance between a parcel's two places of rest;
+* the mean speed just before the first contact and the radial run-out from there to rest;
 
-and checks the DEM's flight of each parcel of the drag run against the fast path's ODE
-(charging/flight_drag.flight, DOP853) from the parcel's release state to its last state
-before the first contact (the end of the block before it).
+whether the recharge without drag, run in blocks and watched, is the base run's dump to the
+bit, and the DEM's flight of each parcel of the drag run against the fast path's ODE
+(charging/flight_drag.flight, DOP853) from its release state to its last state before the
+first contact.
 """
 
 from __future__ import annotations
@@ -167,6 +174,21 @@ def _ode_radius(run: dict, i: int, drag, t_s: float) -> float:
     return math.hypot(st[0], st[1])
 
 
+def flight_shift_m(off: dict, on: dict, i: int) -> float:
+    """What the flight alone does to parcel i: the radius where the fast path's drag flight from
+    its release state (off's) falls through the height of its first contact in `off`, less the
+    radius where the drag-free parabola does."""
+    from charging.flight_drag import flight
+    t0, x, y, z, vx, vy, vz = off["release"][i, :7]
+    z_c = off["contact"][i, 3]
+    r0 = math.hypot(x, y)
+    ur, ut = (x * vx + y * vy) / r0, (x * vy - y * vx) / r0
+    t_free = (vz + math.sqrt(vz * vz + 2.0 * 9.81 * (z - z_c))) / 9.81
+    fl = flight(r0, z, ur, ut, vz, _drag_of(on, i, _row(on)), z_c, 1e3)
+    st = fl.state(fl.t_end)
+    return math.hypot(st[0], st[1]) - math.hypot(r0 + ur * t_free, ut * t_free)
+
+
 def _row(run: dict):
     from charging.dem.gas_drag import C_ON
     return run["drag_table"][run["drag_table"][:, C_ON] == 1.0][0]    # the gas is every row's
@@ -185,11 +207,12 @@ def ode_check(on: dict) -> dict:
     return {"parcels": len(errs), "max_abs_mm": 1e3 * float(errs.max()), "median_abs_mm": 1e3 * float(np.median(errs))}
 
 
-def shifts(off: dict, other: dict) -> list[dict]:
+def shifts(off: dict, other: dict, flight_m: np.ndarray | None = None) -> list[dict]:
     """Per size class and for the dump: the shift (other − off) of the mass-weighted mean radius at the
     first contact (of the parcels released at the same time in both) and at rest, the median
     distance between a parcel's two places of rest, and in each run the mean speed just before the
-    first contact and the mean radial run-out from it to rest (all means weighted by mass)."""
+    first contact and the mean radial run-out from it to rest (all means weighted by mass); with
+    `flight_m` (per parcel, `flight_shift_m`), its mean over the parcels of the first contact's."""
     assert np.array_equal(off["pid"], other["pid"])
     mass = off["release"][:, 8]
     d_mm = np.round(2e3 * off["release"][:, 7] / off["coarse_grain"], 6)
@@ -205,6 +228,8 @@ def shifts(off: dict, other: dict) -> list[dict]:
         row["contact_r_off_m"] = float(np.average(_radius(off["contact"][same, 1:4]), weights=w))
         row["contact_shift_mm"] = 1e3 * float(np.average(
             _radius(other["contact"][same, 1:4]) - _radius(off["contact"][same, 1:4]), weights=w))
+        if flight_m is not None:
+            row["flight_shift_mm"] = 1e3 * float(np.average(flight_m[same], weights=w))
         r_off = np.average(_radius(off["rest_m"][sel]), weights=mass[sel])
         row["rest_r_off_m"] = float(r_off)
         row["rest_shift_mm"] = 1e3 * float(np.average(_radius(other["rest_m"][sel]), weights=mass[sel]) - r_off)
@@ -246,7 +271,10 @@ def report(folder: Path) -> dict:
     out["off_is_base_run"] = bool(np.array_equal(pid, off["pid"]) and np.array_equal(pos, off["rest_m"]))
     if "on" in runs:
         out["gas_m_s"] = float(_row(runs["on"])[-1])
-        out["on"] = shifts(off, runs["on"])
+        on = runs["on"]
+        ok = np.isfinite(off["contact"][:, 0]) & np.isfinite(off["release"][:, 0])
+        flight_m = np.array([flight_shift_m(off, on, i) if ok[i] else np.nan for i in range(len(ok))])
+        out["on"] = shifts(off, on, flight_m)
         out["ode_check_on"] = ode_check(runs["on"])
     if "nudged" in runs:
         out["nudged"] = shifts(off, runs["nudged"])
@@ -254,27 +282,40 @@ def report(folder: Path) -> dict:
 
 
 def figure(results: list[dict], path: Path) -> None:
-    """Per run folder, the dump's shift of the mean radius at the first contact and at rest, with
-    drag (on − off) and with the nudge (nudged − off)."""
+    """Left: per run folder, the dump's shift of the mean radius at the first contact and at rest,
+    with drag (on − off) and with the nudge (nudged − off).  Right: per size class, the radial
+    run-out from the first contact to rest without and with drag, each folder's."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    fig, ax = plt.subplots(figsize=(7.5, 3.8))
-    labels = []
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(11, 4.2), gridspec_kw={"width_ratios": [1.4, 1]})
+    labels, seen = [], set()
     for j, res in enumerate(results):
-        labels.append(f"{Path(res['folder']).name}\n{res['gas_m_s']:g} m/s" if res["gas_m_s"] is not None
+        labels.append(f"{Path(res['folder']).name}\n{res['gas_m_s']:.2g} m/s" if res["gas_m_s"] is not None
                       else Path(res["folder"]).name)
         for dx, key, what, colour in ((-0.3, "on", "contact", "tab:blue"), (-0.1, "on", "rest", "tab:orange"),
                                       (0.1, "nudged", "contact", "tab:green"), (0.3, "nudged", "rest", "tab:red")):
             if key in res:
                 v = next(r for r in res[key] if r["class_mm"] == "all")[f"{what}_shift_mm"]
-                ax.bar(j + dx, v, 0.18, color=colour,
-                       label=f"{'drag' if key == 'on' else 'nudge 1 µm'}: at {'first contact' if what == 'contact' else 'rest'}"
-                       if j == 0 or key not in results[0] else None)
+                label = (f"{'drag' if key == 'on' else 'nudge 1 µm'}: at {'first contact' if what == 'contact' else 'rest'}"
+                         if (key, what) not in seen else None)
+                seen.add((key, what))
+                ax.bar(j + dx, v, 0.18, color=colour, label=label)
+        if "on" in res:
+            rows = [r for r in res["on"] if r["class_mm"] != "all"]
+            cls = [r["class_mm"] for r in rows]
+            bx.plot(cls, [-r["runout_off_m"] for r in rows], "o-", color="0.4", lw=0.8,
+                    label="no drag" if j == 0 else None)
+            bx.plot(cls, [-r["runout_other_m"] for r in rows], "s--", color="tab:orange", lw=0.8,
+                    label=f"drag, {res['gas_m_s']:.2g} m/s" if f"g{res['gas_m_s']:.2g}" not in seen else None)
+            seen.add(f"g{res['gas_m_s']:.2g}")
     ax.axhline(0.0, color="k", lw=0.6)
-    ax.set_xticks(range(len(results)), labels, fontsize=8)
+    ax.set_xticks(range(len(results)), labels, fontsize=7)
     ax.set_ylabel("shift of the dump's mean radius [mm]")
-    ax.legend(fontsize=8, ncol=2)
+    ax.legend(fontsize=7, ncol=2)
+    bx.set_xlabel("size class (true diameter) [mm]")
+    bx.set_ylabel("inward run-out, first contact to rest [m]")
+    bx.legend(fontsize=7)
     fig.tight_layout()
     tmp = path.with_name(f".{path.name}.tmp.png")
     fig.savefig(tmp, dpi=120)

@@ -36,6 +36,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
 from pathlib import Path
 
@@ -265,7 +266,11 @@ def report(folder: Path) -> dict:
     runs = {n: dict(np.load(folder / f"{n}.npz", allow_pickle=False)) for n in ("off", "on", "nudged")
             if (folder / f"{n}.npz").exists()}
     off = runs["off"]
-    out = {"folder": str(folder), "dump": int(off["dump"]), "gas_m_s": None}
+    import tomllib
+    case = tomllib.loads(str(off["case_text"]))
+    dumps = case["program"]["dumps"]
+    out = {"folder": str(folder), "dump": int(off["dump"]), "seed": case["case"]["seed"],
+           "material": dumps[(int(off["dump"]) - 1) % len(dumps)]["material"], "gas_m_s": None}
     # the recharge without drag, run in blocks and watched, against the base run's own dump
     pid, pos = base_rest(Path(str(off["base"])), int(off["dump"]))
     out["off_is_base_run"] = bool(np.array_equal(pid, off["pid"]) and np.array_equal(pos, off["rest_m"]))
@@ -291,8 +296,8 @@ def figure(results: list[dict], path: Path) -> None:
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(11, 4.2), gridspec_kw={"width_ratios": [1.4, 1]})
     labels, seen = [], set()
     for j, res in enumerate(results):
-        labels.append(f"{Path(res['folder']).name}\n{res['gas_m_s']:.2g} m/s" if res["gas_m_s"] is not None
-                      else Path(res["folder"]).name)
+        labels.append(f"{res['material']}, seed {res['seed']}" +
+                      (f"\n{res['gas_m_s']:.2g} m/s" if res["gas_m_s"] is not None else ""))
         for dx, key, what, colour in ((-0.3, "on", "contact", "tab:blue"), (-0.1, "on", "rest", "tab:orange"),
                                       (0.1, "nudged", "contact", "tab:green"), (0.3, "nudged", "rest", "tab:red")):
             if key in res:
@@ -305,15 +310,17 @@ def figure(results: list[dict], path: Path) -> None:
             rows = [r for r in res["on"] if r["class_mm"] != "all"]
             cls = [r["class_mm"] for r in rows]
             bx.plot(cls, [-r["runout_off_m"] for r in rows], "o-", color="0.4", lw=0.8,
-                    label="no drag" if j == 0 else None)
-            bx.plot(cls, [-r["runout_other_m"] for r in rows], "s--", color="tab:orange", lw=0.8,
+                    label="no drag" if "g0" not in seen else None)
+            seen.add("g0")
+            bx.plot(cls, [-r["runout_other_m"] for r in rows], "s--",
+                    color="tab:orange" if res["gas_m_s"] < 2.0 else "tab:purple", lw=0.8,
                     label=f"drag, {res['gas_m_s']:.2g} m/s" if f"g{res['gas_m_s']:.2g}" not in seen else None)
             seen.add(f"g{res['gas_m_s']:.2g}")
     ax.axhline(0.0, color="k", lw=0.6)
     ax.set_xticks(range(len(results)), labels, fontsize=7)
     ax.set_ylabel("shift of the dump's mean radius [mm]")
     ax.legend(fontsize=7, ncol=2)
-    bx.set_xlabel("size class (true diameter) [mm]")
+    bx.set_xlabel("size class (true diameter) [mm]; each material's run")
     bx.set_ylabel("inward run-out, first contact to rest [m]")
     bx.legend(fontsize=7)
     fig.tight_layout()
@@ -334,7 +341,9 @@ def main(argv=None) -> int:
     p.add_argument("--figure")
     args = p.parse_args(argv)
     if args.report:
-        res = [report(Path(f)) for f in args.report]
+        from concurrent.futures import ProcessPoolExecutor
+        with ProcessPoolExecutor(max_workers=min(len(args.report), os.cpu_count() or 1)) as pool:
+            res = list(pool.map(report, [Path(f) for f in args.report]))
         print(json.dumps(res, indent=1))
         if args.json:
             Path(args.json).write_text(json.dumps(res, indent=1) + "\n")

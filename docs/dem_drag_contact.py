@@ -140,13 +140,16 @@ def _run_pair(args) -> None:
     base = Path(args.base)
     with h5py.File(base / "run.h5", "r") as f:
         off_text = str(f.attrs["case_text"])
+    if args.off_case:      # a variant of the base run's case (its bed is still the base run's)
+        off_text = Path(args.off_case).read_text()
     on_text = Path(args.on_case).read_text()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     which = args.only or ["off", "on"]
     for name in which:
         res = recharge(base, on_text if name == "on" else off_text, args.on_case if name == "on"
-                       else str(base / "case.toml"), args.dump, name == "on", NUDGE_M if name == "nudged" else 0.0)
+                       else args.off_case or str(base / "case.toml"), args.dump, name == "on",
+                       NUDGE_M if name == "nudged" else 0.0)
         np.savez(out / f"{name}.npz", **res, dump=args.dump, base=str(base), case_text=on_text if name == "on"
                  else off_text)
         print(f"{out / name}.npz: {len(res['pid'])} parcels, {np.isfinite(res['contact'][:, 0]).sum()} with a contact")
@@ -336,6 +339,7 @@ def main(argv=None) -> int:
     p.add_argument("--dump", type=int, default=2)
     p.add_argument("--out")
     p.add_argument("--only", action="append", choices=("off", "on", "nudged"))
+    p.add_argument("--off-case", help="the case of the runs without drag (default: the base run's own)")
     p.add_argument("--report", nargs="+")
     p.add_argument("--json")
     p.add_argument("--figure")

@@ -168,12 +168,17 @@ def _drag_of(run: dict, i: int, row):
                       row[C_MU], row[C_W], None if math.isnan(phi) else phi)
 
 
+def _released(run: dict, i: int) -> tuple[float, float, float, float, float]:
+    """Parcel i's release state as the fast path's flight takes it: (r0, z0, v_r, v_t, v_z)."""
+    _t0, x, y, z, vx, vy, vz = run["release"][i, :7]
+    r0 = math.hypot(x, y)
+    return r0, z, (x * vx + y * vy) / r0, (x * vy - y * vx) / r0, vz
+
+
 def _ode_radius(run: dict, i: int, drag, t_s: float) -> float:
     """The radius of parcel i at t_s after its release state, by the fast path's ODE."""
     from charging.flight_drag import flight
-    t0, x, y, z, vx, vy, vz = run["release"][i, :7]
-    r0 = math.hypot(x, y)
-    ur, ut = (x * vx + y * vy) / r0, (x * vy - y * vx) / r0
+    r0, z, ur, ut, vz = _released(run, i)
     st = flight(r0, z, ur, ut, vz, drag, z - 50.0, 1e3).state(t_s)
     return math.hypot(st[0], st[1])
 
@@ -183,10 +188,8 @@ def flight_shift_m(off: dict, on: dict, i: int) -> float:
     its release state (off's) falls through the height of its first contact in `off`, less the
     radius where the drag-free parabola does."""
     from charging.flight_drag import flight
-    t0, x, y, z, vx, vy, vz = off["release"][i, :7]
+    r0, z, ur, ut, vz = _released(off, i)
     z_c = off["contact"][i, 3]
-    r0 = math.hypot(x, y)
-    ur, ut = (x * vx + y * vy) / r0, (x * vy - y * vx) / r0
     t_free = (vz + math.sqrt(vz * vz + 2.0 * 9.81 * (z - z_c))) / 9.81
     fl = flight(r0, z, ur, ut, vz, _drag_of(on, i, _row(on)), z_c, 1e3)
     st = fl.state(fl.t_end)
@@ -280,6 +283,7 @@ def report(folder: Path) -> dict:
     if "on" in runs:
         out["gas_m_s"] = float(_row(runs["on"])[-1])
         on = runs["on"]
+        assert np.array_equal(off["pid"], on["pid"])
         ok = np.isfinite(off["contact"][:, 0]) & np.isfinite(off["release"][:, 0])
         flight_m = np.array([flight_shift_m(off, on, i) if ok[i] else np.nan for i in range(len(ok))])
         out["on"] = shifts(off, on, flight_m)

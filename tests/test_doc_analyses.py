@@ -917,3 +917,28 @@ def test_dem_drag_contact_shifts_are_mass_weighted_per_class():
         assert (r["impact_speed_off_m_s"], r["impact_speed_other_m_s"]) == pytest.approx((10.0, 8.0))
         assert (r["runout_off_m"], r["runout_other_m"]) == pytest.approx((-0.5, -0.49))
     assert rows[0]["rest_r_off_m"] == pytest.approx(np.average(rest[:3, 0], weights=[1, 2, 3]))
+
+
+def test_dem_drag_contact_flight_share_is_zero_in_a_gas_of_no_density_and_the_ode_check_reads_the_flight():
+    """The flight's own share in a gas of almost no density (the ODE's flight against the parabola
+    in closed form, to the same height): 0 to 1e-6 m; in the demo's gas a 10 mm sinter lump lands
+    inward.  The ODE check of a parcel whose last free state is the ODE's own flight reads 0."""
+    from charging.dem.gas_drag import drag_table
+    from charging.flight_drag import FlightDrag, flight
+    mod = _load("dem_drag_contact")
+    rad, rho = 0.06, 3300.0
+    mass = rho * 4.0 / 3.0 * np.pi * rad**3
+    release = np.array([[80.0, 3.0, 0.4, 2.0, 5.0, 2.0, -3.0, rad, mass]])
+    contact = np.array([[80.4, 0, 0, -0.6, 0, 0, 0]])
+    off = {"release": release, "contact": contact, "coarse_grain": np.array([12.0]), "sphericity": np.array([0.65])}
+    for rho_g, mu, expect in ((1e-9, 1e-12, "zero"), (2.1, 2.2e-5, "inward")):
+        on = dict(off, drag_table=drag_table(1, {0: (12.0, 0.65)}, rho_g, mu, 0.85))
+        shift = mod.flight_shift_m(off, on, 0)
+        assert abs(shift) < 1e-6 if expect == "zero" else shift < -0.01
+    r0, z, ur, ut, vz = mod._released(off, 0)
+    fl = flight(r0, z, ur, ut, vz, FlightDrag(0.01, rho, 2.1, 2.2e-5, 0.85, 0.65), z - 50.0, 1e3)
+    st = fl.state(0.3)
+    on = dict(off, drag_table=drag_table(1, {0: (12.0, 0.65)}, 2.1, 2.2e-5, 0.85),
+              free=np.array([[80.3, st[0], st[1], st[2], *st[3:]]]))
+    # the release state is in the furnace's frame, the ODE's in the release's radial plane: a radius
+    assert mod.ode_check(on)["max_abs_mm"] < 1e-6

@@ -154,7 +154,9 @@ class Model:
     flight_drag: bool = key(Bool(doc="the rising top gas drags the burden in its free flight from the chute tip: "
                                      "lumps of each material's Sauter diameter and shape factor (flight_drag_law), "
                                      "in the gas of [gas] at its top pressure (charging/flight_drag.py); on the DEM "
-                                     "path every parcel in free flight at its own size (charging/dem/gas_drag.py)"),
+                                     "path every parcel in free flight at its own size (charging/dem/gas_drag.py), "
+                                     "whose slower impact then runs out less down the heap, which the fast path's "
+                                     "landing does not have (docs/physics.md, 'Why the sinter disagrees')"),
                             False)
     flight_drag_law: str = key(Str(choices=("haider_levenspiel", "sphere"), doc="model.flight_drag: Haider-Levenspiel's "
                                    "drag of a lump of the material's shape factor as sphericity, or Schiller-Naumann's "

@@ -276,7 +276,8 @@ def report(folder: Path) -> dict:
     case = tomllib.loads(str(off["case_text"]))
     dumps = case["program"]["dumps"]
     out = {"folder": str(folder), "dump": int(off["dump"]), "seed": case["case"]["seed"],
-           "material": dumps[(int(off["dump"]) - 1) % len(dumps)]["material"], "gas_m_s": None}
+           "material": dumps[(int(off["dump"]) - 1) % len(dumps)]["material"],
+           "coarse_grain": float(np.median(off["coarse_grain"])), "gas_m_s": None}
     # the recharge without drag, run in blocks and watched, against the base run's own dump
     pid, pos = base_rest(Path(str(off["base"])), int(off["dump"]))
     out["off_is_base_run"] = bool(np.array_equal(pid, off["pid"]) and np.array_equal(pos, off["rest_m"]))
@@ -302,8 +303,11 @@ def figure(results: list[dict], path: Path) -> None:
     import matplotlib.pyplot as plt
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(11, 4.2), gridspec_kw={"width_ratios": [1.4, 1]})
     labels, seen = [], set()
+    coarsest = {}
+    for res in results:
+        coarsest[res["material"]] = max(coarsest.get(res["material"], 0.0), res["coarse_grain"])
     for j, res in enumerate(results):
-        labels.append(f"{res['material']}, seed {res['seed']}" +
+        labels.append(f"{res['material']}\n{res['coarse_grain']:g}×, seed {res['seed']}" +
                       (f"\n{res['gas_m_s']:.2g} m/s" if res["gas_m_s"] is not None else ""))
         for dx, key, what, colour in ((-0.3, "on", "contact", "tab:blue"), (-0.1, "on", "rest", "tab:orange"),
                                       (0.1, "nudged", "contact", "tab:green"), (0.3, "nudged", "rest", "tab:red")):
@@ -316,13 +320,15 @@ def figure(results: list[dict], path: Path) -> None:
         if "on" in res:
             rows = [r for r in res["on"] if r["class_mm"] != "all"]
             cls = [r["class_mm"] for r in rows]
-            bx.plot(cls, [-r["runout_off_m"] for r in rows], "o-", color="0.4", lw=0.8,
-                    label="no drag" if "g0" not in seen else None)
-            seen.add("g0")
-            bx.plot(cls, [-r["runout_other_m"] for r in rows], "s--",
-                    color="tab:orange" if res["gas_m_s"] < 2.0 else "tab:purple", lw=0.8,
-                    label=f"drag, {res['gas_m_s']:.2g} m/s" if f"g{res['gas_m_s']:.2g}" not in seen else None)
-            seen.add(f"g{res['gas_m_s']:.2g}")
+            finer = res["coarse_grain"] < coarsest[res["material"]]   # a run at a finer coarse-graining
+            tag = f" ({res['coarse_grain']:g}×)" if finer else ""
+            for key, style, colour, name in (
+                    ("runout_off_m", "^-" if finer else "o-", "0.4", "no drag" + tag),
+                    ("runout_other_m", "^:" if finer else "s--",
+                     "tab:orange" if res["gas_m_s"] < 2.0 else "tab:purple", f"drag, {res['gas_m_s']:.2g} m/s" + tag)):
+                bx.plot(cls, [-r[key] for r in rows], style, color=colour, lw=0.8,
+                        label=name if name not in seen else None)
+                seen.add(name)
     ax.axhline(0.0, color="k", lw=0.6)
     ax.set_xticks(range(len(results)), labels, fontsize=7)
     ax.set_ylabel("shift of the dump's mean radius [mm]")

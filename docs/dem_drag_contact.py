@@ -59,7 +59,7 @@ class ContactLog:
     def __init__(self, engine, size: int = 1 << 14, nudge_m: float = 0.0):
         self.engine, self.pid0, self.nudge_m = engine, engine.next_pid, nudge_m
         self.release, self.free, self.contact = (np.full((size, 7), np.nan) for _ in range(3))
-        self.size_m = np.full((size, 2), np.nan)
+        self.radius_mass = np.full((size, 2), np.nan)
         self._run = engine.run
         engine.run = self.run
 
@@ -80,7 +80,7 @@ class ContactLog:
         k = p.pid[sel] - self.pid0
         if k.max() >= len(self.release):
             grow = max(int(k.max()) + 1 - len(self.release), len(self.release))
-            for name in ("release", "free", "contact", "size_m"):
+            for name in ("release", "free", "contact", "radius_mass"):
                 a = getattr(self, name)
                 setattr(self, name, np.concatenate([a, np.full((grow, a.shape[1]), np.nan)]))
         state = np.column_stack([np.full(len(sel), e.time_s), p.position_m[sel], p.velocity_m_s[sel]])
@@ -88,7 +88,7 @@ class ContactLog:
         if self.nudge_m and new.any() and np.isnan(self.release[:, 0]).all():   # the dump's first parcel
             p.position_m[sel[np.flatnonzero(new)[0]], 0] += self.nudge_m
         self.release[k[new]] = state[new]
-        self.size_m[k[new]] = np.column_stack([p.radius_m[sel[new]], p.mass_kg[sel[new]]])
+        self.radius_mass[k[new]] = np.column_stack([p.radius_m[sel[new]], p.mass_kg[sel[new]]])
         open_ = np.isnan(self.contact[k, 0])
         touch = (p.force_n[sel] != 0.0).any(axis=1)
         self.contact[k[open_ & touch]] = state[open_ & touch]
@@ -96,7 +96,7 @@ class ContactLog:
 
     def rows(self, pids: np.ndarray) -> dict:
         k = pids - self.pid0
-        return {"release": np.column_stack([self.release[k], self.size_m[k]]), "free": self.free[k],
+        return {"release": np.column_stack([self.release[k], self.radius_mass[k]]), "free": self.free[k],
                 "contact": self.contact[k]}
 
 
@@ -254,18 +254,13 @@ def shifts(off: dict, other: dict, flight_m: np.ndarray | None = None) -> list[d
 
 def base_rest(base: Path, dump_no: int) -> tuple[np.ndarray, np.ndarray]:
     """(pid, position) of dump `dump_no`'s parcels in the base run's checkpoint after that dump
-    (the engine's and the bank's), by pid."""
-    import h5py
-    with h5py.File(base / "checkpoints" / f"dem_{dump_no:05d}.h5", "r") as f:
-        g = f["particles"]
-        pid, pos, dump = g["pid"][()], g["position_m"][()], g["dump_id"][()]
-    with h5py.File(base / "checkpoints" / f"dump_{dump_no:05d}.h5", "r") as f:
-        s = f["state"]
-        pid = np.concatenate([pid, s["dem_bank_pid"][()]])
-        pos = np.concatenate([pos, s["dem_bank_position_m"][()]])
-        dump = np.concatenate([dump, s["dem_bank_dump_id"][()]])
-    o = np.argsort(pid[dump == dump_no])
-    return pid[dump == dump_no][o], pos[dump == dump_no][o]
+    (restored as `bfsim run --resume` does: the engine's and the bank's), by pid."""
+    from coupling.cli import restored_run
+    model, _state = restored_run(base, base / "checkpoints" / f"dump_{dump_no:05d}.h5")
+    p = model.charger.all_particles()
+    sel = np.flatnonzero(p.dump_id == dump_no)
+    sel = sel[np.argsort(p.pid[sel])]
+    return p.pid[sel], p.position_m[sel]
 
 
 def report(folder: Path) -> dict:

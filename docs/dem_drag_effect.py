@@ -37,25 +37,18 @@ def _case(run: Path):
 
 def dem_radii(run: Path, case) -> dict:
     """{dump: {true diameter mm: (mass kg, mass-weighted mean radius m)}, plus 'all'} of each
-    dump's parcels in the checkpoint written at its end."""
-    names = list(case.materials)
+    dump's parcels in the checkpoint written at its end (restored as `bfsim run --resume` does)."""
+    from coupling.cli import restored_run
     out = {}
     for k in range(1, len(case.program.dumps) * case.case.cycles + 1):
-        with h5py.File(run / "checkpoints" / f"dem_{k:05d}.h5", "r") as f:
-            g = f["particles"]
-            pos, rad, mass, dump, mat = (g[n][()] for n in ("position_m", "radius_m", "mass_kg", "dump_id", "material"))
-        with h5py.File(run / "checkpoints" / f"dump_{k:05d}.h5", "r") as f:
-            s = f["state"]
-            pos = np.concatenate([pos, s["dem_bank_position_m"][()]])
-            rad, mass = np.concatenate([rad, s["dem_bank_radius_m"][()]]), np.concatenate([mass, s["dem_bank_mass_kg"][()]])
-            dump = np.concatenate([dump, s["dem_bank_dump_id"][()]])
-            mat = np.concatenate([mat, s["dem_bank_material"][()]])
-        sel = dump == k
-        r = np.hypot(pos[sel, 0], pos[sel, 1])
-        m = mass[sel]
-        name = names[int(mat[sel][0])]
-        cg = case.materials[name].coarse_grain or case.dem.coarse_grain
-        d_mm = np.round(2e3 * rad[sel] / cg, 6)
+        model, _state = restored_run(run, run / "checkpoints" / f"dump_{k:05d}.h5")
+        p = model.charger.all_particles()
+        sel = p.dump_id == k
+        r = np.hypot(p.position_m[sel, 0], p.position_m[sel, 1])
+        m = p.mass_kg[sel]
+        name = case.program.dumps[(k - 1) % len(case.program.dumps)].material
+        c = model.charger.classes[model.index[name]][0]     # a material's classes share its coarse-graining
+        d_mm = np.round(2e3 * p.radius_m[sel] * c.true_diameter_m / c.diameter_m, 6)
         rows = {float(d): (float(m[d_mm == d].sum()), float(np.average(r[d_mm == d], weights=m[d_mm == d])))
                 for d in np.unique(d_mm)}
         rows["all"] = (float(m.sum()), float(np.average(r, weights=m)))

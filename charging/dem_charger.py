@@ -80,6 +80,8 @@ def spout_check(spout_radius_m: float, classes, material: str = "") -> None:
 class DemCharger(FrozenBed, Restartable, ProfileCharger):
     """Charges dumps with the DEM; see the module docstring."""
 
+    nudge_m = 0.0   # the next parcel released moves this far along x, once (_nudged; bfsim scatter)
+
     def __init__(self, case, throat, materials, material_index):
         super().__init__(case, throat, materials, material_index)
         d = case.dem
@@ -393,7 +395,7 @@ class DemCharger(FrozenBed, Restartable, ProfileCharger):
                                            material=np.array([classes[j].dem_material for j in sel], np.int32),
                                            velocity_m_s=v, dump_id=dump_no,
                                            rolling_coef=rolling_alphas(case, np.full(run_ok, mi), self.rng))
-                    self._grow(eng.add_particles(new), mi)
+                    self._grow(eng.add_particles(self._nudged(new)), mi)
                     k += run_ok
                 backlog = due - k
             self.azimuth_rad = math.radians(driver.state(eng.time_s)[2]) % (2.0 * math.pi)
@@ -465,9 +467,17 @@ class DemCharger(FrozenBed, Restartable, ProfileCharger):
         dm = np.array([classes[j].dem_material for j in cls_idx], np.int32)
         new = Particles.create(pos, radius_m=rad, density_kg_m3=rho, material=dm, velocity_m_s=v, dump_id=dump_no,
                                rolling_coef=rolling_alphas(self.case, np.full(m, mi), self.rng))
-        pids = self.engine.add_particles(new)
+        pids = self.engine.add_particles(self._nudged(new))
         self._grow(pids, mi)
         return True
+
+    def _nudged(self, new: Particles) -> Particles:
+        """``new`` with its first parcel moved `nudge_m` along x, once (then `nudge_m` is 0): the
+        smallest change of a run, whose outcome measures the chaos of the heap (coupling/scatter.py)."""
+        if self.nudge_m:
+            new.position_m[0, 0] += self.nudge_m
+            self.nudge_m = 0.0
+        return new
 
     def _occupied(self, pos_m: np.ndarray, radius_m: np.ndarray) -> bool:
         """Whether any sphere (pos_m, radius_m) overlaps a parcel in the engine (|x_i - x_j| < r_i + r_j)."""

@@ -6,6 +6,7 @@
     bfsim check CASE.toml
     bfsim sweep SWEEP.toml [--out DIR] [--workers N | --scheduler ADDRESS] [--retry-failed]
     bfsim tradeoff CASE.toml [--out DIR] [--ladder FILE] [--tolerance-m M] [--tolerance-lolc X] [--cost wall|cpu]
+    bfsim scatter RUN_DIR [--cycle K] [--samples N] [--nudge-m M] [--json FILE] [--threads N] [--quiet]
     bfsim --version
 
 Exit status: 0 done; 2 the case (or the output folder) was refused before any
@@ -249,7 +250,7 @@ def cmd_run(args) -> int:
           f"(mass balance {c['mass_rel_error']:.1e} relative)")
     from .periodic import note
     from .spin_up import note as spin_note
-    for said in (spin_note(summary), note(summary)):
+    for said in (spin_note(summary), note(summary, out)):
         if said:
             print(f"bfsim: note: {said}", file=sys.stderr)
     return 0
@@ -362,6 +363,32 @@ def cmd_tradeoff(args) -> int:
     return 0
 
 
+def cmd_scatter(args) -> int:
+    """A DEM run's cycle charged again with one parcel nudged: its scatter (coupling/scatter.py)."""
+    from .atomic import write_json
+    from .scatter import ScatterRefused, advice, measure, plan
+    from .writers import ProgressWriter
+    _use_threads(args)
+    run = Path(args.run)
+    target = Path(args.json) if args.json else run / "scatter.json"
+    try:
+        p = plan(run, args.cycle, args.nudge_m, args.samples)
+    except ScatterRefused as exc:
+        raise UsageError(str(exc)) from None
+    if not target.parent.is_dir():
+        raise UsageError(f"--json {target}: its folder {target.parent} does not exist")
+    try:
+        res = measure(p, lambda: [ProgressWriter(False if args.quiet else None)])
+    except KeyboardInterrupt:
+        print(f"bfsim scatter: interrupted; nothing written ({target} is as it was)", file=sys.stderr)
+        return 130
+    write_json(target, res)
+    for line in advice(res):
+        print(line)
+    print(f"-> {target}")
+    return 0
+
+
 def restored_state(model, out: Path, cp: Path):
     """The RunState of checkpoint ``cp`` of the run in ``out``, with the model's charger (the
     DEM's parcels, frozen and banked) restored to it."""
@@ -462,9 +489,22 @@ def main(argv=None) -> int:
     w.add_argument("--workers", type=int, help="local worker processes (default: [sweep] workers)")
     w.add_argument("--retry-failed", action="store_true", help="run again the points that failed before")
     w.add_argument("--quiet", action="store_true", help="no progress bar")
+    x = sub.add_parser("scatter", help="a DEM run's cycle charged again with one parcel nudged: the scatter of "
+                                       "its cycles, against the case's periodic tolerances")
+    x.add_argument("run", help="output folder of a DEM run (bfsim run) that finished the cycle")
+    x.add_argument("--cycle", type=int, help="the cycle to measure (default: the last the run finished)")
+    x.add_argument("--samples", type=int, default=1, metavar="N",
+                   help="charge the cycle N times, the j-th with the nudge j times (default 1); each costs a cycle")
+    x.add_argument("--nudge-m", type=float, default=1e-6, metavar="M",
+                   help="the cycle's first released parcel is moved M metres along x (default 1e-6; 0: charge the "
+                        "cycle as it was, the check that every figure is then 0)")
+    x.add_argument("--json", metavar="FILE", help="where to write the figures (default RUN/scatter.json)")
+    x.add_argument("--threads", type=int, default=1, metavar="N", help="threads of the DEM kernels (default 1)")
+    x.add_argument("--quiet", action="store_true", help="no progress bar")
     args = p.parse_args(argv)
     try:
-        return {"run": cmd_run, "check": cmd_check, "sweep": cmd_sweep, "tradeoff": cmd_tradeoff}[args.cmd](args)
+        return {"run": cmd_run, "check": cmd_check, "sweep": cmd_sweep, "tradeoff": cmd_tradeoff,
+                "scatter": cmd_scatter}[args.cmd](args)
     except (CaseError, UsageError, outfolder.FolderError) as exc:
         print(f"bfsim: {exc}", file=sys.stderr)
         return 2

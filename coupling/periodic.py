@@ -27,7 +27,7 @@ A cycle repeats its predecessor when every figure it has is within its tolerance
 periodic from the first cycle after which every cycle repeats its predecessor
 (``summary["periodic"]["from_cycle"]``; None if the last cycle does not).  A DEM run's
 cycles also differ by its parcels' scatter, which the default tolerances do not allow for:
-set them to that scatter.
+set them to that scatter, which ``bfsim scatter RUN`` measures (coupling/scatter.py).
 """
 
 from __future__ import annotations
@@ -107,9 +107,10 @@ def outside(ch: dict, tol: dict) -> list[str]:
             if v is not None and abs(v) > tol[k]]
 
 
-def note(summary: dict) -> str | None:
-    """What to say at the end of a complete run whose last cycle does not repeat the one before
-    (None if it does, or has none before it: a run's first cycle, unless spun up)."""
+def note(summary: dict, out_dir="RUN_DIR") -> str | None:
+    """What to say at the end of a complete run (in folder ``out_dir``) whose last cycle does not
+    repeat the one before (None if it does, or has none before it: a run's first cycle, unless
+    spun up)."""
     cycles = summary["cycles"]
     if not cycles or summary["periodic"]["from_cycle"] is not None:
         return None
@@ -119,7 +120,8 @@ def note(summary: dict) -> str | None:
     over = outside(ch, summary["periodic"]["tolerances"])
     dem = ""
     if summary.get("charging_model") == "dem":
-        dem = " (a DEM run's cycles also differ by its parcels' scatter: set the output.periodic_* tolerances to it"
+        dem = (" (a DEM run's cycles also differ by its parcels' scatter: set the output.periodic_* tolerances to "
+               f"it; bfsim scatter {out_dir} measures it")
         last = (summary.get("dumps") or [{}])[-1].get("dem", {})
         if ch.get("bed_gain") is not None and last.get("parcel_mass_removed_kg") == 0.0:
             # bed_gain counts parcels: none leaves before the first reach the domain bottom

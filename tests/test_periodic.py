@@ -182,6 +182,7 @@ def test_the_note_on_a_dem_run_names_the_parcels_scatter():
                "periodic": {"from_cycle": None, "tolerances": periodic.TOLERANCES}, "charging_model": "dem"}
     said = periodic.note(summary)
     assert "stock_line_m 0.05 (tolerance 0.01: output.periodic_stock_line_m)" in said and "parcels' scatter" in said
+    assert "bfsim scatter results/x measures it" in periodic.note(summary, "results/x")
     assert "scatter" not in periodic.note(dict(summary, charging_model="profile"))
     assert periodic.note(dict(summary, periodic={"from_cycle": 2, "tolerances": periodic.TOLERANCES})) is None
     # bed_gain counts parcels: while none has left, the note says that no tolerance mends it

@@ -1,0 +1,232 @@
+"""How far a DEM run's cycles differ by the chaos of its heaps alone: ``bfsim scatter RUN``.
+
+The periodic test (coupling/periodic.py) takes a run to repeat once each cycle is within the
+case's tolerances (``output.periodic_*``) of the one before.  Their defaults are the fast
+path's, which repeats to rounding.  A DEM heap is chaotic: a parcel moved 1 µm changes
+where the dump's parcels come to rest, by as much as the parcels' own scatter
+(docs/physics.md: the sinter dump's mean radius moves 4–24 mm).  So a DEM run's cycles keep
+differing by that scatter after the memory of their start has gone, and a tolerance below it
+cannot tell a periodic state from the chaos.  This measures the scatter of a run's cycle.
+
+It restores the run at the start of its cycle K (the checkpoint after dump (K−1)·n, n dumps a
+cycle; cycle 1 starts from the case's initial state, which a run rebuilds the same every
+time) and charges the cycle's n dumps again, ``samples`` times: the j-th with the cycle's
+first released parcel moved j·``nudge_m`` along x (DemCharger._nudged).  Each is compared with
+the run's own cycle K by the figures of the periodic test:
+
+* ``stock_line_m``: max over the output stations of |z(r) − z_run(r)| after the cycle's last
+  dump;
+* ``lo_lc``: max |Lo/Lc − Lo/Lc_run| over the stations where both have it;
+* ``bed_gain``: |removed − removed_run| / the cycle's charge (both charge the same parcels, so
+  the share of the charge the domain keeps differs by what the descent removed);
+* ``pressure_drop_rel``: |dp / dp_run − 1| where the cycle solved the gas.
+
+The scatter is the largest of each over the samples.  It is a floor for the tolerance, not a
+bound: the samples start from the run's own bed, where two cycles of a periodic state start
+from beds that differ too; a few samples see a few draws of the chaos.
+
+With ``nudge_m = 0`` the cycle is charged again as it was, and every figure is 0 exactly:
+the restart is bit for bit (charging/dem/state.py).  That is the check of this tool: a
+nonzero figure without a nudge would be a restart's error, not chaos.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+
+FIGURES = ("stock_line_m", "lo_lc", "bed_gain", "pressure_drop_rel")
+MAX_NUDGE_M = 1e-3     # a millimetre: far above the chaos's threshold, far below a parcel
+MAX_SAMPLES = 20
+
+
+class ScatterRefused(Exception):
+    """The run cannot be measured (exit status 2): the message names what and why."""
+
+
+def compare(run_cycle: dict, run_dumps: list[dict], cycle: dict, dumps: list[dict]) -> dict:
+    """The figures (module docstring) of a recharged cycle (its record and its dumps' records)
+    against the run's own (the same records of the run)."""
+    z0 = np.asarray(run_dumps[-1]["surface"]["z_m"], float)
+    z1 = np.asarray(dumps[-1]["surface"]["z_m"], float)
+    lo = [abs(b - a) for a, b in zip(run_cycle["lo_lc"], cycle["lo_lc"]) if a is not None and b is not None]
+    charged = math.fsum(d["mass_kg"] for d in run_dumps)
+    removed0 = _removed_kg(run_dumps)
+    removed1 = _removed_kg(dumps)
+    out = {"stock_line_m": float(np.max(np.abs(z1 - z0))), "lo_lc": max(lo) if lo else None,
+           "bed_gain": abs(removed1 - removed0) / charged if charged > 0 else None, "pressure_drop_rel": None}
+    dp0, dp1 = run_cycle.get("pressure_drop_pa"), cycle.get("pressure_drop_pa")
+    if dp0 and dp1:
+        out["pressure_drop_rel"] = abs(dp1 / dp0 - 1.0)
+    out["stock_line_by_dump_m"] = [float(np.max(np.abs(np.asarray(b["surface"]["z_m"], float)
+                                                      - np.asarray(a["surface"]["z_m"], float))))
+                                   for a, b in zip(run_dumps, dumps)]
+    return out
+
+
+def _removed_kg(dumps: list[dict]) -> float:
+    """Parcel mass the descent removed by the end of these dumps (cumulative, the DEM's count)."""
+    return float(dumps[-1]["dem"]["parcel_mass_removed_kg"])
+
+
+def largest(samples: list[dict]) -> dict:
+    """Each figure's largest value over the samples (None where no sample has it)."""
+    out = {}
+    for k in FIGURES:
+        vals = [s[k] for s in samples if s.get(k) is not None]
+        out[k] = max(vals) if vals else None
+    return out
+
+
+def _run_case(run: Path):
+    """(case, latest checkpoint) of the run in ``run``; ScatterRefused if it is none, or not a DEM run."""
+    from cases import CaseError, loads_case
+    from .cli import case_as_run
+    from .writers import CHECKPOINTS, latest_checkpoint
+
+    if not run.is_dir():
+        raise ScatterRefused(f"{run}: no such folder: name the output folder of a bfsim run")
+    cp = latest_checkpoint(run)
+    if cp is None:
+        raise ScatterRefused(f"{run}: holds no checkpoint ({CHECKPOINTS}/dump_*.h5): is it a bfsim run's output "
+                             "folder, and did the run finish a dump?")
+    try:
+        case = loads_case(case_as_run(cp), str(cp))
+    except CaseError as exc:
+        raise ScatterRefused(f"{run}: the case of the run there cannot be read by this version: {exc}") from None
+    if case.model.charging != "dem":
+        raise ScatterRefused(f"{run}: the run there is on the profile path (model.charging = "
+                             f"{case.model.charging!r}), which gives the same bits for the same case: its cycles "
+                             "have no scatter, and the default output.periodic_* tolerances are its own")
+    return case, cp
+
+
+def plan(run: Path, cycle: int | None, nudge_m: float, samples: int) -> dict:
+    """What `measure` will do, every refusal (ScatterRefused) raised before any work."""
+    from .writers import checkpoint_history, checkpoint_path
+
+    if not (0.0 <= nudge_m <= MAX_NUDGE_M):
+        raise ScatterRefused(f"--nudge-m {nudge_m:g}: must be in [0, {MAX_NUDGE_M:g}] m (0: charge the cycle "
+                             "again as it was, the check that every figure is then 0)")
+    if not 1 <= samples <= MAX_SAMPLES:
+        raise ScatterRefused(f"--samples {samples}: must be in [1, {MAX_SAMPLES}] (each charges the cycle once)")
+    case, latest = _run_case(run)
+    n = len(case.program.dumps)
+    if n == 0:
+        raise ScatterRefused(f"{run}: the run's case charges no dumps: there is no cycle to measure")
+    done = int(latest.stem.split("_")[1]) // n
+    if done == 0:
+        raise ScatterRefused(f"{run}: the run there has not finished a cycle yet ({n} dumps a cycle)")
+    k = done if cycle is None else cycle
+    if not 1 <= k <= done:
+        raise ScatterRefused(f"--cycle {cycle}: must be in [1, {done}] (the cycles the run in {run} finished)")
+    if k == 1 and case.initial_burden.from_run:
+        raise ScatterRefused(f"--cycle 1: the run in {run} started from another run's bed "
+                             "(initial_burden.from_run), which is not kept with it: measure a later cycle "
+                             f"(--cycle 2..{done})" if done > 1 else
+                             f"{run}: the run started from another run's bed (initial_burden.from_run) and has "
+                             "finished one cycle only; measure its cycle 2 once it has one")
+    start = None if k == 1 else checkpoint_path(run, (k - 1) * n)
+    if start is not None and not start.exists():
+        raise ScatterRefused(f"{run}: the checkpoint at the start of cycle {k} ({start}) is missing")
+    try:
+        dumps, cycles = checkpoint_history(run, k * n)
+    except ValueError as exc:
+        raise ScatterRefused(f"{run}: {exc}") from None
+    nudges = [0.0] if nudge_m == 0.0 else [j * nudge_m for j in range(1, samples + 1)]
+    return {"run": run, "case": case, "cycle": k, "dumps_per_cycle": n, "start": start, "nudges_m": nudges,
+            "run_cycle": cycles[k - 1], "run_dumps": dumps[(k - 1) * n:k * n]}
+
+
+def recharge(p: dict, nudge_m: float, writers=()) -> tuple[dict, list[dict], float]:
+    """(cycle record, dump records, wall s) of the plan's cycle charged again with the nudge."""
+    from .cli import restored_run
+    from .model import build_model
+    from .simulation import Simulation, fresh_state
+
+    if p["start"] is None:
+        model = build_model(p["case"])
+        state = fresh_state(model)
+    else:
+        model, state = restored_run(p["run"], p["start"])
+    model.charger.nudge_m = nudge_m
+    sim = Simulation(model, writers, state)
+    t0 = time.perf_counter()
+    for w in writers:
+        w.start(sim)
+    n = p["dumps_per_cycle"]
+    for _ in range(n):
+        sim.step()
+    for w in writers:
+        w.finish(sim, sim.summary())
+    return sim.state.cycles[-1], sim.state.dumps[-n:], time.perf_counter() - t0
+
+
+def measure(p: dict, writers=lambda: ()) -> dict:
+    """Charge the plan's cycle once per nudge; the record `bfsim scatter` writes (scatter.json).
+    ``writers``: a new list of Simulation writers for each recharge (a progress bar)."""
+    from . import __version__, periodic
+
+    samples = []
+    for nudge in p["nudges_m"]:
+        cycle, dumps, wall = recharge(p, nudge, writers())
+        samples.append({"nudge_m": nudge, "wall_s": wall, **compare(p["run_cycle"], p["run_dumps"], cycle, dumps)})
+    case = p["case"]
+    scatter = largest(samples)
+    tol = periodic.tolerances(case.output)
+    below = [k for k, v in scatter.items() if v is not None and v > tol[k]]
+    return {"run": str(p["run"]), "case": case.case.name, "seed": case.case.seed, "version": __version__,
+            "cycle": p["cycle"], "dumps_per_cycle": p["dumps_per_cycle"], "samples": samples, "scatter": scatter,
+            "tolerances": tol, "tolerances_below_scatter": below,
+            "units": {"stock_line_m": "m", "stock_line_by_dump_m": "m", "nudge_m": "m", "wall_s": "s (wall clock)",
+                      "lo_lc": "1", "bed_gain": "1 (a share of the cycle's charge)", "pressure_drop_rel": "1"}}
+
+
+def advice(res: dict) -> list[str]:
+    """The lines `bfsim scatter` prints: each figure's scatter against the case's tolerance, and
+    the [output] keys to set where the tolerance is below the scatter."""
+    nudges = ", ".join(f"{s['nudge_m']:g}" for s in res["samples"])
+    times = len(res["samples"])
+    lines = [f"{res['case']}: cycle {res['cycle']} charged again {times} time{'s' * (times != 1)} (nudges {nudges} m)"]
+    for k in FIGURES:
+        v = res["scatter"][k]
+        said = "not measured (the run has none)" if v is None else f"{v:.3g}"
+        lines.append(f"  {k:<18} scatter {said:<32} tolerance {res['tolerances'][k]:g}")
+    below = res["tolerances_below_scatter"]
+    if res["samples"] and all(s["nudge_m"] == 0.0 for s in res["samples"]):
+        zero = all(v in (None, 0.0) for v in res["scatter"].values())
+        lines.append("  without a nudge: " + ("every figure is 0, the restart is bit for bit" if zero else
+                                              "NOT 0: the recharge differs from the run without a nudge"))
+    elif below:
+        top = _largest_allowed()
+        settable = [k for k in below if _round_up(res["scatter"][k]) <= top[k]]
+        if settable:
+            lines.append("  the case's tolerances are below the scatter; set at least, in its [output] table:")
+            lines += [f"    periodic_{k} = {_round_up(res['scatter'][k]):g}" for k in settable]
+        for k in below:
+            if k not in settable:
+                lines.append(f"  {k}: its scatter is above the largest tolerance output.periodic_{k} takes "
+                             f"({top[k]:g}): this figure cannot show this run's periodic state (a Lo/Lc of a thin "
+                             "coke layer is a ratio of two scattered thicknesses)")
+    else:
+        lines.append("  every tolerance is above the scatter measured")
+    return lines
+
+
+def _largest_allowed() -> dict:
+    """Each figure's largest tolerance (the upper end of its output.periodic_* key's range)."""
+    from cases.schema import Output
+    from cases.spec import spec_fields
+    return {f.name.removeprefix("periodic_"): spec.hi for f, spec in spec_fields(Output)
+            if f.name.removeprefix("periodic_") in FIGURES}
+
+
+def _round_up(x: float) -> float:
+    """x rounded up to two significant figures (a tolerance to write in a case file)."""
+    if x <= 0:
+        return x
+    e = math.floor(math.log10(x)) - 1
+    return float(f"{math.ceil(x / 10.0**e - 1e-9) * 10.0**e:.12g}")

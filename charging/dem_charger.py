@@ -81,6 +81,7 @@ class DemCharger(FrozenBed, Restartable, ProfileCharger):
     """Charges dumps with the DEM; see the module docstring."""
 
     nudge_m = 0.0   # the next parcel released moves this far along x, once (_nudged; bfsim scatter)
+    stream_seed = None   # the next dump and those after it draw from this stream instead (bfsim scatter)
 
     def __init__(self, case, throat, materials, material_index):
         super().__init__(case, throat, materials, material_index)
@@ -230,6 +231,10 @@ class DemCharger(FrozenBed, Restartable, ProfileCharger):
         self._resume = None
         if self.engine is None:
             self._start(burden)
+        if self.stream_seed is not None:   # a fresh random stream from this dump on, the bed kept
+            self.rng = np.random.default_rng(np.random.SeedSequence([self.case.case.seed, 0xDE5, 0x5CA7,
+                                                                     int(self.stream_seed)]))
+            self.stream_seed = None
         case, d = self.case, self.case.dem
         eng = self.engine
         wall0 = time.perf_counter() - (pg.wall_before_s if pg else 0.0)

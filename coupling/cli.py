@@ -6,7 +6,7 @@
     bfsim check CASE.toml
     bfsim sweep SWEEP.toml [--out DIR] [--workers N | --scheduler ADDRESS] [--retry-failed]
     bfsim tradeoff CASE.toml [--out DIR] [--ladder FILE] [--tolerance-m M] [--tolerance-lolc X] [--cost wall|cpu]
-    bfsim scatter RUN_DIR [--cycle K] [--samples N] [--nudge-m M] [--json FILE] [--threads N] [--quiet]
+    bfsim scatter RUN_DIR [--cycle K] [--lead L] [--samples N] [--vary stream|nudge] [--nudge-m M] [--json FILE] [--threads N] [--quiet]
     bfsim --version
 
 Exit status: 0 done; 2 the case (or the output folder) was refused before any
@@ -372,7 +372,7 @@ def cmd_scatter(args) -> int:
     run = Path(args.run)
     target = Path(args.json) if args.json else run / "scatter.json"
     try:
-        p = plan(run, args.cycle, args.nudge_m, args.samples)
+        p = plan(run, args.cycle, args.nudge_m, args.samples, args.lead, args.vary)
     except ScatterRefused as exc:
         raise UsageError(str(exc)) from None
     if not target.parent.is_dir():
@@ -495,9 +495,16 @@ def main(argv=None) -> int:
     x.add_argument("--cycle", type=int, help="the cycle to measure (default: the last the run finished)")
     x.add_argument("--samples", type=int, default=1, metavar="N",
                    help="charge the cycle N times, the j-th with the nudge j times (default 1); each costs a cycle")
+    x.add_argument("--vary", choices=("stream", "nudge"), default="stream",
+                   help="stream (default): each sample draws the cycle's random choices (the dumps' parcel order, "
+                        "their slots at release) from its own stream, as the cycles of a run do; nudge: the same "
+                        "draws, the cycle's first released parcel moved (--nudge-m), the heap's chaos alone")
     x.add_argument("--nudge-m", type=float, default=1e-6, metavar="M",
-                   help="the cycle's first released parcel is moved M metres along x (default 1e-6; 0: charge the "
-                        "cycle as it was, the check that every figure is then 0)")
+                   help="with --vary nudge: move the parcel M metres along x, M times j in sample j (default 1e-6; "
+                        "0: charge the cycle as it was, the check that every figure is then 0)")
+    x.add_argument("--lead", type=int, default=0, metavar="L",
+                   help="make the nudge L cycles before the cycle measured, so that the chaos changes the bed it "
+                        "lands on too (default 0: the run's own bed); each sample then costs L + 1 cycles")
     x.add_argument("--json", metavar="FILE", help="where to write the figures (default RUN/scatter.json)")
     x.add_argument("--threads", type=int, default=1, metavar="N", help="threads of the DEM kernels (default 1)")
     x.add_argument("--quiet", action="store_true", help="no progress bar")

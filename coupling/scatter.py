@@ -1,4 +1,4 @@
-"""How far a DEM run's cycles differ by the chaos of its heaps alone: ``bfsim scatter RUN``.
+"""How far a DEM run's cycles differ by the chaos of its heaps: ``bfsim scatter RUN``.
 
 The periodic test (coupling/periodic.py) takes a run to repeat once each cycle is within the
 case's tolerances (``output.periodic_*``) of the one before.  Their defaults are the fast
@@ -8,26 +8,36 @@ where the dump's parcels come to rest, by as much as the parcels' own scatter
 differing by that scatter after the memory of their start has gone, and a tolerance below it
 cannot tell a periodic state from the chaos.  This measures the scatter of a run's cycle.
 
-It restores the run at the start of its cycle K (the checkpoint after dump (K−1)·n, n dumps a
-cycle; cycle 1 starts from the case's initial state, which a run rebuilds the same every
-time) and charges the cycle's n dumps again, ``samples`` times: the j-th with the cycle's
-first released parcel moved j·``nudge_m`` along x (DemCharger._nudged).  Each is compared with
-the run's own cycle K by the figures of the periodic test:
+It restores the run at the start of its cycle J = K − ``lead`` (the checkpoint after dump
+(J−1)·n, n dumps a cycle; cycle 1 starts from the case's initial state, which a run rebuilds
+the same every time) and charges cycles J..K again, ``samples`` times, each with one change
+made at cycle J's start (`plan`):
+
+* ``vary = "stream"`` (the default): sample j draws the cycles' random choices (each dump's
+  parcel order, their slots at release: the charger's generator) from stream j instead of the
+  run's (DemCharger.stream_seed), as two cycles of a run draw different ones;
+* ``vary = "nudge"``: the same draws, cycle J's first released parcel moved j·``nudge_m``
+  along x (DemCharger._nudged): the heap's chaos alone.
+
+Each sample's cycle K is compared with the run's own by the figures of the periodic test:
 
 * ``stock_line_m``: max over the output stations of |z(r) − z_run(r)| after the cycle's last
   dump;
 * ``lo_lc``: max |Lo/Lc − Lo/Lc_run| over the stations where both have it;
-* ``bed_gain``: |removed − removed_run| / the cycle's charge (both charge the same parcels, so
+* ``bed_gain``: |removed − removed_run| / the cycle's charge (both charge the same mass, so
   the share of the charge the domain keeps differs by what the descent removed);
 * ``pressure_drop_rel``: |dp / dp_run − 1| where the cycle solved the gas.
 
-The scatter is the largest of each over the samples.  It is a floor for the tolerance, not a
-bound: the samples start from the run's own bed, where two cycles of a periodic state start
-from beds that differ too; a few samples see a few draws of the chaos.
+The scatter is the largest of each over the samples.  With ``lead = 0`` every sample starts
+from the run's own bed, where two cycles of a periodic state start from beds that differ too;
+a lead of one cycle or more lets the change reach the bed the measured cycle lands on.  On
+demo-dem-quick's cycle 2 the two kinds and both leads gave stock-line figures of the same size
+(0.03–0.20 m over 16 samples), as do separate seeds of the case (0.07–0.26 m): docs/physics.md,
+"A DEM run's scatter".  A few samples see a few draws: the largest of four is not the tail.
 
-With ``nudge_m = 0`` the cycle is charged again as it was, and every figure is 0 exactly:
-the restart is bit for bit (charging/dem/state.py).  That is the check of this tool: a
-nonzero figure without a nudge would be a restart's error, not chaos.
+With ``vary = "nudge"`` and ``nudge_m = 0`` the cycle is charged again as it was, and every
+figure is 0 exactly: the restart is bit for bit (charging/dem/state.py).  That is the check of
+this tool: a nonzero figure without a change would be a restart's error, not chaos.
 """
 
 from __future__ import annotations
@@ -39,6 +49,7 @@ from pathlib import Path
 import numpy as np
 
 FIGURES = ("stock_line_m", "lo_lc", "bed_gain", "pressure_drop_rel")
+VARY = ("stream", "nudge")
 MAX_NUDGE_M = 1e-3     # a millimetre: far above the chaos's threshold, far below a parcel
 MAX_SAMPLES = 20
 
@@ -104,10 +115,12 @@ def _run_case(run: Path):
     return case, cp
 
 
-def plan(run: Path, cycle: int | None, nudge_m: float, samples: int) -> dict:
+def plan(run: Path, cycle: int | None, nudge_m: float, samples: int, lead: int = 0, vary: str = "stream") -> dict:
     """What `measure` will do, every refusal (ScatterRefused) raised before any work."""
     from .writers import checkpoint_history, checkpoint_path
 
+    if vary not in VARY:
+        raise ScatterRefused(f"--vary {vary!r}: must be one of {', '.join(VARY)}")
     if not (0.0 <= nudge_m <= MAX_NUDGE_M):
         raise ScatterRefused(f"--nudge-m {nudge_m:g}: must be in [0, {MAX_NUDGE_M:g}] m (0: charge the cycle "
                              "again as it was, the check that every figure is then 0)")
@@ -123,26 +136,33 @@ def plan(run: Path, cycle: int | None, nudge_m: float, samples: int) -> dict:
     k = done if cycle is None else cycle
     if not 1 <= k <= done:
         raise ScatterRefused(f"--cycle {cycle}: must be in [1, {done}] (the cycles the run in {run} finished)")
-    if k == 1 and case.initial_burden.from_run:
-        raise ScatterRefused(f"--cycle 1: the run in {run} started from another run's bed "
-                             "(initial_burden.from_run), which is not kept with it: measure a later cycle "
-                             f"(--cycle 2..{done})" if done > 1 else
-                             f"{run}: the run started from another run's bed (initial_burden.from_run) and has "
-                             "finished one cycle only; measure its cycle 2 once it has one")
-    start = None if k == 1 else checkpoint_path(run, (k - 1) * n)
+    if not 0 <= lead <= k - 1:
+        raise ScatterRefused(f"--lead {lead}: must be in [0, {k - 1}] (the cycles before cycle {k} of the run; "
+                             "the nudge is made that many cycles before the cycle measured)")
+    first = k - lead          # the cycle the nudge is made in
+    if first == 1 and case.initial_burden.from_run:
+        raise ScatterRefused(f"{run}: the run started from another run's bed (initial_burden.from_run), which is "
+                             "not kept with it, so its cycle 1 cannot be charged again: nudge in cycle 2 or later "
+                             "(a later --cycle, or a shorter --lead)")
+    start = None if first == 1 else checkpoint_path(run, (first - 1) * n)
     if start is not None and not start.exists():
-        raise ScatterRefused(f"{run}: the checkpoint at the start of cycle {k} ({start}) is missing")
+        raise ScatterRefused(f"{run}: the checkpoint at the start of cycle {first} ({start}) is missing")
     try:
         dumps, cycles = checkpoint_history(run, k * n)
     except ValueError as exc:
         raise ScatterRefused(f"{run}: {exc}") from None
-    nudges = [0.0] if nudge_m == 0.0 else [j * nudge_m for j in range(1, samples + 1)]
-    return {"run": run, "case": case, "cycle": k, "dumps_per_cycle": n, "start": start, "nudges_m": nudges,
-            "run_cycle": cycles[k - 1], "run_dumps": dumps[(k - 1) * n:k * n]}
+    if vary == "stream":
+        changes = [{"stream": j, "nudge_m": 0.0} for j in range(1, samples + 1)]
+    else:
+        changes = [{"stream": None, "nudge_m": j * nudge_m} for j in range(1, samples + 1)] if nudge_m else [
+            {"stream": None, "nudge_m": 0.0}]
+    return {"run": run, "case": case, "cycle": k, "lead": lead, "vary": vary, "dumps_per_cycle": n,
+            "start": start, "changes": changes, "run_cycle": cycles[k - 1], "run_dumps": dumps[(k - 1) * n:k * n]}
 
 
-def recharge(p: dict, nudge_m: float, writers=()) -> tuple[dict, list[dict], float]:
-    """(cycle record, dump records, wall s) of the plan's cycle charged again with the nudge."""
+def recharge(p: dict, change: dict, writers=()) -> tuple[dict, list[dict], float]:
+    """(cycle record, dump records, wall s) of the plan's cycle charged again, with the change
+    (a stream, a nudge: `plan`) made ``lead`` cycles before it."""
     from .cli import restored_run
     from .model import build_model
     from .simulation import Simulation, fresh_state
@@ -152,13 +172,13 @@ def recharge(p: dict, nudge_m: float, writers=()) -> tuple[dict, list[dict], flo
         state = fresh_state(model)
     else:
         model, state = restored_run(p["run"], p["start"])
-    model.charger.nudge_m = nudge_m
+    model.charger.nudge_m, model.charger.stream_seed = change["nudge_m"], change["stream"]
     sim = Simulation(model, writers, state)
     t0 = time.perf_counter()
     for w in writers:
         w.start(sim)
     n = p["dumps_per_cycle"]
-    for _ in range(n):
+    for _ in range((p["lead"] + 1) * n):
         sim.step()
     for w in writers:
         w.finish(sim, sim.summary())
@@ -171,15 +191,17 @@ def measure(p: dict, writers=lambda: ()) -> dict:
     from . import __version__, periodic
 
     samples = []
-    for nudge in p["nudges_m"]:
-        cycle, dumps, wall = recharge(p, nudge, writers())
-        samples.append({"nudge_m": nudge, "wall_s": wall, **compare(p["run_cycle"], p["run_dumps"], cycle, dumps)})
+    for change in p["changes"]:
+        cycle, dumps, wall = recharge(p, change, writers())
+        samples.append({**change, "wall_s": wall, **compare(p["run_cycle"], p["run_dumps"], cycle, dumps)})
     case = p["case"]
     scatter = largest(samples)
     tol = periodic.tolerances(case.output)
     below = [k for k, v in scatter.items() if v is not None and v > tol[k]]
     return {"run": str(p["run"]), "case": case.case.name, "seed": case.case.seed, "version": __version__,
-            "cycle": p["cycle"], "dumps_per_cycle": p["dumps_per_cycle"], "samples": samples, "scatter": scatter,
+            "cycle": p["cycle"], "lead": p["lead"], "vary": p["vary"], "dumps_per_cycle": p["dumps_per_cycle"],
+            "samples": samples,
+            "scatter": scatter,
             "tolerances": tol, "tolerances_below_scatter": below,
             "units": {"stock_line_m": "m", "stock_line_by_dump_m": "m", "nudge_m": "m", "wall_s": "s (wall clock)",
                       "lo_lc": "1", "bed_gain": "1 (a share of the cycle's charge)", "pressure_drop_rel": "1"}}
@@ -188,15 +210,21 @@ def measure(p: dict, writers=lambda: ()) -> dict:
 def advice(res: dict) -> list[str]:
     """The lines `bfsim scatter` prints: each figure's scatter against the case's tolerance, and
     the [output] keys to set where the tolerance is below the scatter."""
-    nudges = ", ".join(f"{s['nudge_m']:g}" for s in res["samples"])
     times = len(res["samples"])
-    lines = [f"{res['case']}: cycle {res['cycle']} charged again {times} time{'s' * (times != 1)} (nudges {nudges} m)"]
+    if res.get("vary", "nudge") == "stream":
+        how = f"random streams {', '.join(str(s['stream']) for s in res['samples'])}"
+    else:
+        how = "nudges " + ", ".join(f"{s['nudge_m']:g}" for s in res["samples"]) + " m"
+    lead = res.get("lead", 0)
+    if lead:
+        how += f", from {lead} cycle{'s' * (lead != 1)} before it"
+    lines = [f"{res['case']}: cycle {res['cycle']} charged again {times} time{'s' * (times != 1)} ({how})"]
     for k in FIGURES:
         v = res["scatter"][k]
         said = "not measured (the run has none)" if v is None else f"{v:.3g}"
         lines.append(f"  {k:<18} scatter {said:<32} tolerance {res['tolerances'][k]:g}")
     below = res["tolerances_below_scatter"]
-    if res["samples"] and all(s["nudge_m"] == 0.0 for s in res["samples"]):
+    if res["samples"] and all(s["nudge_m"] == 0.0 and s.get("stream") is None for s in res["samples"]):
         zero = all(v in (None, 0.0) for v in res["scatter"].values())
         lines.append("  without a nudge: " + ("every figure is 0, the restart is bit for bit" if zero else
                                               "NOT 0: the recharge differs from the run without a nudge"))

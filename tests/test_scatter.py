@@ -90,19 +90,29 @@ def quick_run(tmp_path_factory):
 def test_a_nudge_changes_the_cycle(quick_run):
     """A parcel moved 1 µm changes the quick case's stock line (the chaos of the heap), by less
     than its heaps are high.  (Without a nudge every figure is 0: the test below.)"""
-    p = scatter.plan(quick_run, None, 1e-6, 1)
-    assert p["cycle"] == 1 and p["start"] is None and p["nudges_m"] == [1e-6]
+    p = scatter.plan(quick_run, None, 1e-6, 1, vary="nudge")
+    assert p["cycle"] == 1 and p["start"] is None and p["changes"] == [{"stream": None, "nudge_m": 1e-6}]
     nudged = scatter.measure(p)
     s = nudged["scatter"]
     assert 0.0 < s["stock_line_m"] < 0.5 and s["lo_lc"] > 0.0
     assert nudged["tolerances_below_scatter"] and nudged["seed"] == 7
 
 
+def test_another_random_stream_changes_the_cycle(quick_run):
+    """The cycle's random draws from another stream (the dumps' parcel order, their slots): the
+    same mass charged, a different stock line."""
+    p = scatter.plan(quick_run, 1, 1e-6, 1)
+    assert p["vary"] == "stream" and p["changes"] == [{"stream": 1, "nudge_m": 0.0}]
+    res = scatter.measure(p)
+    assert 0.0 < res["scatter"]["stock_line_m"] < 0.5
+    assert res["samples"][0]["stream"] == 1 and "random streams 1)" in scatter.advice(res)[0]
+
+
 def test_without_a_nudge_the_cycle_is_the_run(quick_run, tmp_path):
     """Charged again without a nudge, the quick case's cycle is the run's to the bit: every figure
     0 exactly (the restart, not chaos), and the CLI says so."""
     target = tmp_path / "s.json"
-    res = bfsim(["scatter", str(quick_run), "--nudge-m", "0", "--json", str(target), "--quiet"])
+    res = bfsim(["scatter", str(quick_run), "--vary", "nudge", "--nudge-m", "0", "--json", str(target), "--quiet"])
     assert res.returncode == 0, res.stderr
     assert "every figure is 0, the restart is bit for bit" in res.stdout
     got = json.loads(target.read_text())
@@ -118,6 +128,7 @@ def test_bad_input_is_refused_before_any_work(quick_run, tmp_path, capsys):
            (["--nudge-m=-1e-6"], "must be in [0, 0.001] m"),
            (["--nudge-m", "nan"], "--nudge-m nan: must be in [0, 0.001] m"),
            (["--samples", "0"], "--samples 0: must be in [1, 20]"),
+           (["--lead", "1"], "--lead 1: must be in [0, 0]"),
            (["--samples", "21"], "--samples 21: must be in [1, 20]"),
            (["--threads", "0"], "--threads 0"),
            (["--json", str(tmp_path / "no" / "s.json")], "does not exist")]

@@ -377,6 +377,9 @@ def cmd_scatter(args) -> int:
         raise UsageError(str(exc)) from None
     if not target.parent.is_dir():
         raise UsageError(f"--json {target}: its folder {target.parent} does not exist")
+    n = len(p["changes"])
+    print(f"bfsim scatter: {n} sample{'s' * (n != 1)} of cycle {p['cycle']}, about {p['estimate_s'] / 60.0:.0f} min "
+          "of wall time (what the run took for them)", file=sys.stderr)
     try:
         res = measure(p, lambda: [ProgressWriter(False if args.quiet else None)])
     except KeyboardInterrupt:

@@ -72,6 +72,9 @@ def compare(run_cycle: dict, run_dumps: list[dict], cycle: dict, dumps: list[dic
     dp0, dp1 = run_cycle.get("pressure_drop_pa"), cycle.get("pressure_drop_pa")
     if dp0 and dp1:
         out["pressure_drop_rel"] = abs(dp1 / dp0 - 1.0)
+    # where on the radius: the last surface and Lo/Lc, station by station (None where either has none)
+    out["stock_line_diff_m"] = (z1 - z0).tolist()
+    out["lo_lc_diff"] = [None if a is None or b is None else b - a for a, b in zip(run_cycle["lo_lc"], cycle["lo_lc"])]
     out["stock_line_by_dump_m"] = [float(np.max(np.abs(np.asarray(b["surface"]["z_m"], float)
                                                       - np.asarray(a["surface"]["z_m"], float))))
                                    for a, b in zip(run_dumps, dumps)]
@@ -156,8 +159,11 @@ def plan(run: Path, cycle: int | None, nudge_m: float, samples: int, lead: int =
     else:
         changes = [{"stream": None, "nudge_m": j * nudge_m} for j in range(1, samples + 1)] if nudge_m else [
             {"stream": None, "nudge_m": 0.0}]
+    # what the run took for the cycles a sample charges: about what each sample takes
+    run_wall_s = math.fsum(d["wall_s"] for d in dumps[(first - 1) * n:k * n])
     return {"run": run, "case": case, "cycle": k, "lead": lead, "vary": vary, "dumps_per_cycle": n,
-            "start": start, "changes": changes, "run_cycle": cycles[k - 1], "run_dumps": dumps[(k - 1) * n:k * n]}
+            "start": start, "changes": changes, "run_cycle": cycles[k - 1], "run_dumps": dumps[(k - 1) * n:k * n],
+            "estimate_s": run_wall_s * len(changes)}
 
 
 def recharge(p: dict, change: dict, writers=()) -> tuple[dict, list[dict], float]:
@@ -203,7 +209,9 @@ def measure(p: dict, writers=lambda: ()) -> dict:
             "samples": samples,
             "scatter": scatter,
             "tolerances": tol, "tolerances_below_scatter": below,
-            "units": {"stock_line_m": "m", "stock_line_by_dump_m": "m", "nudge_m": "m", "wall_s": "s (wall clock)",
+            "radii_m": p["run_dumps"][-1]["surface"]["radii_m"],
+            "units": {"stock_line_m": "m", "stock_line_by_dump_m": "m", "stock_line_diff_m": "m, sample - run",
+                      "lo_lc_diff": "1, sample - run", "radii_m": "m", "nudge_m": "m", "wall_s": "s (wall clock)",
                       "lo_lc": "1", "bed_gain": "1 (a share of the cycle's charge)", "pressure_drop_rel": "1"}}
 
 

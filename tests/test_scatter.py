@@ -35,6 +35,8 @@ def test_compare_gives_the_periodic_figures_of_two_records():
     c = scatter.compare(run_cycle, run_dumps, cycle, dumps)
     assert c["stock_line_m"] == pytest.approx(0.1)           # the last dump's surfaces, station 3
     assert c["stock_line_by_dump_m"] == pytest.approx([0.03, 0.1])
+    assert c["stock_line_diff_m"] == pytest.approx([0.0, 0.05, -0.1]) and c["lo_lc_diff"][0] is None
+    assert c["lo_lc_diff"][1:] == pytest.approx([0.25, -0.1])
     assert c["lo_lc"] == pytest.approx(0.25)                  # station 1 has no run value: left out
     assert c["bed_gain"] == pytest.approx(1.0 / 20.0)         # 1 kg less removed of the cycle's 20 kg
     assert c["pressure_drop_rel"] == pytest.approx(0.02)
@@ -92,6 +94,7 @@ def test_a_nudge_changes_the_cycle(quick_run):
     than its heaps are high.  (Without a nudge every figure is 0: the test below.)"""
     p = scatter.plan(quick_run, None, 1e-6, 1, vary="nudge")
     assert p["cycle"] == 1 and p["start"] is None and p["changes"] == [{"stream": None, "nudge_m": 1e-6}]
+    assert p["estimate_s"] == pytest.approx(sum(d["wall_s"] for d in p["run_dumps"]))   # one sample, one cycle
     nudged = scatter.measure(p)
     s = nudged["scatter"]
     assert 0.0 < s["stock_line_m"] < 0.5 and s["lo_lc"] > 0.0

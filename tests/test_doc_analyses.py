@@ -1,7 +1,7 @@
 """The analysis scripts of docs/ on hand-made inputs: tata_spread.py (seed 003's radial-spread
 claim), tata_resolution.py, tata_rpm.py (seed 003 at several chute speeds), tata_rings.py (narrower rings), tata_geometry.py (rib dimensions), tata_roll.py (rolling models), tata_evenness.py (evenness over the plane), mio_variants.py, yu_rings.py
 (seed 001's ring coverage), yu_cover.py (its top view), tata_seed_pairs.py (single scenes, seed by seed, ring by ring and pooled by scene),
-make_dem_runs_figure.py, coke_collapse.py, dem_packing.py, sector_surface.py, sector_stream.py and centre_flow.py (the DEM runs against the profile model and each other), transition.py (a charging change from another run's bed), flight_drag_effect.py (what the drag-free flight costs), dem_drag_contact.py (where the DEM's drag moves a dump)."""
+make_dem_runs_figure.py, coke_collapse.py, dem_packing.py, sector_surface.py, sector_stream.py and centre_flow.py (the DEM runs against the profile model and each other), transition.py (a charging change from another run's bed), flight_drag_effect.py (what the drag-free flight costs), dem_drag_contact.py (where the DEM's drag moves a dump), dem_scatter.py (bfsim scatter against other seeds)."""
 
 import importlib.util
 import json
@@ -942,3 +942,38 @@ def test_dem_drag_contact_flight_share_is_zero_in_a_gas_of_no_density_and_the_od
               free=np.array([[80.3, st[0], st[1], st[2], *st[3:]]]))
     # the release state is in the furnace's frame, the ODE's in the release's radial plane: a radius
     assert mod.ode_check(on)["max_abs_mm"] < 1e-6
+
+
+def test_dem_scatter_compares_the_samples_with_other_seeds(tmp_path):
+    """docs/dem_scatter.py: the other seeds' stock-line differences against the sampled run
+    (hand-made summaries), refused for a sample of another cycle or a run of the same seed."""
+    mod = _load("dem_scatter")
+
+    def run(name, seed, z_last):
+        d = tmp_path / name
+        d.mkdir()
+        dumps = [{"surface": {"radii_m": [0.0, 1.0], "z_m": [1.0, 1.0]}, "mass_kg": 5.0,
+                  "dem": {"parcel_mass_removed_kg": 0.0}},
+                 {"surface": {"radii_m": [0.0, 1.0], "z_m": z_last}, "mass_kg": 5.0,
+                  "dem": {"parcel_mass_removed_kg": 0.0}}]
+        (d / "summary.json").write_text(json.dumps({"case": "c", "seed": seed, "radii_m": [0.0, 1.0], "dumps": dumps,
+                                                    "cycles": [{"lo_lc": [None, 1.0]}]}))
+        return d
+
+    base = run("a", 1, [1.5, 1.2])
+    other = run("b", 2, [1.4, 1.25])
+    same = run("c", 1, [1.5, 1.2])
+    sample = {"stock_line_m": 0.03, "lo_lc": 0.1, "bed_gain": 0.0, "pressure_drop_rel": None,
+              "stock_line_diff_m": [0.03, 0.0], "stream": 1, "nudge_m": 0.0}
+    f = tmp_path / "s.json"
+    f.write_text(json.dumps({"cycle": 1, "run": str(base), "vary": "stream", "lead": 0, "radii_m": [0.0, 1.0],
+                             "samples": [sample]}))
+    p = mod.panel(f"t|1|{f}|{other}")
+    assert p["seeds"][0]["stock_line_diff_m"] == pytest.approx([-0.1, 0.05])
+    assert p["seeds"][0]["stock_line_m"] == pytest.approx(0.1) and p["sets"][0]["label"] == "stream, lead 0"
+    with pytest.raises(SystemExit, match="not another seed"):
+        mod.panel(f"t|1|{f}|{same}")
+    with pytest.raises(SystemExit, match="measures cycle 1, not 2"):
+        mod.panel(f"t|2|{f}|{other}")
+    mod.figure([p], tmp_path / "f.png")
+    assert (tmp_path / "f.png").stat().st_size > 0

@@ -57,16 +57,21 @@ def _charged_removed_kg(prev_last_dump: dict, dumps: list[dict]) -> tuple[float,
 
 def change(prev_cycle: dict, cycle: dict, prev_last_dump: dict, cycle_dumps: list[dict]) -> dict:
     """The figures of ``cycle`` against ``prev_cycle`` (module docstring)."""
-    z0 = np.asarray(prev_last_dump["surface"]["z_m"], float)
-    z1 = np.asarray(cycle_dumps[-1]["surface"]["z_m"], float)
-    lo = [abs(b - a) for a, b in zip(prev_cycle["lo_lc"], cycle["lo_lc"]) if a is not None and b is not None]
     charged, removed = _charged_removed_kg(prev_last_dump, cycle_dumps)
-    out = {"stock_line_m": float(np.max(np.abs(z1 - z0))), "lo_lc": max(lo) if lo else None,
-           "bed_gain": (charged - removed) / charged if charged > 0 else None, "pressure_drop_rel": None}
-    dp0, dp1 = prev_cycle.get("pressure_drop_pa"), cycle.get("pressure_drop_pa")
-    if dp0 and dp1:
-        out["pressure_drop_rel"] = abs(dp1 / dp0 - 1.0)
-    return out
+    out = apart(prev_cycle, prev_last_dump, cycle, cycle_dumps[-1])
+    out["bed_gain"] = (charged - removed) / charged if charged > 0 else None
+    return {k: out[k] for k in TOLERANCES}
+
+
+def apart(cycle_a: dict, last_dump_a: dict, cycle_b: dict, last_dump_b: dict) -> dict:
+    """How far cycle b is from cycle a (their records and those of their last dumps): the
+    figures ``stock_line_m``, ``lo_lc`` and ``pressure_drop_rel`` of the module docstring."""
+    z0 = np.asarray(last_dump_a["surface"]["z_m"], float)
+    z1 = np.asarray(last_dump_b["surface"]["z_m"], float)
+    lo = [abs(b - a) for a, b in zip(cycle_a["lo_lc"], cycle_b["lo_lc"]) if a is not None and b is not None]
+    dp0, dp1 = cycle_a.get("pressure_drop_pa"), cycle_b.get("pressure_drop_pa")
+    return {"stock_line_m": float(np.max(np.abs(z1 - z0))), "lo_lc": max(lo) if lo else None,
+            "pressure_drop_rel": abs(dp1 / dp0 - 1.0) if dp0 and dp1 else None}
 
 
 def repeats(ch: dict | None, tol: dict = TOLERANCES) -> bool:

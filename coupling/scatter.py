@@ -61,17 +61,13 @@ class ScatterRefused(Exception):
 def compare(run_cycle: dict, run_dumps: list[dict], cycle: dict, dumps: list[dict]) -> dict:
     """The figures (module docstring) of a recharged cycle (its record and its dumps' records)
     against the run's own (the same records of the run)."""
+    from .periodic import apart
+    out = apart(run_cycle, run_dumps[-1], cycle, dumps[-1])
+    charged = math.fsum(d["mass_kg"] for d in run_dumps)
+    out["bed_gain"] = abs(_removed_kg(dumps) - _removed_kg(run_dumps)) / charged if charged > 0 else None
+    out = {k: out[k] for k in FIGURES}
     z0 = np.asarray(run_dumps[-1]["surface"]["z_m"], float)
     z1 = np.asarray(dumps[-1]["surface"]["z_m"], float)
-    lo = [abs(b - a) for a, b in zip(run_cycle["lo_lc"], cycle["lo_lc"]) if a is not None and b is not None]
-    charged = math.fsum(d["mass_kg"] for d in run_dumps)
-    removed0 = _removed_kg(run_dumps)
-    removed1 = _removed_kg(dumps)
-    out = {"stock_line_m": float(np.max(np.abs(z1 - z0))), "lo_lc": max(lo) if lo else None,
-           "bed_gain": abs(removed1 - removed0) / charged if charged > 0 else None, "pressure_drop_rel": None}
-    dp0, dp1 = run_cycle.get("pressure_drop_pa"), cycle.get("pressure_drop_pa")
-    if dp0 and dp1:
-        out["pressure_drop_rel"] = abs(dp1 / dp0 - 1.0)
     # where on the radius: the last surface and Lo/Lc, station by station (None where either has none)
     out["stock_line_diff_m"] = (z1 - z0).tolist()
     out["lo_lc_diff"] = [None if a is None or b is None else b - a for a, b in zip(run_cycle["lo_lc"], cycle["lo_lc"])]

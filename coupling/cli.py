@@ -6,7 +6,8 @@
     bfsim check CASE.toml
     bfsim sweep SWEEP.toml [--out DIR] [--workers N | --scheduler ADDRESS] [--retry-failed]
     bfsim tradeoff CASE.toml [--out DIR] [--ladder FILE] [--tolerance-m M] [--tolerance-lolc X] [--cost wall|cpu]
-    bfsim scatter RUN_DIR [--cycle K] [--lead L] [--samples N] [--vary stream|nudge] [--nudge-m M] [--json FILE] [--threads N] [--quiet]
+    bfsim scatter RUN_DIR [--cycle K] [--lead L] [--samples N] [--vary stream|nudge] [--nudge-m M]
+                          [--json FILE] [--threads N] [--quiet]
     bfsim --version
 
 Exit status: 0 done; 2 the case (or the output folder) was refused before any
@@ -364,7 +365,8 @@ def cmd_tradeoff(args) -> int:
 
 
 def cmd_scatter(args) -> int:
-    """A DEM run's cycle charged again with one parcel nudged: its scatter (coupling/scatter.py)."""
+    """A DEM run's cycle charged again, each time with another random stream or one parcel
+    nudged: the scatter of its cycles (coupling/scatter.py)."""
     from .atomic import write_json
     from .scatter import ScatterRefused, advice, measure, plan
     from .writers import ProgressWriter
@@ -492,21 +494,22 @@ def main(argv=None) -> int:
     w.add_argument("--workers", type=int, help="local worker processes (default: [sweep] workers)")
     w.add_argument("--retry-failed", action="store_true", help="run again the points that failed before")
     w.add_argument("--quiet", action="store_true", help="no progress bar")
-    x = sub.add_parser("scatter", help="a DEM run's cycle charged again with one parcel nudged: the scatter of "
-                                       "its cycles, against the case's periodic tolerances")
+    x = sub.add_parser("scatter", help="a DEM run's cycle charged again with other random draws (or one parcel "
+                                       "nudged): the scatter of its cycles, against the case's periodic tolerances")
     x.add_argument("run", help="output folder of a DEM run (bfsim run) that finished the cycle")
     x.add_argument("--cycle", type=int, help="the cycle to measure (default: the last the run finished)")
     x.add_argument("--samples", type=int, default=1, metavar="N",
-                   help="charge the cycle N times, the j-th with the nudge j times (default 1); each costs a cycle")
+                   help="charge the cycle N times, sample j with stream j, or the nudge j times (default 1); each "
+                        "costs what the run took for the cycles charged")
     x.add_argument("--vary", choices=("stream", "nudge"), default="stream",
                    help="stream (default): each sample draws the cycle's random choices (the dumps' parcel order, "
                         "their slots at release) from its own stream, as the cycles of a run do; nudge: the same "
                         "draws, the cycle's first released parcel moved (--nudge-m), the heap's chaos alone")
-    x.add_argument("--nudge-m", type=float, default=1e-6, metavar="M",
+    x.add_argument("--nudge-m", type=float, metavar="M",
                    help="with --vary nudge: move the parcel M metres along x, M times j in sample j (default 1e-6; "
                         "0: charge the cycle as it was, the check that every figure is then 0)")
     x.add_argument("--lead", type=int, default=0, metavar="L",
-                   help="make the nudge L cycles before the cycle measured, so that the chaos changes the bed it "
+                   help="make the change L cycles before the cycle measured, so that it reaches the bed the cycle "
                         "lands on too (default 0: the run's own bed); each sample then costs L + 1 cycles")
     x.add_argument("--json", metavar="FILE", help="where to write the figures (default RUN/scatter.json)")
     x.add_argument("--threads", type=int, default=1, metavar="N", help="threads of the DEM kernels (default 1)")

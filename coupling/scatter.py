@@ -50,6 +50,7 @@ import numpy as np
 
 FIGURES = ("stock_line_m", "lo_lc", "bed_gain", "pressure_drop_rel")
 VARY = ("stream", "nudge")
+NUDGE_M = 1e-6         # the default nudge, 1 µm: far below every length a case sets
 MAX_NUDGE_M = 1e-3     # a millimetre: far above the chaos's threshold, far below a parcel
 MAX_SAMPLES = 20
 
@@ -114,12 +115,18 @@ def _run_case(run: Path):
     return case, cp
 
 
-def plan(run: Path, cycle: int | None, nudge_m: float, samples: int, lead: int = 0, vary: str = "stream") -> dict:
-    """What `measure` will do, every refusal (ScatterRefused) raised before any work."""
+def plan(run: Path, cycle: int | None, nudge_m: float | None, samples: int, lead: int = 0,
+         vary: str = "stream") -> dict:
+    """What `measure` will do, every refusal (ScatterRefused) raised before any work.  ``nudge_m``
+    (vary = "nudge" only; None: NUDGE_M) is sample 1's nudge."""
     from .writers import checkpoint_history, checkpoint_path
 
     if vary not in VARY:
         raise ScatterRefused(f"--vary {vary!r}: must be one of {', '.join(VARY)}")
+    if vary == "stream" and nudge_m is not None:
+        raise ScatterRefused(f"--nudge-m {nudge_m:g}: given with --vary stream, which moves no parcel (add --vary "
+                             "nudge)")
+    nudge_m = NUDGE_M if nudge_m is None else nudge_m
     if not (0.0 <= nudge_m <= MAX_NUDGE_M):
         raise ScatterRefused(f"--nudge-m {nudge_m:g}: must be in [0, {MAX_NUDGE_M:g}] m (0: charge the cycle "
                              "again as it was, the check that every figure is then 0)")

@@ -104,7 +104,7 @@ def test_a_nudge_changes_the_cycle(quick_run):
 def test_another_random_stream_changes_the_cycle(quick_run):
     """The cycle's random draws from another stream (the dumps' parcel order, their slots): the
     same mass charged, a different stock line."""
-    p = scatter.plan(quick_run, 1, 1e-6, 1)
+    p = scatter.plan(quick_run, 1, None, 1)
     assert p["vary"] == "stream" and p["changes"] == [{"stream": 1, "nudge_m": 0.0}]
     res = scatter.measure(p)
     assert 0.0 < res["scatter"]["stock_line_m"] < 0.5
@@ -127,9 +127,10 @@ def test_bad_input_is_refused_before_any_work(quick_run, tmp_path, capsys):
     from coupling.cli import main
     bad = [(["--cycle", "2"], "--cycle 2: must be in [1, 1]"),
            (["--cycle", "0"], "--cycle 0: must be in [1, 1]"),
-           (["--nudge-m", "0.01"], "--nudge-m 0.01: must be in [0, 0.001] m"),
-           (["--nudge-m=-1e-6"], "must be in [0, 0.001] m"),
-           (["--nudge-m", "nan"], "--nudge-m nan: must be in [0, 0.001] m"),
+           (["--vary", "nudge", "--nudge-m", "0.01"], "--nudge-m 0.01: must be in [0, 0.001] m"),
+           (["--vary", "nudge", "--nudge-m=-1e-6"], "must be in [0, 0.001] m"),
+           (["--vary", "nudge", "--nudge-m", "nan"], "--nudge-m nan: must be in [0, 0.001] m"),
+           (["--nudge-m", "1e-6"], "given with --vary stream, which moves no parcel"),
            (["--samples", "0"], "--samples 0: must be in [1, 20]"),
            (["--lead", "1"], "--lead 1: must be in [0, 0]"),
            (["--samples", "21"], "--samples 21: must be in [1, 20]"),

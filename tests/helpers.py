@@ -1,5 +1,9 @@
 """Small builders shared by the tests."""
 
+import os
+import subprocess
+import sys
+
 import numpy as np
 
 from cases import loads_case
@@ -7,7 +11,7 @@ from charging.burden import Burden, LayerInfo
 from charging.geometry import Throat
 from charging.setup import material_table
 
-from .conftest import DEMO, no_gas
+from .conftest import DEMO, ROOT, no_gas
 
 
 def demo_case(gas: bool = False, **replace_text):
@@ -107,3 +111,13 @@ def dem_support(text: str, path: str) -> dict:
             "r": r, "top": top, "surface": surf, "state": sim.state,
             "rings_follow": all(ring.any() and np.min(surf[ring] - top[ring]) < charger.support_diameter_m
                                 for ring in rings)}
+
+
+def bfsim(args, env_extra=None):
+    """`bfsim ARGS` in a subprocess (the scipy solvers, no fault point), its CompletedProcess."""
+    env = dict(os.environ, FIPY_SOLVERS="scipy", PYTHONPATH=str(ROOT))
+    env.pop("BFSIM_KILL_AT", None)
+    env.update(env_extra or {})
+    return subprocess.run([sys.executable, "-m", "coupling.cli", *args], capture_output=True, text=True, env=env,
+                          cwd=ROOT, timeout=600)
+

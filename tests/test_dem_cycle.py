@@ -1,9 +1,6 @@
 """The DEM in the whole cycle: parcel mass, the fast path's outputs, resume, wall-time stop, refusals."""
 
 import json
-import os
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -12,7 +9,7 @@ from cases import CaseError, loads_case
 from coupling.model import build_model
 
 from .conftest import ROOT, edit_case
-from .helpers import figures
+from .helpers import bfsim, figures
 
 QUICK = (ROOT / "cases" / "demo-dem-quick.toml").read_text()
 # one cycle on a deeper throat with a thin freeze depth: the support's lower part is deep
@@ -21,14 +18,6 @@ ONE_CYCLE = edit_case(edit_case(edit_case(QUICK, "cycles = 2", "cycles = 1"), "t
                                 "throat_height_m = 2.4"),
                       "[dem]\n", "[dem]\nfreeze_depth_m = 0.12\ninitial_bed_depth_m = 1.2\n"
                       "checkpoint_every_min = 0.02\n")   # in-dump checkpoints every 1.2 s of wall time
-
-
-def bfsim(args, env_extra=None):
-    env = dict(os.environ, FIPY_SOLVERS="scipy", PYTHONPATH=str(ROOT))
-    env.pop("BFSIM_KILL_AT", None)
-    env.update(env_extra or {})
-    return subprocess.run([sys.executable, "-m", "coupling.cli", *args], capture_output=True, text=True, env=env,
-                          cwd=ROOT, timeout=600)
 
 
 @pytest.fixture(scope="module")

@@ -1,9 +1,6 @@
 """bfsim scatter: a DEM run's cycle charged again, nudged, against the run (coupling/scatter.py)."""
 
 import json
-import os
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -12,15 +9,10 @@ from charging.dem.particles import Particles
 from coupling import scatter
 
 from .conftest import ROOT, edit_case
+from .helpers import bfsim, run_text
 
 QUICK = (ROOT / "cases" / "demo-dem-quick.toml").read_text()
 ONE_CYCLE = edit_case(QUICK, "cycles = 2", "cycles = 1")
-
-
-def bfsim(args):
-    env = dict(os.environ, FIPY_SOLVERS="scipy", PYTHONPATH=str(ROOT))
-    return subprocess.run([sys.executable, "-m", "coupling.cli", *args], capture_output=True, text=True, env=env,
-                          cwd=ROOT, timeout=600)
 
 
 def _dump(z, removed_kg, mass_kg=10.0):
@@ -81,12 +73,8 @@ def test_the_nudge_moves_the_first_parcel_once():
 @pytest.fixture(scope="module")
 def quick_run(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("scatter")
-    case = tmp / "quick.toml"
-    case.write_text(ONE_CYCLE)
-    out = tmp / "out"
-    res = bfsim(["run", str(case), "--out", str(out), "--quiet"])
-    assert res.returncode == 0, res.stderr
-    return out
+    run_text(tmp, "quick", ONE_CYCLE)
+    return tmp / "quick"
 
 
 def test_a_nudge_changes_the_cycle(quick_run):

@@ -12,7 +12,11 @@ from .conftest import ROOT, edit_case
 from .helpers import bfsim, run_text
 
 QUICK = (ROOT / "cases" / "demo-dem-quick.toml").read_text()
-ONE_CYCLE = edit_case(QUICK, "cycles = 2", "cycles = 1")
+# one cycle of one ring a dump (the tool, not the case, is under test: 7 s a cycle, not 16)
+ONE_CYCLE = edit_case(edit_case(edit_case(edit_case(
+    QUICK, "cycles = 2", "cycles = 1"), "settle_time_s = 1.0", "settle_time_s = 0.5"),
+    "rings = [{ notch = 1, revolutions = 1 }, { notch = 2, revolutions = 1 }]", "rings = [{ notch = 1, revolutions = 1 }]"),
+    "rings = [{ notch = 1, revolutions = 1 }, { notch = 2, revolutions = 1 }]", "rings = [{ notch = 1, revolutions = 1 }]")
 
 
 def _dump(z, removed_kg, mass_kg=10.0):

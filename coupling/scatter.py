@@ -144,11 +144,11 @@ def plan(run: Path, cycle: int | None, nudge_m: float | None, samples: int, lead
         raise ScatterRefused(f"--cycle {cycle}: must be in [1, {done}] (the cycles the run in {run} finished)")
     if not 0 <= lead <= k - 1:
         raise ScatterRefused(f"--lead {lead}: must be in [0, {k - 1}] (the cycles before cycle {k} of the run; "
-                             "the nudge is made that many cycles before the cycle measured)")
-    first = k - lead          # the cycle the nudge is made in
+                             "the change is made that many cycles before the cycle measured)")
+    first = k - lead          # the cycle the change is made in
     if first == 1 and case.initial_burden.from_run:
         raise ScatterRefused(f"{run}: the run started from another run's bed (initial_burden.from_run), which is "
-                             "not kept with it, so its cycle 1 cannot be charged again: nudge in cycle 2 or later "
+                             "not kept with it, so its cycle 1 cannot be charged again: make the change in cycle 2 or later "
                              "(a later --cycle, or a shorter --lead)")
     start = None if first == 1 else checkpoint_path(run, (first - 1) * n)
     if start is not None and not start.exists():
@@ -195,7 +195,7 @@ def recharge(p: dict, change: dict, writers=()) -> tuple[dict, list[dict], float
 
 
 def measure(p: dict, writers=lambda: ()) -> dict:
-    """Charge the plan's cycle once per nudge; the record `bfsim scatter` writes (scatter.json).
+    """Charge the plan's cycle once per change; the record `bfsim scatter` writes (scatter.json).
     ``writers``: a new list of Simulation writers for each recharge (a progress bar)."""
     from . import __version__, periodic
 
@@ -222,11 +222,11 @@ def advice(res: dict) -> list[str]:
     """The lines `bfsim scatter` prints: each figure's scatter against the case's tolerance, and
     the [output] keys to set where the tolerance is below the scatter."""
     times = len(res["samples"])
-    if res.get("vary", "nudge") == "stream":
+    if res["vary"] == "stream":
         how = f"random streams {', '.join(str(s['stream']) for s in res['samples'])}"
     else:
         how = "nudges " + ", ".join(f"{s['nudge_m']:g}" for s in res["samples"]) + " m"
-    lead = res.get("lead", 0)
+    lead = res["lead"]
     if lead:
         how += f", from {lead} cycle{'s' * (lead != 1)} before it"
     lines = [f"{res['case']}: cycle {res['cycle']} charged again {times} time{'s' * (times != 1)} ({how})"]
@@ -235,7 +235,7 @@ def advice(res: dict) -> list[str]:
         said = "not measured (the run has none)" if v is None else f"{v:.3g}"
         lines.append(f"  {k:<18} scatter {said:<32} tolerance {res['tolerances'][k]:g}")
     below = res["tolerances_below_scatter"]
-    if res["samples"] and all(s["nudge_m"] == 0.0 and s.get("stream") is None for s in res["samples"]):
+    if res["samples"] and all(s["nudge_m"] == 0.0 and s["stream"] is None for s in res["samples"]):
         zero = all(v in (None, 0.0) for v in res["scatter"].values())
         lines.append("  without a nudge: " + ("every figure is 0, the restart is bit for bit" if zero else
                                               "NOT 0: the recharge differs from the run without a nudge"))

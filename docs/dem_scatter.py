@@ -43,9 +43,9 @@ def panel(spec: str) -> dict:
         if base_run is not None and res["run"] != base_run:
             raise SystemExit(f"{f}: is of the run in {res['run']}, not {base_run}")
         base_run = res["run"]
-        label = f"{res.get('vary', 'nudge')}, lead {res.get('lead', 0)}"
-        sets.append({"label": label, "file": f, "radii_m": res.get("radii_m"),
-                     "samples": [{key: s.get(key) for key in (*FIGURES, "stock_line_diff_m", "stream", "nudge_m")}
+        label = f"{res['vary']}, lead {res['lead']}"
+        sets.append({"label": label, "file": f, "radii_m": res["radii_m"],
+                     "samples": [{key: s[key] for key in (*FIGURES, "stock_line_diff_m", "stream", "nudge_m")}
                                  for s in res["samples"]]})
     base = json.loads((Path(base_run) / "summary.json").read_text())
     b_cycle, b_dumps = _cycle_records(base, k)
@@ -72,8 +72,6 @@ def figure(panels: list[dict], path: Path) -> None:
         for c, st in zip(colours, p["sets"]):
             first = True
             for s in st["samples"]:
-                if s["stock_line_diff_m"] is None:
-                    continue
                 ax.plot(r, s["stock_line_diff_m"], color=c, lw=1.0, alpha=0.8,
                         label=f"{st['label']} ({len(st['samples'])} samples)" if first else None)
                 first = False

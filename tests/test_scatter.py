@@ -50,13 +50,14 @@ def test_largest_and_the_advice():
     big = scatter.largest(samples)
     assert big == {"stock_line_m": 0.031, "lo_lc": 150.0, "bed_gain": 0.0, "pressure_drop_rel": None}
     tol = {"stock_line_m": 0.01, "lo_lc": 0.02, "bed_gain": 1e-3, "pressure_drop_rel": 0.005}
-    res = {"case": "c", "cycle": 3, "samples": [dict(s, nudge_m=1e-6 * (j + 1)) for j, s in enumerate(samples)],
+    res = {"case": "c", "cycle": 3, "vary": "nudge", "lead": 0,
+           "samples": [dict(s, nudge_m=1e-6 * (j + 1), stream=None) for j, s in enumerate(samples)],
            "scatter": big, "tolerances": tol, "tolerances_below_scatter": ["stock_line_m", "lo_lc"]}
     text = "\n".join(scatter.advice(res))
     assert "periodic_stock_line_m = 0.031" in text
     assert "periodic_lo_lc =" not in text and "above the largest tolerance output.periodic_lo_lc takes (100)" in text
     assert "pressure_drop_rel  scatter not measured" in text
-    zero = dict(res, samples=[dict(samples[0], nudge_m=0.0)], scatter=dict.fromkeys(big, 0.0),
+    zero = dict(res, samples=[dict(samples[0], nudge_m=0.0, stream=None)], scatter=dict.fromkeys(big, 0.0),
                 tolerances_below_scatter=[])
     assert "every figure is 0, the restart is bit for bit" in "\n".join(scatter.advice(zero))
     assert [scatter._round_up(x) for x in (0.0181, 20.3, 0.119, 1e-5, 0.03)] == [0.019, 21.0, 0.12, 1e-5, 0.03]

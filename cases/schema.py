@@ -239,6 +239,7 @@ class Dem:
     overlap_guard: float = key(Num(0.01, 0.9, unit="-", doc="stop when a contact overlaps more than this fraction of the smaller radius"), 0.3)
     max_impact_speed_m_s: float = key(Num(0.1, 100.0, unit="m/s", doc="impact speed the Hertz contact-time limit of the time step is taken at"), 10.0)
     surface_bins: int = key(Num(4, 2000, integer=True, doc="radial bins of the surface taken from the parcels"), 24)
+    lo_lc_min_coke_parcels: float = key(Num(0.0, 10.0, unit="-", doc="Lo/Lc(r) and O/C(r) are reported where the cycle's coke is at least this many coke parcel diameters thick (the smallest of the coke materials' mass-mean parcel diameters), and 1 mm as on the fast path: a thinner coke layer is a few parcels' gaps, and its ratios their noise (docs/physics.md)"), 0.5)
     bed_porosity: str = key(Str(choices=("parcels", "materials"), doc="porosity the gas sees in the cells filled from parcels: the parcels' packing (coarse spheres pack to about 0.40), or the materials' bed porosity blended by the cells' solid shares (docs/physics.md)"), "parcels")
     max_particles: int = key(Num(1, 100_000_000, integer=True, doc="refuse a case whose estimated parcel count exceeds this"), 2_000_000)
     particle_output: bool = key(Bool(doc="write the parcels as .vtp after every dump"), True)

@@ -4,7 +4,9 @@ Lo/Lc(r) of a cycle is the ratio of the vertical thickness of that cycle's ore
 to that of its coke at radius r, measured when the cycle's last dump is in
 (seed 000 Fig. 23).  A mixed layer counts toward both by its solid-volume
 shares.  O/C(r) is the ratio of ore to coke mass per unit area at r.  Where
-the cycle has less than 1 mm of coke at r both are reported as null.
+the cycle has less than 1 mm of coke at r both are reported as null; on the DEM
+path, also where it has less than `dem.lo_lc_min_coke_parcels` coke parcel
+diameters (`lo_lc_min_coke_m`).
 """
 
 from __future__ import annotations
@@ -16,6 +18,18 @@ from charging.burden import Burden
 from .grid import surface_polyline
 
 MIN_COKE_M = 1e-3
+
+
+def coke_parcel_diameter_m(case) -> float | None:
+    """The DEM's coke parcel diameter: over the case's coke materials, the smallest of their
+    mass-weighted mean parcel diameters, coarse_grain · Σ x_i d_i (charging.dem_setup's
+    parcels); None without a coke material."""
+    out = []
+    for m in case.materials.values():
+        if m.kind == "coke":
+            x, d = np.asarray(m.mass_fractions, float), np.asarray(m.sizes_mm, float) * 1e-3
+            out.append((m.coarse_grain or case.dem.coarse_grain) * float(np.sum(x * d) / x.sum()))
+    return min(out) if out else None
 
 
 def stations(burden: Burden, n: int) -> np.ndarray:
@@ -62,16 +76,32 @@ def cycle_thickness(burden: Burden, cycle: int, radii: np.ndarray) -> dict[str, 
     return out
 
 
-def ratio_or_none(num: np.ndarray, den: np.ndarray, den_min: float) -> list:
-    return [float(a / b) if b >= den_min else None for a, b in zip(num, den)]
+def lo_lc_min_coke_m(case) -> float:
+    """The thinnest coke a station's Lo/Lc and O/C are reported at: MIN_COKE_M on the fast path;
+    on the DEM path also `dem.lo_lc_min_coke_parcels` coke parcel diameters.  A DEM layer's
+    thickness is the difference of two surfaces read off parcels (charging.dem_surface), and a
+    coke layer under a parcel thick is a scatter of parcels in the gaps of the bed below: the
+    same cycle charged with other draws gives ratios several times apart there
+    (docs/physics.md, "Lo/Lc where the coke is a parcel thick")."""
+    d = coke_parcel_diameter_m(case) if case.model.charging == "dem" else None
+    return MIN_COKE_M if d is None else max(MIN_COKE_M, case.dem.lo_lc_min_coke_parcels * d)
 
 
-def cycle_record(burden: Burden, cycle: int, radii: np.ndarray) -> dict:
+def ratio_or_none(num: np.ndarray, den: np.ndarray, den_min: float, keep=None) -> list:
+    """num/den where den >= den_min (and `keep`, a mask, where given), else None."""
+    keep = np.ones(len(den), bool) if keep is None else keep
+    return [float(a / b) if b >= den_min and k else None for a, b, k in zip(num, den, keep)]
+
+
+def cycle_record(burden: Burden, cycle: int, radii: np.ndarray, min_coke_m: float = MIN_COKE_M) -> dict:
+    """The cycle's Lo/Lc and O/C per station, and its ore and coke thickness.  Both ratios are
+    None where its coke is thinner than `min_coke_m` (`lo_lc_min_coke_m`); O/C also where its
+    coke is under MIN_COKE_M · 100 kg/m²."""
     th = cycle_thickness(burden, cycle, radii)
     return {
         "cycle": cycle,
-        "lo_lc": ratio_or_none(th["ore_m"], th["coke_m"], MIN_COKE_M),
-        "o_c": ratio_or_none(th["ore_kg_m2"], th["coke_kg_m2"], MIN_COKE_M * 100.0),
+        "lo_lc": ratio_or_none(th["ore_m"], th["coke_m"], min_coke_m),
+        "o_c": ratio_or_none(th["ore_kg_m2"], th["coke_kg_m2"], MIN_COKE_M * 100.0, th["coke_m"] >= min_coke_m),
         "ore_thickness_m": th["ore_m"].tolist(),
         "coke_thickness_m": th["coke_m"].tolist(),
     }

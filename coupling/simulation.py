@@ -122,6 +122,7 @@ class Simulation:
         self.writers = list(writers)
         self.state = state or fresh_state(model)
         self.radii = records.stations(self.state.burden, model.case.output.radial_stations)
+        self.min_coke_m = records.lo_lc_min_coke_m(model.case)
         self.last_cells = None
         self.stopped_at_wall_limit = False
         self.stop_reason = None        # "the wall-time limit", "SIGTERM", "Ctrl-C": why an incomplete run stopped
@@ -239,7 +240,7 @@ class Simulation:
         st.dumps_done = dump_no
         cycle_record = None
         if last_of_cycle:
-            cycle_record = records.cycle_record(st.burden, st.cycle, self.radii)
+            cycle_record = records.cycle_record(st.burden, st.cycle, self.radii, self.min_coke_m)
             n = len(dumps)
             cycle_record["wall_s"] = sum(d["wall_s"] for d in st.dumps[-n:] if d["cycle"] == st.cycle)
             if gas_fig is not None:
@@ -274,7 +275,7 @@ class Simulation:
             gas_fig, cells, warnings = self.gas()
         else:
             cells = self.map()
-        rec = records.cycle_record(st.burden, 0, self.radii)
+        rec = records.cycle_record(st.burden, 0, self.radii, self.min_coke_m)
         rec["wall_s"] = time.perf_counter() - t0
         rec["warnings"] = warnings
         if gas_fig is not None:
@@ -352,7 +353,7 @@ class Simulation:
             "complete": self.finished, "interrupted_dump": self.interrupted_dump,
             "charging_model": case.model.charging,
             "threads": dem_threads.count(),   # of the DEM kernels (bfsim run --threads); results do not depend on it
-            "radii_m": self.radii.tolist(), "dumps": self.state.dumps, "cycles": self.state.cycles,
+            "radii_m": self.radii.tolist(), "lo_lc_min_coke_m": self.min_coke_m, "dumps": self.state.dumps, "cycles": self.state.cycles,
             "conservation": self.conservation(), "time_s": self.state.time_s,
             "periodic": {"from_cycle": self._periodic_from, "tolerances": self._periodic_tol},
             "spin_up": self.state.spin_up, "from_run": self.state.from_run,
@@ -360,6 +361,7 @@ class Simulation:
             "units": {"radii_m": "m", "mass_kg": "kg", "volume_m3": "m3", "wall_s": "s (wall clock)",
                       "time_s": "s (furnace time)", "z_m": "m, height above the zero level",
                       "lo_lc": "1 (ore/coke vertical thickness)", "o_c": "1 (ore/coke mass per area)",
+                      "lo_lc_min_coke_m": "m (thinnest coke a station's lo_lc and o_c are given at)",
                       "pressure_drop_pa": "Pa", "gas_velocity_m_s": "m/s (vertical superficial, under the surface)",
                       "centre_flow_index": "1", "wall_flow_index": "1", "change_from_previous": periodic.UNITS},
         }

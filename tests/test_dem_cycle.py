@@ -57,6 +57,18 @@ def test_parcel_mass_is_conserved_and_layers_are_made(one_cycle):
     assert s["charging_model"] == "dem"
 
 
+def test_lo_lc_and_o_c_are_given_where_the_coke_is_half_a_parcel_thick(one_cycle):
+    """dem.lo_lc_min_coke_parcels (default 0.5) coke parcel diameters: 0.5 x 4 x 37.5 mm on this case."""
+    _, _, s = one_cycle
+    floor = 0.075
+    assert s["lo_lc_min_coke_m"] == pytest.approx(floor)
+    (c,) = s["cycles"]
+    assert any(x >= floor for x in c["coke_thickness_m"]) and any(1e-3 <= x < floor for x in c["coke_thickness_m"])
+    for coke, ore, lo in zip(c["coke_thickness_m"], c["ore_thickness_m"], c["lo_lc"]):
+        assert lo == (None if coke < floor else pytest.approx(ore / coke, rel=1e-12))
+    assert [x is None for x in c["o_c"]] == [x is None for x in c["lo_lc"]]
+
+
 def test_dem_writes_the_fast_path_fields(one_cycle, tmp_path):
     _, out, s = one_cycle
     prof = tmp_path / "profile.toml"

@@ -88,7 +88,7 @@ ADDED_KEYS = {
     "output.periodic_bed_gain": "3409aa3", "output.periodic_pressure_drop_rel": "3409aa3",
     "initial_burden.spin_up_cycles": "9ca7fa5", "initial_burden.from_run": "b57af75",
     "model.flight_drag": "ffeec00", "model.flight_gas_velocity_m_s": "ffeec00", "model.flight_drag_law": "6309338",
-    "materials.*.heap_segregation": "06d70a3", "dem.lo_lc_min_coke_parcels": "NEXT",
+    "materials.*.heap_segregation": "06d70a3", "dem.lo_lc_min_coke_parcels": "5e5ec0e",
 }
 
 

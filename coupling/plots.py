@@ -155,6 +155,10 @@ def plot_curves(
         ax.plot(r, y, lw=1.5, marker="o", ms=2.5, label=str(label))  # markers keep isolated points
     if ref is not None:
         ax.axhline(float(ref), color="k", ls="--", lw=1.0, label=f"reference {ref:g}")
+    if r.size > 1:
+        ax.set_xlim(float(r.min()), float(r.max()))
+    if curves and not any(np.isfinite(np.asarray(y, float)).any() for y in curves.values()):
+        ax.text(0.5, 0.5, "no station has a value", transform=ax.transAxes, ha="center", va="center")
     ax.set_xlabel("radius r (m)")
     ax.set_ylabel(ylabel)
     ax.grid(True, alpha=0.3)

@@ -468,7 +468,9 @@ class PlotWriter(Writer):
         for key, label in plotted:
             curves = {c["cycle"]: np.array([np.nan if v is None else v for v in c[key]]) for c in summary["cycles"]}
             png = self.out / ("gas_distribution.png" if key == "gas_velocity_m_s" else f"{key}.png")
-            _by_cycle(png, radii, curves, label, f"{name}: {label} by cycle")
+            where = (f" (where the cycle's coke is at least {summary['lo_lc_min_coke_m'] * 1e3:.0f} mm thick)"
+                     if key != "gas_velocity_m_s" else "")
+            _by_cycle(png, radii, curves, label, f"{name}: {label} by cycle{where}")
         self.d_norm(summary, name)
 
     def d_norm(self, summary: dict, name: str) -> None:

@@ -59,7 +59,7 @@ def test_curves_with_gaps_and_ref(tmp_path):
 
 def _spy_axes(monkeypatch) -> dict:
     """What the next figure's axes show, read as it is saved (the save releases the figure):
-    {axes label: {"xlim", "ylim", "yticks", "legend"}}."""
+    {axes label: {"xlim", "ylim", "yticks", "legend", "texts"}}."""
     seen = {}
     save = plots.save_png
 
@@ -68,11 +68,23 @@ def _spy_axes(monkeypatch) -> dict:
         for a in fig.axes:
             legend = a.get_legend()
             seen[a.get_label()] = {"xlim": a.get_xlim(), "ylim": a.get_ylim(), "yticks": list(a.get_yticks()),
-                                   "legend": [t.get_text() for t in legend.get_texts()] if legend else []}
+                                   "legend": [t.get_text() for t in legend.get_texts()] if legend else [],
+                                   "texts": [t.get_text() for t in a.texts]}
         return save(fig, path)
 
     monkeypatch.setattr(plots, "save_png", spy)
     return seen
+
+
+def test_curves_without_a_value_keep_the_stations_axis_and_say_so(tmp_path, monkeypatch):
+    """Lo/Lc at a floor no station's coke reaches (dem.lo_lc_min_coke_parcels = 10): every value
+    is None, and the figure still spans the stations and says that none has a value."""
+    axes = _spy_axes(monkeypatch)
+    r = np.linspace(0, 3, 11)
+    plots.plot_curves(tmp_path / "lo_lc", r, {"cycle 1": np.full(11, np.nan)}, "Lo/Lc (-)")
+    (ax,) = axes.values()
+    assert ax["xlim"] == (0.0, 3.0)
+    assert ax["texts"] == ["no station has a value"]
 
 
 def test_cycle_curves_of_many_cycles(tmp_path):

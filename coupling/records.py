@@ -93,6 +93,14 @@ def ratio_or_none(num: np.ndarray, den: np.ndarray, den_min: float, keep=None) -
     return [float(a / b) if b >= den_min and k else None for a, b, k in zip(num, den, keep)]
 
 
+def lo_lc_at_floor(cycle_record: dict, min_coke_m: float) -> list:
+    """A recorded cycle's Lo/Lc taken again from its thicknesses at another floor: what
+    `cycle_record` gives at `min_coke_m` (a run recorded at an earlier floor, compared with one
+    of today's: coupling/scatter.py)."""
+    return ratio_or_none(np.asarray(cycle_record["ore_thickness_m"], float),
+                         np.asarray(cycle_record["coke_thickness_m"], float), min_coke_m)
+
+
 def cycle_record(burden: Burden, cycle: int, radii: np.ndarray, min_coke_m: float = MIN_COKE_M) -> dict:
     """The cycle's Lo/Lc and O/C per station, and its ore and coke thickness.  Both ratios are
     None where its coke is thinner than `min_coke_m` (`lo_lc_min_coke_m`); O/C also where its

@@ -23,7 +23,9 @@ Each sample's cycle K is compared with the run's own by the figures of the perio
 
 * ``stock_line_m``: max over the output stations of |z(r) − z_run(r)| after the cycle's last
   dump;
-* ``lo_lc``: max |Lo/Lc − Lo/Lc_run| over the stations where both have it;
+* ``lo_lc``: max |Lo/Lc − Lo/Lc_run| over the stations where both have it (the run's taken
+  again at today's floor, `records.lo_lc_at_floor`: a station counts where the coke is at least
+  ``dem.lo_lc_min_coke_parcels`` coke parcels thick);
 * ``bed_gain``: |removed − removed_run| / the cycle's charge (both charge the same mass, so
   the share of the charge the domain keeps differs by what the descent removed);
 * ``pressure_drop_rel``: |dp / dp_run − 1| where the cycle solved the gas.
@@ -47,6 +49,8 @@ import time
 from pathlib import Path
 
 import numpy as np
+
+from . import records
 
 FIGURES = ("stock_line_m", "lo_lc", "bed_gain", "pressure_drop_rel")
 VARY = ("stream", "nudge")
@@ -157,6 +161,9 @@ def plan(run: Path, cycle: int | None, nudge_m: float | None, samples: int, lead
         dumps, cycles = checkpoint_history(run, k * n)
     except ValueError as exc:
         raise ScatterRefused(f"{run}: {exc}") from None
+    # the run's Lo/Lc at the floor its samples are recorded at (a run recorded before the floor
+    # of dem.lo_lc_min_coke_parcels has its stations down to 1 mm of coke)
+    run_cycle = dict(cycles[k - 1], lo_lc=records.lo_lc_at_floor(cycles[k - 1], records.lo_lc_min_coke_m(case)))
     if vary == "stream":
         changes = [{"stream": j, "nudge_m": 0.0} for j in range(1, samples + 1)]
     else:
@@ -165,7 +172,7 @@ def plan(run: Path, cycle: int | None, nudge_m: float | None, samples: int, lead
     # what the run took for the cycles a sample charges: about what each sample takes
     run_wall_s = math.fsum(d["wall_s"] for d in dumps[(first - 1) * n:k * n])
     return {"run": run, "case": case, "cycle": k, "lead": lead, "vary": vary, "dumps_per_cycle": n,
-            "start": start, "changes": changes, "run_cycle": cycles[k - 1], "run_dumps": dumps[(k - 1) * n:k * n],
+            "start": start, "changes": changes, "run_cycle": run_cycle, "run_dumps": dumps[(k - 1) * n:k * n],
             "estimate_s": run_wall_s * len(changes)}
 
 
@@ -198,6 +205,7 @@ def measure(p: dict, writers=lambda: ()) -> dict:
     """Charge the plan's cycle once per change; the record `bfsim scatter` writes (scatter.json).
     ``writers``: a new list of Simulation writers for each recharge (a progress bar)."""
     from . import __version__, periodic
+    from .environment import environment
 
     samples = []
     for change in p["changes"]:
@@ -208,6 +216,7 @@ def measure(p: dict, writers=lambda: ()) -> dict:
     tol = periodic.tolerances(case.output)
     below = [k for k, v in scatter.items() if v is not None and v > tol[k]]
     return {"run": str(p["run"]), "case": case.case.name, "seed": case.case.seed, "version": __version__,
+            "environment": environment(),
             "cycle": p["cycle"], "lead": p["lead"], "vary": p["vary"], "dumps_per_cycle": p["dumps_per_cycle"],
             "samples": samples,
             "scatter": scatter,

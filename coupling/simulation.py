@@ -347,9 +347,11 @@ class Simulation:
         from charging.dem import threads as dem_threads
 
         from . import __version__
+        from .environment import environment
         case = self.model.case
         return {
             "case": case.case.name, "case_file": case.path, "seed": case.case.seed, "version": __version__,
+            "environment": environment(),
             "complete": self.finished, "interrupted_dump": self.interrupted_dump,
             "charging_model": case.model.charging,
             "threads": dem_threads.count(),   # of the DEM kernels (bfsim run --threads); results do not depend on it

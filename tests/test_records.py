@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from cases import load_case, loads_case
-from coupling.records import (MIN_COKE_M, coke_parcel_diameter_m, cycle_record, cycle_thickness, lo_lc_min_coke_m,
-                              sector_centre_warning, stations)
+from coupling.records import (MIN_COKE_M, coke_parcel_diameter_m, cycle_record, cycle_thickness, lo_lc_at_floor,
+                              lo_lc_min_coke_m, sector_centre_warning, stations)
 from gasflow.solution import CENTRE_RADIUS_FRACTION
 
 from .conftest import ROOT
@@ -53,3 +53,12 @@ def test_a_floor_drops_exactly_the_stations_with_thinner_coke_and_keeps_the_rest
         for c, a, f in zip(coke, base[key], floored[key]):
             assert a is not None
             assert f == (None if c < floor else a)
+
+
+def test_lo_lc_taken_again_at_a_floor_is_what_the_record_gives_at_it():
+    b = layered_burden(flare_throat())
+    radii = stations(b, 21)
+    floor = float(np.median(cycle_thickness(b, 1, radii)["coke_m"]))
+    at_1mm, at_floor = cycle_record(b, 1, radii), cycle_record(b, 1, radii, floor)
+    assert lo_lc_at_floor(at_1mm, floor) == at_floor["lo_lc"]          # exactly: the thicknesses are kept
+    assert lo_lc_at_floor(at_floor, MIN_COKE_M) == at_1mm["lo_lc"]

@@ -1,0 +1,42 @@
+"""What a run ran on: the numerical libraries' versions and the processor (summary.json's
+``environment``, scatter.json's too).
+
+A run is deterministic on one machine and install: the same case gives the same bits, on any
+thread count, resumed or not (docs/dem.md).  Across installs and processors it need not be:
+a compiled kernel may round its last bit otherwise (another numba or LLVM, another instruction
+set), and a DEM heap's chaos grows such a difference to the parcels' scatter within a dump
+(docs/physics.md, "A DEM run's scatter").  The fast path's figures agree to rounding across
+them.  This record says which of the two a comparison of two runs' outputs is.
+"""
+
+from __future__ import annotations
+
+import platform
+from importlib import metadata
+
+LIBRARIES = ("numpy", "scipy", "numba", "llvmlite", "fipy", "h5py")
+
+
+def environment() -> dict:
+    """{python, <library>: version (None where not installed), machine, processor}."""
+    out = {"python": platform.python_version()}
+    for name in LIBRARIES:
+        try:
+            out[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            out[name] = None
+    out["machine"] = platform.machine()
+    out["processor"] = processor()
+    return out
+
+
+def processor() -> str:
+    """The CPU's model name (Linux's /proc/cpuinfo), else what `platform` says."""
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown"

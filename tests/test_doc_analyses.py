@@ -977,3 +977,31 @@ def test_dem_scatter_compares_the_samples_with_other_seeds(tmp_path):
         mod.panel(f"t|2|{f}|{other}")
     mod.figure([p], tmp_path / "f.png")
     assert (tmp_path / "f.png").stat().st_size > 0
+
+
+def test_lo_lc_floor_takes_the_ratios_again_at_each_floor(tmp_path):
+    """docs/lo_lc_floor.py on two hand-made runs of demo-dem-quick (coke parcels of 0.15 m): a
+    station with 10 mm of coke sets the figures at the 1 mm floor and drops out at half a parcel."""
+    mod = _load("lo_lc_floor")
+
+    def run(name, seed, cokes):
+        d = tmp_path / name
+        d.mkdir()
+        cycles = [{"ore_thickness_m": [0.2, 0.3], "coke_thickness_m": c} for c in cokes]
+        (d / "summary.json").write_text(json.dumps({"seed": seed, "case_file": str(ROOT / "cases" / "demo-dem-quick.toml"),
+                                                    "cycles": cycles}))
+        return d
+
+    a = run("a", 1, [[0.01, 0.15], [0.1, 0.15]])      # Lo/Lc [20, 2], [2, 2]
+    b = run("b", 2, [[0.1, 0.1], [0.1, 0.2]])         # Lo/Lc [2, 3], [2, 1.5]
+    runs = [mod._read(a), mod._read(b)]
+    assert runs[0]["d_m"] == pytest.approx(0.15)
+    low, half = mod.by_factor(runs, 0.0), mod.by_factor(runs, 0.5)
+    assert low["floor_m"] == 1e-3 and half["floor_m"] == pytest.approx(0.075)
+    assert low["periodic"]["largest"] == pytest.approx(18.0) and low["seeds"]["largest"] == pytest.approx(18.0)
+    assert half["periodic"]["largest"] == pytest.approx(1.5) and half["periodic"]["median"] == pytest.approx(0.75)
+    assert half["seeds"]["largest"] == pytest.approx(1.0) and half["stations"] == pytest.approx(7 / 8)
+    thin = mod.pairs(runs)["bins"][0]                 # the thinner coke under a quarter parcel
+    assert thin["n"] == 2 and thin["largest"] == pytest.approx(18.0)
+    assert mod.main([str(a), str(b), "--figure", str(tmp_path / "f.png"), "--json", str(tmp_path / "f.json")]) == 0
+    assert json.loads((tmp_path / "f.json").read_text())["by_factor"][2]["factor"] == 0.5

@@ -43,7 +43,9 @@ def _read(run: Path) -> dict:
     from cases.loader import load_case
     from coupling.records import coke_parcel_diameter_m
     s = json.loads((run / "summary.json").read_text())
-    return {"run": str(run), "seed": s["seed"], "d_m": coke_parcel_diameter_m(load_case(Path(s["case_file"]))),
+    case = load_case(Path(s["case_file"]))
+    return {"run": str(run), "seed": s["seed"], "d_m": coke_parcel_diameter_m(case),
+            "case_factor": case.dem.lo_lc_min_coke_parcels,
             "cycles": s["cycles"], "coke_m": np.array([c["coke_thickness_m"] for c in s["cycles"]])}
 
 
@@ -112,7 +114,8 @@ def main(argv=None) -> int:
     rows = [by_factor(runs, float(f)) for f in a.factors.split(",")]
     sp = pairs(runs)
     res = {"runs": [{"run": r["run"], "seed": r["seed"], "cycles": len(r["coke_m"])} for r in runs],
-           "coke_parcel_diameter_m": runs[0]["d_m"], "by_factor": rows, "pairs": sp}
+           "coke_parcel_diameter_m": runs[0]["d_m"], "case_factor": runs[0]["case_factor"], "by_factor": rows,
+           "pairs": sp}
     from coupling.atomic import write_json
     write_json(a.json, res)
     _plot(res, a.figure)
@@ -145,6 +148,8 @@ def _plot(res: dict, path: Path) -> None:
     t.plot(f, [r["stations"] for r in rows], "k:", label="share of stations with Lo/Lc")
     t.set_ylim(0, 1.05)
     t.set_ylabel("share of stations with Lo/Lc (dotted)")
+    for a in (ax, bx):
+        a.axvline(res["case_factor"], color="0.5", ls="-.", lw=1.0, label="the case's floor")
     ax.legend(fontsize=7, loc="upper right")
     pts = np.array(res["pairs"]["points"]).reshape(-1, 2)
     bx.plot(pts[:, 0], pts[:, 1], ".", alpha=0.4)

@@ -5,8 +5,9 @@ A run is deterministic on one machine and install: the same case gives the same 
 thread count, resumed or not (docs/dem.md).  Across installs and processors it need not be:
 a compiled kernel may round its last bit otherwise (another numba or LLVM, another instruction
 set), and a DEM heap's chaos grows such a difference to the parcels' scatter within a dump
-(docs/physics.md, "A DEM run's scatter").  The fast path's figures agree to rounding across
-them.  This record says which of the two a comparison of two runs' outputs is.
+(docs/physics.md, "A DEM run's scatter"; docs/dem.md, "Across machines").  This record says
+whether two runs' outputs came from the same install and processor, so a comparison of them can
+expect the same bits or only the same scatter.
 """
 
 from __future__ import annotations

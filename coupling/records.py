@@ -80,9 +80,10 @@ def lo_lc_min_coke_m(case) -> float:
     """The thinnest coke a station's Lo/Lc and O/C are reported at: MIN_COKE_M on the fast path;
     on the DEM path also `dem.lo_lc_min_coke_parcels` coke parcel diameters.  A DEM layer's
     thickness is the difference of two surfaces read off parcels (charging.dem_surface), and a
-    coke layer under a parcel thick is a scatter of parcels in the gaps of the bed below: the
-    same cycle charged with other draws gives ratios several times apart there
-    (docs/physics.md, "Lo/Lc where the coke is a parcel thick")."""
+    coke layer under half a parcel thick is a scatter of parcels in the hollows of the bed
+    below: on demo-dem-quick two draws of the same station's Lo/Lc differ there by a median of
+    1.2–5.6, against 0.2–0.4 over thicker coke (docs/physics.md, "Lo/Lc where the coke is a
+    parcel thick")."""
     d = coke_parcel_diameter_m(case) if case.model.charging == "dem" else None
     return MIN_COKE_M if d is None else max(MIN_COKE_M, case.dem.lo_lc_min_coke_parcels * d)
 

@@ -85,7 +85,12 @@ def lo_lc_min_coke_m(case) -> float:
     1.2–5.6, against 0.2–0.4 over thicker coke (docs/physics.md, "Lo/Lc where the coke is a
     parcel thick")."""
     d = coke_parcel_diameter_m(case) if case.model.charging == "dem" else None
-    return MIN_COKE_M if d is None else max(MIN_COKE_M, case.dem.lo_lc_min_coke_parcels * d)
+    return MIN_COKE_M if d is None else coke_floor_m(case.dem.lo_lc_min_coke_parcels, d)
+
+
+def coke_floor_m(parcels: float, coke_parcel_diameter_m: float) -> float:
+    """The floor of `parcels` coke parcel diameters, and at least MIN_COKE_M."""
+    return max(MIN_COKE_M, parcels * coke_parcel_diameter_m)
 
 
 def ratio_or_none(num: np.ndarray, den: np.ndarray, den_min: float, keep=None) -> list:

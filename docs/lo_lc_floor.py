@@ -50,8 +50,8 @@ def _read(run: Path) -> dict:
 
 
 def _lo_lc(run: dict, factor: float) -> list[list]:
-    from coupling.records import MIN_COKE_M, lo_lc_at_floor
-    return [lo_lc_at_floor(c, max(MIN_COKE_M, factor * run["d_m"])) for c in run["cycles"]]
+    from coupling.records import coke_floor_m, lo_lc_at_floor
+    return [lo_lc_at_floor(c, coke_floor_m(factor, run["d_m"])) for c in run["cycles"]]
 
 
 def _figure(a: list, b: list) -> float | None:
@@ -73,8 +73,8 @@ def by_factor(runs: list[dict], factor: float) -> dict:
     periodic = [_figure(c[k - 1], c[k]) for c in lo for k in range(1, len(c))]
     n = min(len(c) for c in lo)
     seeds = [_figure(a[k], b[k]) for a, b in itertools.combinations(lo, 2) for k in range(n)]
-    from coupling.records import MIN_COKE_M
-    return {"factor": factor, "floor_m": max(MIN_COKE_M, factor * runs[0]["d_m"]), "stations": len(have) / len(flat),
+    from coupling.records import coke_floor_m
+    return {"factor": factor, "floor_m": coke_floor_m(factor, runs[0]["d_m"]), "stations": len(have) / len(flat),
             "largest": max(have) if have else None, "periodic": _stats(periodic), "seeds": _stats(seeds)}
 
 

@@ -120,4 +120,3 @@ def bfsim(args, env_extra=None):
     env.update(env_extra or {})
     return subprocess.run([sys.executable, "-m", "coupling.cli", *args], capture_output=True, text=True, env=env,
                           cwd=ROOT, timeout=600)
-

@@ -13,10 +13,10 @@ from .helpers import bfsim, run_text
 
 QUICK = (ROOT / "cases" / "demo-dem-quick.toml").read_text()
 # one cycle of one ring a dump (the tool, not the case, is under test: 7 s a cycle, not 16)
-ONE_CYCLE = edit_case(edit_case(edit_case(edit_case(
-    QUICK, "cycles = 2", "cycles = 1"), "settle_time_s = 1.0", "settle_time_s = 0.5"),
-    "rings = [{ notch = 1, revolutions = 1 }, { notch = 2, revolutions = 1 }]", "rings = [{ notch = 1, revolutions = 1 }]"),
-    "rings = [{ notch = 1, revolutions = 1 }, { notch = 2, revolutions = 1 }]", "rings = [{ notch = 1, revolutions = 1 }]")
+TWO_RINGS = "rings = [{ notch = 1, revolutions = 1 }, { notch = 2, revolutions = 1 }]"
+assert QUICK.count(TWO_RINGS) == 2                      # both dumps
+ONE_CYCLE = edit_case(edit_case(QUICK, "cycles = 2", "cycles = 1"), "settle_time_s = 1.0", "settle_time_s = 0.5"
+                      ).replace(TWO_RINGS, "rings = [{ notch = 1, revolutions = 1 }]")
 
 
 def _dump(z, removed_kg, mass_kg=10.0):

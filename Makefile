@@ -8,6 +8,8 @@ export MPLBACKEND := Agg
 export VTK_DEFAULT_OPENGL_WINDOW := vtkEGLRenderWindow
 
 CASE ?= cases/demo.toml
+# test processes (pytest-xdist): the suite's CPU time is about 15 min, 8 min of wall time on 2 cores
+TEST_WORKERS ?= 2
 
 .PHONY: run test setup bench clean
 
@@ -23,7 +25,7 @@ run: setup
 	$(BIN)/bfsim run $(CASE) --force
 
 test: setup
-	$(BIN)/python -m pytest -q -x --durations=10
+	$(BIN)/python -m pytest -q -x -n $(TEST_WORKERS) --durations=10
 
 bench: setup
 	$(BIN)/python benchmarks/profile_speed.py

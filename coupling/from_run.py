@@ -59,7 +59,7 @@ def _source_checkpoint(case, src_dir: Path):
     at a cycle's end.  Only the newest checkpoints are opened, not each of a long run's."""
     from charging.dem.atomic import unreadable_h5
     from cases import loads_case
-    from .cli import case_as_run
+    from .restore import case_as_run
     from .writers import CHECKPOINTS
 
     if not src_dir.is_dir():

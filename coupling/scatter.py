@@ -99,7 +99,7 @@ def largest(samples: list[dict]) -> dict:
 def _run_case(run: Path):
     """(case, latest checkpoint) of the run in ``run``; ScatterRefused if it is none, or not a DEM run."""
     from cases import CaseError, loads_case
-    from .cli import case_as_run
+    from .restore import case_as_run
     from .writers import CHECKPOINTS, latest_checkpoint
 
     if not run.is_dir():
@@ -179,7 +179,7 @@ def plan(run: Path, cycle: int | None, nudge_m: float | None, samples: int, lead
 def recharge(p: dict, change: dict, writers=()) -> tuple[dict, list[dict], float]:
     """(cycle record, dump records, wall s) of the plan's cycle charged again, with the change
     (a stream, a nudge: `plan`) made ``lead`` cycles before it."""
-    from .cli import restored_run
+    from .restore import restored_run
     from .model import build_model
     from .simulation import Simulation, fresh_state
 

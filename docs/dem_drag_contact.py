@@ -103,7 +103,7 @@ class ContactLog:
 def recharge(base: Path, case_text: str, case_path: str, dump_no: int, drag: bool, nudge_m: float = 0.0) -> dict:
     """Charge dump `dump_no` of the run in `base` again with `case_text` (module docstring)."""
     from cases import loads_case
-    from coupling.cli import restored_state
+    from coupling.restore import restored_state
     from coupling.model import build_model
     from coupling.simulation import Simulation, fresh_state
     model = build_model(loads_case(case_text, case_path))
@@ -255,7 +255,7 @@ def shifts(off: dict, other: dict, flight_m: np.ndarray | None = None) -> list[d
 def base_rest(base: Path, dump_no: int) -> tuple[np.ndarray, np.ndarray]:
     """(pid, position) of dump `dump_no`'s parcels in the base run's checkpoint after that dump
     (restored as `bfsim run --resume` does: the engine's and the bank's), by pid."""
-    from coupling.cli import restored_run
+    from coupling.restore import restored_run
     model, _state = restored_run(base, base / "checkpoints" / f"dump_{dump_no:05d}.h5")
     p = model.charger.all_particles()
     sel = np.flatnonzero(p.dump_id == dump_no)

@@ -38,7 +38,7 @@ def _case(run: Path):
 def dem_radii(run: Path, case) -> dict:
     """{dump: {true diameter mm: (mass kg, mass-weighted mean radius m)}, plus 'all'} of each
     dump's parcels in the checkpoint written at its end (restored as `bfsim run --resume` does)."""
-    from coupling.cli import restored_run
+    from coupling.restore import restored_run
     out = {}
     for k in range(1, len(case.program.dumps) * case.case.cycles + 1):
         model, _state = restored_run(run, run / "checkpoints" / f"dump_{k:05d}.h5")

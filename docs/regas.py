@@ -34,7 +34,7 @@ def lowest_bottom(position_m, radius_m, r_edges_m):
 
 
 def regas(run_dir: Path) -> dict:
-    from coupling.cli import restored_run
+    from coupling.restore import restored_run
     from coupling.simulation import Simulation
 
     model, state = restored_run(run_dir)       # the case the run was made from, as `bfsim run --resume` restores it

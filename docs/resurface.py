@@ -28,7 +28,7 @@ sys.path.insert(0, str(ROOT))
 
 
 def resurface(run_dir: Path) -> list[dict]:
-    from coupling.cli import restored_run
+    from coupling.restore import restored_run
 
     summary = json.loads((run_dir / "summary.json").read_text())
     if any(d.get("wait_s", 0.0) > 0.0 for d in summary["dumps"][1:]):
@@ -58,7 +58,7 @@ def axis_parcels(run_dir: Path, r_max_m: float = 0.066) -> list[dict]:
     """Per dump checkpoint: the charged parcels whose centres lie within ``r_max_m`` of the axis
     (the innermost ring of the surface estimate), highest first, and the highest top of the
     support's spheres there (`--axis`: is the surface at the axis a charged parcel's?)."""
-    from coupling.cli import restored_run
+    from coupling.restore import restored_run
 
     out = []
     for k, cp in enumerate(sorted((run_dir / "checkpoints").glob("dump_*.h5"))):

@@ -3,7 +3,7 @@
     .venv/bin/python docs/strays.py RUN_DIR [RUN_DIR ...]
 
 RUN_DIR is a run's output folder (e.g. results/mio-1to3).  The script restores the state of
-the run's last checkpoint (as `bfsim run --resume` does, `coupling.cli.restored_run`) and
+the run's last checkpoint (as `bfsim run --resume` does, `coupling.restore.restored_run`) and
 prints, per run, the parcels whose bottom lies within 0.05 m of the domain bottom: how many,
 how many of them belong to the initial bed's support, and each one's dump, radius r from
 the axis, height and diameter.  In a batch scene without descent (mio-1to3) nothing
@@ -27,7 +27,7 @@ BAND_M = 0.05
 
 
 def strays(run_dir: Path) -> dict:
-    from coupling.cli import restored_run
+    from coupling.restore import restored_run
 
     model, _state = restored_run(run_dir)
     p = model.charger.all_particles()

@@ -494,7 +494,7 @@ def test_bed_porosity_materials_gives_the_gas_the_cases_porosity_in_the_parcels_
     the parcels' own packing reads outside that range; the layer cells do not change; the
     pressure drop changes, to what docs/dem_packing.py makes of the run's stored cells."""
     from dataclasses import replace
-    from coupling.cli import restored_run
+    from coupling.restore import restored_run
     from coupling.simulation import Simulation
     _, out, _ = one_cycle
     model, state = restored_run(out)

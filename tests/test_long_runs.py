@@ -14,7 +14,7 @@ import h5py
 import pytest
 
 from cases import loads_case
-from coupling import cli, vtk_out
+from coupling import cli, restore, vtk_out
 from coupling.schedule import WallShare
 from coupling.writers import checkpoint_history
 
@@ -98,7 +98,7 @@ def test_a_missing_checkpoint_is_refused_by_name(run_dir, tmp_path):
     out = tmp_path / "out"
     shutil.copytree(ref, out)
     (out / "checkpoints" / "dump_00002.h5").unlink()
-    with pytest.raises(cli.UsageError, match="record of dump 2.*--force"):
+    with pytest.raises(restore.RestoreError, match="record of dump 2.*--force"):
         cli.run_case(loads_case(case.read_text(), str(case)), out, resume=True)
 
 
@@ -163,7 +163,7 @@ def test_the_plots_of_a_run_of_many_cycles_stay_readable(run_dir, tmp_path):
     from coupling.simulation import Simulation
     from coupling.writers import PlotWriter
     _case, out = run_dir
-    model, state = cli.restored_run(out)
+    model, state = restore.restored_run(out)
     sim = Simulation(model, [], state)
     summary = json.loads((out / "summary.json").read_text())
     summary["cycles"] = [dict(summary["cycles"][k % CYCLES], cycle=k + 1) for k in range(60)]

@@ -21,7 +21,7 @@ import pytest
 from cases import loads_case
 from charging.dem.insertion import SizeClasses
 from charging.dem_setup import drift_fractions, drift_order, rolling_alphas
-from coupling import cli, divisions
+from coupling import cli, divisions, restore
 from coupling.model import build_model
 from coupling.simulation import Simulation
 
@@ -69,7 +69,7 @@ def test_axis_parcels_lists_the_charged_parcels_near_the_axis_highest_first(quic
     spec.loader.exec_module(mod)
     rows = mod.axis_parcels(quick_dir, r_max_m=0.3)
     assert [r["dump"] for r in rows] == [1, 2]
-    model, _state = cli.restored_run(quick_dir, sorted((quick_dir / "checkpoints").glob("dump_*.h5"))[-1])
+    model, _state = restore.restored_run(quick_dir, sorted((quick_dir / "checkpoints").glob("dump_*.h5"))[-1])
     p = model.charger.all_particles()
     r = np.hypot(p.position_m[:, 0], p.position_m[:, 1])
     want = sorted((round(float(z), 3) for z, rr, d in zip(p.position_m[:, 2] + p.radius_m, r, p.dump_id)

@@ -216,7 +216,7 @@ def test_restored_run_builds_the_case_the_run_was_made_with(reference, tmp_path)
     """The analysis scripts' `restored_run` pins a changed default to the checkpoint's record
     (here the sector stream and the overlap guard, neither in the file); without the record
     it reads the text with today's defaults."""
-    from coupling.cli import restored_run
+    from coupling.restore import restored_run
     _case, ref_out = reference
 
     def edit(rec):

@@ -53,7 +53,7 @@ def test_rung_text_sets_keys_and_drops_material_coarse_grain():
 
 
 def test_with_keys_sets_and_removes_keys_and_keeps_material_coarse_grain():
-    """`with_keys` (the pinning of `coupling.cli.case_as_run`) sets a key as given, removes one
+    """`with_keys` (the pinning of `coupling.restore.case_as_run`) sets a key as given, removes one
     given None, and has no ladder rule: the materials' own coarse-graining stays."""
     from cases import loads_case
     from coupling.tradeoff import with_keys

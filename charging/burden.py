@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import exact
 from .geometry import Throat, xi_weights
 from .materials import MaterialProps
 
@@ -60,14 +61,14 @@ class Burden:
     def volume_between(self, z_low: np.ndarray, z_high: np.ndarray) -> float:
         """Exact volume (m³) between two surfaces (z_high ≥ z_low)."""
         t = self.throat
-        return float(2.0 * np.pi * t.radius_m**2 * self.weights @ (t.zeta(z_high) - t.zeta(z_low)))
+        return 2.0 * np.pi * t.radius_m**2 * exact.weighted_sum(t.zeta(z_high) - t.zeta(z_low), self.weights)
 
     def layer_volumes(self) -> np.ndarray:
         if not self.tops:
             return np.zeros(0)
         t = self.throat
         q = t.zeta(np.vstack([self.base_z] + self.tops))
-        return 2.0 * np.pi * t.radius_m**2 * (np.diff(q, axis=0) @ self.weights)
+        return 2.0 * np.pi * t.radius_m**2 * exact.weighted_sum(np.diff(q, axis=0), self.weights)
 
     def layer_masses(self) -> np.ndarray:
         rho = np.array([self.materials[i.material].bulk_density_kg_m3 for i in self.info])

@@ -41,6 +41,7 @@ import numpy as np
 from cases.schema import MAX_RIBS
 from cases.spec import CaseError
 
+from . import exact
 from .burden import Burden, LayerInfo
 from .dem import Cone, Cylinder, Engine, Plane
 from .dem.chute import ChuteDriver, TiltProgram, UChute
@@ -456,9 +457,9 @@ class DemCharger(FrozenBed, Restartable, ProfileCharger):
         er, et = np.array([c, s, 0.0]), np.array([-s, c, 0.0])
         v = ex.v_radial_m_s * er + ex.v_tangential_m_s * et + np.array([0.0, 0.0, ex.v_vertical_m_s])
         tip = ex.tip_r_m * er + np.array([0.0, 0.0, ex.tip_z_m])
-        vhat = v / np.linalg.norm(v)
+        vhat = v / exact.norm(v)
         a = np.cross(vhat, [0.0, 0.0, 1.0])
-        a = et if np.linalg.norm(a) < 1e-9 else a / np.linalg.norm(a)
+        a = et if exact.norm(a) < 1e-9 else a / exact.norm(a)
         b = np.cross(vhat, a)
         side = int(math.ceil(math.sqrt(m)))
         slots = self.rng.permutation(side * side)[:m]

@@ -45,6 +45,8 @@ import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
+from . import exact
+
 RE_NEWTON = 1000.0          # above it C_d is Newton's constant 0.44
 CD_NEWTON = 0.44
 _MAX_FLIGHT_S = 60.0        # guard: a throat's flight takes about a second
@@ -113,7 +115,7 @@ def haider_levenspiel_coefficients(phi: float) -> tuple[float, float, float, flo
 def acceleration(v: np.ndarray, drag: FlightDrag, g: float) -> np.ndarray:
     """dv/dt of a particle moving at ``v`` (x, y, z; module docstring)."""
     rel = np.array([v[0], v[1], v[2] - drag.gas_velocity_m_s])
-    speed = math.sqrt(rel @ rel)
+    speed = exact.norm(rel)
     ratio = drag.gas_density_kg_m3 / drag.particle_density_kg_m3
     out = -0.75 * ratio * _cd_over_d_times_speed(speed, drag) * rel
     out[2] -= g * (1.0 - ratio)

@@ -29,6 +29,7 @@ import math
 import numpy as np
 from scipy.optimize import brentq
 
+from . import exact
 from .burden import Burden, LayerInfo
 
 G = 9.81
@@ -83,7 +84,7 @@ def coke_collapse(burden: Burden, ore_index: int, mixed_index: int, ore_mass_kg:
 
     def removed_mass(delta: float) -> float:
         cut = np.where(zone, np.minimum(delta, thick), 0.0)
-        return scale * float(burden.weights @ cut) * coke.bulk_density_kg_m3
+        return scale * exact.dot(burden.weights, cut) * coke.bulk_density_kg_m3
 
     available = removed_mass(float(thick.max()))
     if available <= 0.0:
@@ -100,7 +101,7 @@ def coke_collapse(burden: Burden, ore_index: int, mixed_index: int, ore_mass_kg:
     for k in range(k0, len(burden.tops)):
         burden.tops[k] = np.minimum(burden.tops[k], new_coke_top)
     level = brentq(lambda q: _pool_volume(burden, lowered, inside, q) - mix_volume, float(lowered.min()),
-                   float(lowered.max()) + mix_volume / (scale * float(burden.weights @ inside)) + 1.0,
+                   float(lowered.max()) + mix_volume / (scale * exact.dot(burden.weights, inside)) + 1.0,
                    xtol=1e-14, rtol=8.9e-16)
     pool = np.where(inside, np.maximum(lowered, level), lowered)
     burden.add_layer(t.z_of_zeta(pool), LayerInfo(mixed_index, dump_no, cycle_no, 0))
@@ -112,4 +113,4 @@ def coke_collapse(burden: Burden, ore_index: int, mixed_index: int, ore_mass_kg:
 def _pool_volume(burden: Burden, zeta_surface: np.ndarray, inside: np.ndarray, level: float) -> float:
     """Volume of a flat pool at `level` (in zeta) filling the surface where `inside`."""
     depth = np.where(inside, np.maximum(level - zeta_surface, 0.0), 0.0)
-    return 2.0 * math.pi * burden.throat.radius_m**2 * float(burden.weights @ depth)
+    return 2.0 * math.pi * burden.throat.radius_m**2 * exact.dot(burden.weights, depth)

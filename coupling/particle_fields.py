@@ -42,6 +42,8 @@ import math
 
 import numpy as np
 
+from charging import exact
+
 K_POINTS = 32
 EPS_MAX = 0.95
 EPS_MIN = 0.26   # the densest packing of equal spheres (FCC): a window that holds more solid
@@ -54,7 +56,7 @@ def ball_points(k: int = K_POINTS) -> np.ndarray:
     pts = []
     while len(pts) < k:
         p = rng.uniform(-1.0, 1.0, 3)
-        if p @ p <= 1.0:
+        if exact.dot(p, p) <= 1.0:
             pts.append(p)
     pts = np.array(pts)
     return pts - pts.mean(axis=0)       # centred: the volume's centroid is the sphere's

@@ -47,6 +47,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import exact
 from .walls import NGEOM, WALL_PLATE, Plate, plate_geometry
 
 LINERS = ("straight", "rockbox", "hybrid")
@@ -349,14 +350,14 @@ class TipSampler:
         tilt, rate, az = driver.state(eng.time_s)
         es, en, et = chute_frame(tilt, az)
         rel = p.position_m - self.chute.pivot_m()
-        s = rel @ es
+        s = exact.rows_dot(rel, es)
         out = s > self.chute.length_m
         low = p.position_m[:, 2] < self.z_floor_m
         if out.any():
             om = self.chute.omega_rad_s(tilt, az, driver.rpm, rate)
             vrel = p.velocity_m_s[out] - np.cross(om, rel[out])
-            self._rows.append((np.full(int(out.sum()), eng.time_s), p.pid[out].copy(), vrel @ es,
-                               p.velocity_m_s[out].copy(), rel[out] @ et))
+            self._rows.append((np.full(int(out.sum()), eng.time_s), p.pid[out].copy(), exact.rows_dot(vrel, es),
+                               p.velocity_m_s[out].copy(), exact.rows_dot(rel[out], et)))
         if (out | low).any():
             eng.remove(out | low)
 

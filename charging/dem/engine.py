@@ -24,6 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import exact
 from . import neighbours as nbm
 from . import threads as dem_threads
 from .forces import forces_parallel, forces_serial
@@ -435,7 +436,7 @@ class Engine:
         """Gravitational potential −m·g·x (relative to the origin)."""
         p = self.particles
         m = p.frozen == 0
-        return float(-np.sum(p.mass_kg[m] * (p.position_m[m] @ np.asarray(self.gravity_m_s2))))
+        return float(-np.sum(p.mass_kg[m] * exact.rows_dot(p.position_m[m], self.gravity_m_s2)))
 
     def total_energy_j(self) -> float:
         kt, kr = self.particles.kinetic_energy_j()

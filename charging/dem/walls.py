@@ -36,6 +36,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import exact
 from ._jit import jit_inline as jit
 
 WALL_PLANE, WALL_CYLINDER, WALL_CONE, WALL_PLATE = 0, 1, 2, 3
@@ -58,7 +59,7 @@ class Plane:
     def pack(self) -> tuple[int, np.ndarray]:
         g = np.zeros(NGEOM)
         nrm = np.asarray(self.normal, float)
-        ln = float(np.linalg.norm(nrm))
+        ln = exact.norm(nrm)
         if not ln > 0.0:
             raise ValueError(f"Plane normal {self.normal} has zero length")
         g[0:3] = self.point_m
@@ -144,13 +145,13 @@ class Plate:
     def pack(self) -> tuple[int, np.ndarray]:
         u = np.asarray(self.axis_u, float)
         w = np.asarray(self.axis_w, float)
-        lu = float(np.linalg.norm(u))
+        lu = exact.norm(u)
         if not lu > 0.0:
             raise ValueError(f"Plate axis_u {self.axis_u} has zero length")
         u = u / lu
-        w = w - (w @ u) * u   # Gram–Schmidt: w ⟂ u
-        lw = float(np.linalg.norm(w))
-        if not lw > 1e-12 * max(1.0, float(np.linalg.norm(self.axis_w))):
+        w = w - exact.dot(w, u) * u   # Gram–Schmidt: w ⟂ u
+        lw = exact.norm(w)
+        if not lw > 1e-12 * max(1.0, exact.norm(self.axis_w)):
             raise ValueError(f"Plate axes {self.axis_u}, {self.axis_w} are parallel or zero")
         if not (self.half_u_m > 0.0 and self.half_w_m > 0.0):
             raise ValueError(f"Plate half-lengths {self.half_u_m}, {self.half_w_m} must be > 0")

@@ -27,12 +27,18 @@ from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
-from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
 from . import flight_drag
 
 _MAX_TIME_ON_CHUTE_S = 100.0  # guard: a real chute is passed in well under 2 s
+# The slide's step (classical RK4, fixed): halving it changes the exit speed and time by at
+# most 2.3e-12 relative (tilt 5-70 deg, mu 0-0.6, 0-20 rpm), and they agree with scipy's DOP853
+# at rtol 1e-13 to 4e-11 (tests/test_trajectory.py).  A fixed step in plain Python floats
+# gives the same bits on every processor.  scipy's solve_ivp, used before, takes its error
+# norms and stage sums through BLAS, whose kernels (chosen by processor) changed the exit's
+# last bits, and a DEM heap grew them to another draw (docs/dem.md, "Across machines").
+_SLIDE_STEP_S = 2e-3
 _N_SAMPLES = 257  # time samples between the break-radius crossings (the kinks of the surface)
 
 
@@ -86,23 +92,30 @@ def _slide(s_start, v_start, s_end, mu, alpha, omega, g) -> tuple[float, float]:
     if v_start <= 0.0 and accel(s_start, 0.0) <= 0.0:
         raise stuck(s_start)
 
-    def at_end(t, y):
-        return y[0] - s_end
+    def step(s, v, h):
+        return rk4_step(accel, s, v, h)
 
-    def stopped(t, y):
-        return y[1]
+    t, s, v = 0.0, float(s_start), float(v_start)
+    while t < _MAX_TIME_ON_CHUTE_S:
+        s_new, v_new = step(s, v, _SLIDE_STEP_S)
+        if s_new >= s_end:           # the exit is inside this step: the step that ends on it
+            h = brentq(lambda h: step(s, v, h)[0] - s_end, 0.0, _SLIDE_STEP_S, xtol=1e-16, rtol=8.9e-16)
+            return step(s, v, h)[1], t + h
+        if v_new <= 0.0:             # it stops (static friction taken equal to kinetic)
+            raise stuck(s_new)
+        t, s, v = t + _SLIDE_STEP_S, s_new, v_new
+    raise ValueError(f"chute exit not reached within {_MAX_TIME_ON_CHUTE_S} s "
+                     f"(tilt={math.degrees(alpha):g} deg, mu={mu:g})")
 
-    at_end.terminal, at_end.direction = True, 1.0
-    stopped.terminal, stopped.direction = True, -1.0
-    sol = solve_ivp(lambda t, y: (y[1], accel(y[0], y[1])), (0.0, _MAX_TIME_ON_CHUTE_S),
-                    (s_start, v_start), method="DOP853", rtol=1e-11, atol=1e-12,
-                    events=(at_end, stopped))
-    if sol.t_events[1].size:
-        raise stuck(float(sol.y_events[1][0][0]))
-    if not sol.t_events[0].size:
-        raise ValueError(f"chute exit not reached within {_MAX_TIME_ON_CHUTE_S} s "
-                         f"(tilt={math.degrees(alpha):g} deg, mu={mu:g})")
-    return float(sol.y_events[0][0][1]), float(sol.t_events[0][0])
+
+def rk4_step(accel, s: float, v: float, h: float) -> tuple[float, float]:
+    """(s, s') after one classical Runge–Kutta step of h for s'' = accel(s, s')."""
+    k1s, k1v = v, accel(s, v)
+    k2s, k2v = v + 0.5 * h * k1v, accel(s + 0.5 * h * k1s, v + 0.5 * h * k1v)
+    k3s, k3v = v + 0.5 * h * k2v, accel(s + 0.5 * h * k2s, v + 0.5 * h * k2v)
+    k4s, k4v = v + h * k3v, accel(s + h * k3s, v + h * k3v)
+    return (s + h / 6.0 * (k1s + 2.0 * k2s + 2.0 * k3s + k4s),
+            v + h / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v))
 
 
 @lru_cache(maxsize=4096)

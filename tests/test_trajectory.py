@@ -176,6 +176,52 @@ def test_results_are_cached():
     assert chute_exit(L, np.float64(33.0), 8, 0.25, FEED, PIVOT) is a
 
 
+@pytest.mark.parametrize("tilt", [5.0, 35.0, 70.0])
+@pytest.mark.parametrize("mu", [0.0, 0.4])
+@pytest.mark.parametrize("rpm", [0.0, 13.4, 20.0])
+@pytest.mark.parametrize("feed", [0.0, 4.0])
+def test_the_slide_agrees_with_scipys_dop853(tilt, mu, rpm, feed):
+    """The fixed-step RK4 slide against scipy's DOP853 at rtol 1e-13 (an integrator we did not
+    write), with rotation and friction, where no closed form exists: to 1e-10."""
+    from scipy.integrate import solve_ivp
+    a, w = math.radians(tilt), 2 * math.pi * rpm / 60
+    sa, ca = math.sin(a), math.cos(a)
+
+    def rhs(t, y):
+        return y[1], G * ca + w**2 * y[0] * sa**2 - mu * math.hypot(G * sa - w**2 * y[0] * sa * ca, 2 * w * y[1] * sa)
+
+    def out(t, y):
+        return y[0] - L
+    out.terminal, out.direction = True, 1.0
+    ref = solve_ivp(rhs, (0.0, 100.0), (0.0, feed * ca), method="DOP853", rtol=1e-13, atol=1e-14, events=out)
+    try:
+        ex = chute_exit(L, tilt, rpm, mu, feed, PIVOT)
+    except ValueError:
+        assert ref.status != 1 or ref.y[1].min() <= 0.0      # it stops in the reference too
+        return
+    assert ex.speed_m_s == pytest.approx(ref.y_events[0][0][1], rel=1e-10)
+    assert ex.time_on_chute_s == pytest.approx(ref.t_events[0][0], rel=1e-10)
+
+
+def test_the_chute_exit_has_the_same_bits_whatever_blas_kernel():
+    """OpenBLAS picks its kernels by processor; scipy's solve_ivp (the slide's integrator
+    before) took its norms through them, and the exit's last bits changed with
+    OPENBLAS_CORETYPE: a DEM run then became another draw on another machine."""
+    import os
+    import subprocess
+    import sys
+    code = ("from charging.trajectory import chute_exit\n"
+            "for t, r, m in ((35.0, 8.0, 0.4), (48.0, 13.4, 0.3), (20.0, 0.0, 0.6)):\n"
+            f"    e = chute_exit({L}, t, r, m, {FEED}, {PIVOT})\n"
+            "    print(repr(e.speed_m_s), repr(e.time_on_chute_s))\n")
+    out = set()
+    for kernel in ("", "Nehalem", "Sandybridge"):
+        env = dict(os.environ, OPENBLAS_CORETYPE=kernel)
+        res = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
+        out.add(res.stdout)
+    assert len(out) == 1, out
+
+
 # --- free flight --------------------------------------------------------------------------
 
 def flat_closed_form(ex, offset, drop):

@@ -3,9 +3,11 @@
 
 A run is deterministic on one machine and install: the same case gives the same bits, on any
 thread count, resumed or not (docs/dem.md).  Across installs and processors it need not be:
-a compiled kernel may round its last bit otherwise (another numba or LLVM, another instruction
-set), and a DEM heap's chaos grows such a difference to the parcels' scatter within a dump
-(docs/physics.md, "A DEM run's scatter"; docs/dem.md, "Across machines").  This record says
+a library may round a last bit otherwise (another numba or LLVM, another numpy loop or BLAS
+kernel for another instruction set), and a DEM heap's chaos grows such a difference to the
+parcels' scatter within a dump (docs/physics.md, "A DEM run's scatter"; docs/dem.md, "Across
+machines": OpenBLAS's kernels did, through scipy's solve_ivp in the chute slide, until the
+slide was integrated without it).  This record says
 whether two runs' outputs came from the same install and processor, so a comparison of them can
 expect the same bits or only the same scatter.
 """

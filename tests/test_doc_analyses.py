@@ -1,7 +1,7 @@
 """The analysis scripts of docs/ on hand-made inputs: tata_spread.py (seed 003's radial-spread
 claim), tata_resolution.py, tata_rpm.py (seed 003 at several chute speeds), tata_rings.py (narrower rings), tata_geometry.py (rib dimensions), tata_roll.py (rolling models), tata_evenness.py (evenness over the plane), mio_variants.py, yu_rings.py
 (seed 001's ring coverage), yu_cover.py (its top view), tata_seed_pairs.py (single scenes, seed by seed, ring by ring and pooled by scene),
-make_dem_runs_figure.py, coke_collapse.py, dem_packing.py, sector_surface.py, sector_stream.py and centre_flow.py (the DEM runs against the profile model and each other), transition.py (a charging change from another run's bed), flight_drag_effect.py (what the drag-free flight costs), dem_drag_contact.py (where the DEM's drag moves a dump), dem_scatter.py (bfsim scatter against other seeds)."""
+make_dem_runs_figure.py, coke_collapse.py, dem_packing.py, sector_surface.py, sector_stream.py and centre_flow.py (the DEM runs against the profile model and each other), transition.py (a charging change from another run's bed), flight_drag_effect.py (what the drag-free flight costs), dem_drag_contact.py (where the DEM's drag moves a dump), dem_scatter.py (bfsim scatter against other seeds), bits_by_target.py (which library choice changes a run's bits)."""
 
 import importlib.util
 import json
@@ -1005,3 +1005,23 @@ def test_lo_lc_floor_takes_the_ratios_again_at_each_floor(tmp_path):
     assert thin["n"] == 2 and thin["largest"] == pytest.approx(18.0)
     assert mod.main([str(a), str(b), "--figure", str(tmp_path / "f.png"), "--json", str(tmp_path / "f.json")]) == 0
     assert json.loads((tmp_path / "f.json").read_text())["by_factor"][2]["factor"] == 0.5
+
+
+def test_bits_by_target_counts_the_figures_that_differ():
+    """docs/bits_by_target.py's comparison on two hand-made summaries: wall times and provenance
+    are not figures; a changed surface height and a changed count are, and the largest
+    stock-line change is the surface's."""
+    mod = _load("bits_by_target")
+
+    def summary(z, steps, wall):
+        return {"case_file": "x.toml", "threads": 1, "environment": {"numpy": "2"},
+                "dumps": [{"wall_s": wall, "surface": {"z_m": z}, "dem": {"wall_s": wall, "steps": steps}}],
+                "cycles": [{"wall_s": wall, "lo_lc": [None, 2.0]}]}
+
+    a = summary([0.0, 0.5], 10, 1.0)
+    same = mod.compare(a, summary([0.0, 0.5], 10, 7.0) | {"threads": 2, "environment": {"numpy": "3"}})
+    assert same == {"bits_equal": True, "figures": 5, "figures_differ": 0, "first_differ": None,
+                    "stock_line_max_dz_m": 0.0}
+    other = mod.compare(a, summary([0.0, 0.5 + 2e-3], 11, 1.0))
+    assert not other["bits_equal"] and other["figures_differ"] == 2
+    assert other["first_differ"] == "dumps[0].dem.steps" and other["stock_line_max_dz_m"] == pytest.approx(2e-3)

@@ -54,7 +54,7 @@ from .dem_setup import (build_registry, dump_parcels, gated_release_times, light
 from .dem_support import lattice_bed, support_diameter_m
 from .dem_bed import FrozenBed
 from .dem_restart import DemDumpStats, DumpProgress, Restartable, ResumeRefused
-from .dem_surface import filled_below_m, surface_at_nodes
+from .dem_surface import dump_cell_thickness, filled_below_m, surface_at_nodes
 from .profile import DumpResult, OverfillError, ProfileCharger
 from .program import dump_schedule
 from .trajectory import chute_exit
@@ -533,6 +533,19 @@ class DemCharger(FrozenBed, Restartable, ProfileCharger):
         if np.any(z >= self.throat.top_m):
             raise OverfillError(f"the parcels reach the throat top (z = {self.throat.top_m:g} m)")
         return np.maximum(z, z_old)
+
+    def cycle_cells(self, burden: Burden, cycle: int) -> tuple[np.ndarray, np.ndarray]:
+        """The cycle's ore and coke thickness per polar cell of the stock-line estimate, read off
+        the parcels now (after its last dump): (bins, cells) each [m], NaN where a cell has no
+        parcel (charging.dem_surface.dump_cell_thickness; the support's held parcels left out,
+        as in `surface`).  A dump counts toward the ore by its material's ore solid fraction."""
+        mine = sorted({info.dump: info.material for info in burden.info if info.cycle == cycle}.items())
+        p = self.in_bed()
+        p = p.subset(~self.support[p.pid])
+        h = dump_cell_thickness(p.position_m, p.radius_m, p.dump_id, [k for k, _ in mine], self.throat.radius_m,
+                                self.case.dem.surface_bins, self.case.dem.sector_deg, r_min_m=self.surface_r_min_m)
+        f = np.array([burden.materials[m].ore_solid_fraction for _, m in mine])[:, None, None]
+        return np.sum(f * h, axis=0), np.sum((1.0 - f) * h, axis=0)
 
     def descend(self, law, duration_s: float) -> float:
         """Move the parcels with the kinematic field for `duration_s`; returns the mass removed [kg]."""

@@ -57,6 +57,29 @@ def surface_sectors(sector_deg: float) -> int:
     return max(1, int(round(sector_deg / SURFACE_CELL_DEG)))
 
 
+def dump_cell_thickness(position_m: np.ndarray, radius_m: np.ndarray, dump_id: np.ndarray, dumps, r_max_m: float,
+                        n_bins: int, sector_deg: float = 360.0, r_min_m: float = 0.0) -> np.ndarray:
+    """Each of ``dumps``' (ascending dump numbers) vertical thickness per polar cell of the
+    stock-line estimate, read off the parcels at one time: (len(dumps), n_bins, cells) [m].
+
+    The top of the parcels of dumps up to k (every earlier dump and the bed, by ``dump_id``)
+    less the top of those before k, cell by cell (`polar_surface`'s cells, `surface_sectors`
+    of them per bin); NaN where either top has no parcel, and in the bins `surface_at_nodes`
+    leaves out inside ``r_min_m``.  The stock line's z(r) is the mean of such cells' tops, so
+    a layer's thickness at r is the mean of its cells here, and their spread over the cells is
+    what makes it scatter between draws (coupling/records.py, `lo_lc_standard_error`)."""
+    ns = surface_sectors(sector_deg)
+    dumps = [int(k) for k in dumps]
+    tops = []
+    for last in [dumps[0] - 1] + dumps:
+        keep = dump_id <= last
+        tops.append(polar_surface(position_m[keep], radius_m[keep], r_max_m, n_bins, n_sectors=ns,
+                                  sector_deg=sector_deg)[2])
+    h = np.diff(np.stack(tops), axis=0)
+    h[:, _left_out(r_max_m, n_bins, r_min_m), :] = np.nan
+    return h
+
+
 def fill_gaps(z: np.ndarray) -> np.ndarray:
     """Linear interpolation over NaN entries (nearest value at the ends)."""
     ok = np.isfinite(z)

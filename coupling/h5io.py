@@ -27,7 +27,7 @@ from cases.loader import resolved_json
 UNIT_SUFFIXES = {"_m": "m", "_m2": "m2", "_m3": "m3", "_kg": "kg", "_s": "s", "_kg_m3": "kg/m3", "_pa": "Pa",
                  "_m_s": "m/s", "_deg": "deg"}
 DIMENSIONLESS = {"porosity", "shape_factor", "ore_fraction", "burden_fraction", "interior_fraction", "xi",
-                 "lo_lc", "o_c"}
+                 "lo_lc", "o_c", "lo_lc_se"}
 
 
 def unit_of(name: str) -> str:
@@ -188,7 +188,11 @@ def consolidate(path: Path, case, version: str, checkpoints: list[Path], cycles:
             put(g, "radii_m", summary["radii_m"])
             put(g, "lo_lc", np.array([np.nan if v is None else v for v in rec["lo_lc"]]))
             put(g, "o_c", np.array([np.nan if v is None else v for v in rec["o_c"]]))
-            g.attrs["missing"] = "NaN where the cycle has under 1 mm of coke at that radius"
+            if "lo_lc_se" in rec:     # the DEM path: Lo/Lc's standard error from the polar cells
+                put(g, "lo_lc_se", np.array([np.nan if v is None else v for v in rec["lo_lc_se"]]))
+            g.attrs["missing"] = ("NaN where the cycle's coke at that radius is thinner than summary.json's "
+                                  "lo_lc_min_coke_m (1 mm; on the DEM path also dem.lo_lc_min_coke_parcels coke "
+                                  "parcel diameters)")
         if static_cells is not None and static_cells[2] is not None:
             g = out.create_group("static/cells")
             put(g, "r_edges_m", static_cells[0])

@@ -143,16 +143,22 @@ def plot_curves(
     ylabel: str,
     title: str = "",
     ref: float | None = None,
+    errors: Mapping[str, np.ndarray] | None = None,
 ) -> Path:
     """Overlaid radial profiles (one line per label) over ``radii_m``; NaN values are gaps;
-    ``ref`` draws a dashed horizontal reference line. ``ylabel`` should carry its unit."""
+    ``ref`` draws a dashed horizontal reference line; ``errors`` (by label, NaN: none) draws
+    ±1 error bars on a curve's points. ``ylabel`` should carry its unit."""
     fig, ax = _new_axes()
     r = np.asarray(radii_m, dtype=float)
     for label, y in curves.items():
         y = np.asarray(y, dtype=float)
         if y.shape != r.shape:
             raise ValueError(f"curve {label!r}: shape {y.shape}, radii {r.shape}")
-        ax.plot(r, y, lw=1.5, marker="o", ms=2.5, label=str(label))  # markers keep isolated points
+        line, = ax.plot(r, y, lw=1.5, marker="o", ms=2.5, label=str(label))  # markers keep isolated points
+        e = None if errors is None else errors.get(label)
+        if e is not None and np.isfinite(np.asarray(e, float)).any():
+            ax.errorbar(r, y, yerr=np.nan_to_num(np.asarray(e, float)), fmt="none", ecolor=line.get_color(),
+                        elinewidth=0.8, capsize=2.0, alpha=0.7)
     if ref is not None:
         ax.axhline(float(ref), color="k", ls="--", lw=1.0, label=f"reference {ref:g}")
     if r.size > 1:

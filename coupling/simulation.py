@@ -241,6 +241,10 @@ class Simulation:
         cycle_record = None
         if last_of_cycle:
             cycle_record = records.cycle_record(st.burden, st.cycle, self.radii, self.min_coke_m)
+            layer_cells = getattr(self.model.charger, "cycle_cells", None)
+            if layer_cells is not None:     # the DEM: each station's Lo/Lc error from its polar cells
+                cycle_record["lo_lc_se"] = records.lo_lc_se(cycle_record, *layer_cells(st.burden, st.cycle),
+                                                            self.min_coke_m, st.burden.throat.radius_m, self.radii)
             n = len(dumps)
             cycle_record["wall_s"] = sum(d["wall_s"] for d in st.dumps[-n:] if d["cycle"] == st.cycle)
             if gas_fig is not None:

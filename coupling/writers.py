@@ -466,11 +466,15 @@ class PlotWriter(Writer):
             plotted.append(("gas_velocity_m_s", f"gas velocity {sim.model.case.gas.probe_depth_m:g} m under the "
                                                 "surface (m/s)"))
         for key, label in plotted:
-            curves = {c["cycle"]: np.array([np.nan if v is None else v for v in c[key]]) for c in summary["cycles"]}
+            curves = {c["cycle"]: _nan_for_none(c[key]) for c in summary["cycles"]}
             png = self.out / ("gas_distribution.png" if key == "gas_velocity_m_s" else f"{key}.png")
-            where = (f" (where the cycle's coke is at least {summary['lo_lc_min_coke_m'] * 1e3:.0f} mm thick)"
+            where = (f"\nwhere the cycle's coke is at least {summary['lo_lc_min_coke_m'] * 1e3:.0f} mm thick"
                      if key != "gas_velocity_m_s" else "")
-            _by_cycle(png, radii, curves, label, f"{name}: {label} by cycle{where}")
+            errors = ({c["cycle"]: _nan_for_none(c["lo_lc_se"]) for c in summary["cycles"] if "lo_lc_se" in c}
+                      if key == "lo_lc" else {})
+            if errors:
+                where += "; bars: ±1 standard error over the stock line's polar cells"
+            _by_cycle(png, radii, curves, label, f"{name}: {label} by cycle{where}", errors=errors or None)
         self.d_norm(summary, name)
 
     def d_norm(self, summary: dict, name: str) -> None:
@@ -490,11 +494,18 @@ class PlotWriter(Writer):
                       "dump", ref=1.0)
 
 
-def _by_cycle(png: Path, radii, rows: dict, label: str, title: str, ref: float | None = None) -> None:
+def _nan_for_none(values) -> np.ndarray:
+    return np.array([np.nan if v is None else v for v in values], float)
+
+
+def _by_cycle(png: Path, radii, rows: dict, label: str, title: str, ref: float | None = None,
+              errors: dict | None = None) -> None:
     """One radial curve per cycle (``rows``: cycle → values over ``radii``): a legend of the cycles,
-    or beyond LEGEND_CYCLES a colour bar (plots.plot_cycle_curves); nothing without cycles."""
+    or beyond LEGEND_CYCLES a colour bar (plots.plot_cycle_curves, without ``errors``: cycle → ±1
+    error bars); nothing without cycles."""
     from . import plots
     if len(rows) > LEGEND_CYCLES:   # a colour bar, not a legend of hundreds
         plots.plot_cycle_curves(png, radii, list(rows), np.array(list(rows.values())), label, title=title)
     elif rows:
-        plots.plot_curves(png, radii, {f"cycle {k}": v for k, v in rows.items()}, label, title=title, ref=ref)
+        plots.plot_curves(png, radii, {f"cycle {k}": v for k, v in rows.items()}, label, title=title, ref=ref,
+                          errors=None if errors is None else {f"cycle {k}": v for k, v in errors.items()})

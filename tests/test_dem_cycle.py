@@ -67,6 +67,10 @@ def test_lo_lc_and_o_c_are_given_where_the_coke_is_half_a_parcel_thick(one_cycle
     for coke, ore, lo in zip(c["coke_thickness_m"], c["ore_thickness_m"], c["lo_lc"]):
         assert lo == (None if coke < floor else pytest.approx(ore / coke, rel=1e-12))
     assert [x is None for x in c["o_c"]] == [x is None for x in c["lo_lc"]]
+    # each Lo/Lc has its standard error from the polar cells (records.lo_lc_se), and no other station
+    assert [x is None for x in c["lo_lc_se"]] == [x is None for x in c["lo_lc"]]
+    se = [x for x in c["lo_lc_se"] if x is not None]
+    assert se and all(np.isfinite(se)) and min(se) >= 0.0 and max(se) > 0.0
 
 
 def test_dem_writes_the_fast_path_fields(one_cycle, tmp_path):
@@ -77,6 +81,7 @@ def test_dem_writes_the_fast_path_fields(one_cycle, tmp_path):
     assert res.returncode == 0, res.stderr
     p = json.loads((tmp_path / "p" / "summary.json").read_text())
     assert set(p["cycles"][0]) <= set(s["cycles"][0])
+    assert set(s["cycles"][0]) - set(p["cycles"][0]) == {"lo_lc_se"}    # only the DEM has polar cells
     assert set(p["dumps"][0]) <= set(s["dumps"][0])
     assert set(p) == set(s)
     # the full furnace measures its stock line everywhere, as the profile path does

@@ -305,3 +305,26 @@ def test_a_sectors_stock_line_reads_the_parcels_as_the_full_furnace_does():
     z_full = surface_at_nodes(pos, rad, nodes, 5.4, 24, sector_deg=360.0)
     z_sector = surface_at_nodes(pos[half], rad[half], nodes, 5.4, 24, sector_deg=180.0)
     assert abs(np.mean(z_sector - z_full)) < 0.005
+
+
+def test_each_dumps_cell_thickness_is_its_own_layer_of_spheres():
+    """dump_cell_thickness on hand-made layers: a square lattice of spheres (r 0.05 m) per dump,
+    dump 2's centres 0.1 m above dump 1's and dump 3's 0.25 m above dump 2's: each cell's
+    thickness is that rise, in every cell of 12 that holds parcels; NaN in a bin left out."""
+    from charging.dem_surface import dump_cell_thickness
+    g = np.arange(-0.95, 1.0, 0.1)
+    x, y = [a.ravel() for a in np.meshgrid(g, g)]
+    inside = np.hypot(x, y) < 1.0
+    x, y = x[inside], y[inside]
+    layers = [(0, 0.0), (1, 0.1), (2, 0.2), (3, 0.45)]     # (dump, centre height): the bed, dumps 1-3
+    pos = np.concatenate([np.column_stack([x, y, np.full(len(x), z)]) for _, z in layers])
+    dump_id = np.concatenate([np.full(len(x), k) for k, _ in layers])
+    rad = np.full(len(pos), 0.05)
+    h = dump_cell_thickness(pos, rad, dump_id, [2, 3], 1.0, 4)
+    assert h.shape == (2, 4, 12)
+    full = np.isfinite(h[0])
+    assert full.sum() >= 40 and np.array_equal(full, np.isfinite(h[1]))
+    np.testing.assert_allclose(h[0][full], 0.1, atol=1e-12)
+    np.testing.assert_allclose(h[1][full], 0.25, atol=1e-12)
+    left = dump_cell_thickness(pos, rad, dump_id, [2, 3], 1.0, 4, r_min_m=0.3)
+    assert np.isnan(left[:, 0]).all() and np.array_equal(np.isfinite(left[:, 1:]), np.isfinite(h[:, 1:]))

@@ -1,7 +1,7 @@
 """The analysis scripts of docs/ on hand-made inputs: tata_spread.py (seed 003's radial-spread
 claim), tata_resolution.py, tata_rpm.py (seed 003 at several chute speeds), tata_rings.py (narrower rings), tata_geometry.py (rib dimensions), tata_roll.py (rolling models), tata_evenness.py (evenness over the plane), mio_variants.py, yu_rings.py
 (seed 001's ring coverage), yu_cover.py (its top view), tata_seed_pairs.py (single scenes, seed by seed, ring by ring and pooled by scene),
-make_dem_runs_figure.py, coke_collapse.py, dem_packing.py, sector_surface.py, sector_stream.py and centre_flow.py (the DEM runs against the profile model and each other), transition.py (a charging change from another run's bed), flight_drag_effect.py (what the drag-free flight costs), dem_drag_contact.py (where the DEM's drag moves a dump), dem_scatter.py (bfsim scatter against other seeds), bits_by_target.py (which library choice changes a run's bits)."""
+make_dem_runs_figure.py, coke_collapse.py, dem_packing.py, sector_surface.py, sector_stream.py and centre_flow.py (the DEM runs against the profile model and each other), transition.py (a charging change from another run's bed), flight_drag_effect.py (what the drag-free flight costs), dem_drag_contact.py (where the DEM's drag moves a dump), dem_scatter.py (bfsim scatter against other seeds), bits_by_target.py (which library choice changes a run's bits), lo_lc_bins.py (the Lo/Lc scatter above the floor)."""
 
 import importlib.util
 import json
@@ -1025,3 +1025,40 @@ def test_bits_by_target_counts_the_figures_that_differ():
     other = mod.compare(a, summary([0.0, 0.5 + 2e-3], 11, 1.0))
     assert not other["bits_equal"] and other["figures_differ"] == 2
     assert other["first_differ"] == "dumps[0].dem.steps" and other["stock_line_max_dz_m"] == pytest.approx(2e-3)
+
+
+def test_lo_lc_bins_reads_each_cycles_layers_off_the_checkpoints_parcels(tmp_path):
+    """docs/lo_lc_bins.py on two hand-made runs of demo-dem-quick (two dumps a cycle): lattice
+    layers of spheres, coke 0.1 m and ore 0.2 m in one run, coke 0.125 m and ore 0.2 m in the
+    other.  Every cell agrees, so each bin's Lo/Lc is 2 and 1.6 and its standard error 0; and
+    the recorded mode reads summary.json's lo_lc and lo_lc_se."""
+    mod = _load("lo_lc_bins")
+    g = np.arange(-0.95, 1.0, 0.1)
+    x, y = [a.ravel() for a in np.meshgrid(g, g)]
+    x, y = x[np.hypot(x, y) < 1.0], y[np.hypot(x, y) < 1.0]
+
+    def run(name, seed, coke_m, se):
+        d = tmp_path / name
+        (d / "checkpoints").mkdir(parents=True)
+        layers = [(0, 0.0), (1, coke_m), (2, coke_m + 0.2)]
+        with h5py.File(d / "checkpoints" / "dem_00002.h5", "w") as f:
+            f["particles/position_m"] = np.concatenate([np.column_stack([x, y, np.full(len(x), z)]) for _, z in layers])
+            f["particles/radius_m"] = np.full(3 * len(x), 0.05)
+            f["particles/dump_id"] = np.concatenate([np.full(len(x), k) for k, _ in layers])
+        (d / "summary.json").write_text(json.dumps({
+            "seed": seed, "case_file": str(ROOT / "cases" / "demo-dem-quick.toml"),
+            "cycles": [{"lo_lc": [None, 0.2 / coke_m], "lo_lc_se": [None, se]}]}))
+        return d
+
+    a, b = run("a", 1, 0.1, 0.3), run("b", 2, 0.125, 0.4)
+    ra = mod.run_bins(a, 5, 0.5)
+    np.testing.assert_allclose(ra["lo_lc"][0], 2.0, atol=1e-12)
+    np.testing.assert_allclose(ra["se"][0], 0.0, atol=1e-12)
+    row = mod.between_seeds([ra, mod.run_bins(b, 5, 0.5)])
+    assert row["pairs"] == 5 and row["median_abs_diff"] == pytest.approx(0.4)
+    assert row["median_from_se"] == pytest.approx(0.0, abs=1e-9) and row["bins_with_lo_lc"] == 1.0
+    rec = mod.recorded([a, b])
+    assert rec["pairs"] == 1 and rec["median_abs_diff"] == pytest.approx(0.4)
+    assert rec["median_from_se"] == pytest.approx(0.674 * 0.5)
+    assert mod.main([str(a), str(b), "--bins", "5", "--recorded", "--json", str(tmp_path / "x.json")]) == 0
+    assert json.loads((tmp_path / "x.json").read_text())["by_bins"][0]["bins"] == 5

@@ -87,6 +87,20 @@ def test_curves_without_a_value_keep_the_stations_axis_and_say_so(tmp_path, monk
     assert ax["texts"] == ["no station has a value"]
 
 
+def test_curves_with_error_bars_draw_them_where_given(tmp_path, monkeypatch):
+    """plot_curves' errors: ±1 bars on a curve's points where the error is a number (a DEM
+    cycle's lo_lc_se), none on a curve without errors; the y range holds the bars."""
+    axes = _spy_axes(monkeypatch)
+    r = np.linspace(0, 1, 6)
+    y = np.array([np.nan, 1.0, 1.2, 1.1, 0.9, 1.0])
+    e = np.array([np.nan, 0.5, np.nan, 0.3, 0.2, 0.1])
+    plots.plot_curves(tmp_path / "lo_lc", r, {"cycle 1": y, "cycle 2": y + 0.1}, "Lo/Lc (-)",
+                      errors={"cycle 1": e})
+    (ax,) = axes.values()
+    assert ax["ylim"][0] <= 0.5 and ax["ylim"][1] >= 1.5          # the largest bar: 1.0 ± 0.5
+    assert ax["legend"] == ["cycle 1", "cycle 2"]
+
+
 def test_cycle_curves_of_many_cycles(tmp_path):
     """A run of 500 cycles gets one figure of normal size with a colour bar, not a legend of 500."""
     r = np.linspace(0, 3, 11)

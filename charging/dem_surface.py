@@ -67,7 +67,7 @@ def dump_cell_thickness(position_m: np.ndarray, radius_m: np.ndarray, dump_id: n
     of them per bin); NaN where either top has no parcel, and in the bins `surface_at_nodes`
     leaves out inside ``r_min_m``.  The stock line's z(r) is the mean of such cells' tops, so
     a layer's thickness at r is the mean of its cells here, and their spread over the cells is
-    what makes it scatter between draws (coupling/records.py, `lo_lc_standard_error`)."""
+    what makes it scatter between draws (coupling/lo_lc_error.py)."""
     ns = surface_sectors(sector_deg)
     dumps = [int(k) for k in dumps]
     tops = []

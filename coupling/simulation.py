@@ -21,7 +21,7 @@ from charging import stop_request
 from charging.dem_restart import DumpInterrupted
 from descent import descend, time_to_setpoint
 
-from . import divisions, periodic, records
+from . import divisions, lo_lc_error, periodic, records
 from .grid import map_burden
 from .particle_fields import bin_particles, bed_floor, merge_with_layers
 from .model import ThroatModel
@@ -243,7 +243,7 @@ class Simulation:
             cycle_record = records.cycle_record(st.burden, st.cycle, self.radii, self.min_coke_m)
             layer_cells = getattr(self.model.charger, "cycle_cells", None)
             if layer_cells is not None:     # the DEM: each station's Lo/Lc error from its polar cells
-                cycle_record["lo_lc_se"] = records.lo_lc_se(cycle_record, *layer_cells(st.burden, st.cycle),
+                cycle_record["lo_lc_se"] = lo_lc_error.lo_lc_se(cycle_record, *layer_cells(st.burden, st.cycle),
                                                             self.min_coke_m, st.burden.throat.radius_m, self.radii)
             n = len(dumps)
             cycle_record["wall_s"] = sum(d["wall_s"] for d in st.dumps[-n:] if d["cycle"] == st.cycle)

@@ -14,7 +14,7 @@ run's records read each layer's top after its own dump and descend it).  Per rad
 * the thickness is the mean over the cells that hold parcels in all three surfaces, and
   Lo/Lc = ore / coke where the coke is at least ``--floor-parcels`` coke parcel diameters;
 * ``se``: the standard error of that Lo/Lc from the cells' own spread
-  (`coupling.records.lo_lc_standard_error`, what a run records as ``lo_lc_se``).
+  (`coupling.lo_lc_error`, what a run records as ``lo_lc_se``).
 
 Per bin count: between every two seeds at the same cycle and bin, |ΔLo/Lc| (its median and
 90th percentile), and the same pairs' √(se_a² + se_b²) · 0.674, the median |Δ| a normal error
@@ -55,16 +55,11 @@ def _parcels(run: Path, dump: int):
 
 
 def bin_lo_lc(ore, coke, coke_min_m: float):
-    """Per radial bin: (Lo/Lc or NaN, its standard error or NaN) from the cells: the mean over the
-    cells that hold both layers, and `coupling.records.lo_lc_standard_error`."""
-    from coupling.records import lo_lc_standard_error
-    both = np.isfinite(ore) & np.isfinite(coke)
-    n = both.sum(axis=1)
-    om = np.where(n > 1, np.nansum(np.where(both, ore, 0.0), axis=1) / np.maximum(n, 1), np.nan)
-    cm = np.where(n > 1, np.nansum(np.where(both, coke, 0.0), axis=1) / np.maximum(n, 1), np.nan)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        lo = np.where(cm >= coke_min_m, om / cm, np.nan)
-    return lo, lo_lc_standard_error(ore, coke, coke_min_m)
+    """Per radial bin: (Lo/Lc or NaN, its standard error or NaN) from the cells: the ratio of the
+    means over the cells that hold both layers, and its error (`coupling.lo_lc_error`)."""
+    from coupling.lo_lc_error import bin_moments, ratio_standard_error
+    m = bin_moments(ore, coke, coke_min_m)
+    return m[:, 0] / m[:, 1], ratio_standard_error(m)
 
 
 def run_bins(run: Path, n_bins: int, floor_parcels: float) -> dict:

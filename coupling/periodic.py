@@ -27,7 +27,8 @@ A cycle repeats its predecessor when every figure it has is within its tolerance
 periodic from the first cycle after which every cycle repeats its predecessor
 (``summary["periodic"]["from_cycle"]``; None if the last cycle does not).  A DEM run's
 cycles also differ by its parcels' scatter, which the default tolerances do not allow for:
-set them to that scatter, which ``bfsim scatter RUN`` measures (coupling/scatter.py).
+set them to that scatter, which ``bfsim scatter RUN`` measures (coupling/scatter.py); each
+station's Lo/Lc also carries its own standard error (``lo_lc_se``, coupling/lo_lc_error.py).
 """
 
 from __future__ import annotations
@@ -127,6 +128,11 @@ def note(summary: dict, out_dir="RUN_DIR") -> str | None:
     if summary.get("charging_model") == "dem":
         dem = (" (a DEM run's cycles also differ by its parcels' scatter: set the output.periodic_* tolerances to "
                f"it; bfsim scatter {out_dir} measures it")
+        se = [e for e in cycles[-1].get("lo_lc_se") or [] if e is not None]
+        if se:   # coupling/lo_lc_error.py: what the parcels alone make a station's Lo/Lc differ by
+            span = f"{min(se):.2g}" if f"{min(se):.2g}" == f"{max(se):.2g}" else f"{min(se):.2g}-{max(se):.2g}"
+            dem += (f"; the last cycle's stations carry a standard error of Lo/Lc of {span} from the parcels alone "
+                    "(cycles[k].lo_lc_se)")
         last = (summary.get("dumps") or [{}])[-1].get("dem", {})
         if ch.get("bed_gain") is not None and last.get("parcel_mass_removed_kg") == 0.0:
             # bed_gain counts parcels: none leaves before the first reach the domain bottom

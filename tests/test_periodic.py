@@ -190,6 +190,13 @@ def test_the_note_on_a_dem_run_names_the_parcels_scatter():
     assert "no parcel has reached the domain bottom yet" in periodic.note(filling)
     leaving = dict(summary, dumps=[{"dem": {"parcel_mass_removed_kg": 12.5}}])
     assert "domain bottom" not in periodic.note(leaving) and "parcels' scatter" in periodic.note(leaving)
+    # and the last cycle's standard errors of Lo/Lc, where it has them (coupling/lo_lc_error.py)
+    assert "standard error" not in said
+    with_se = dict(summary, cycles=[{"cycle": 1}, {"cycle": 2, "change_from_previous": ch,
+                                                  "lo_lc_se": [None, 0.31, 0.2249, None]}])
+    assert "standard error of Lo/Lc of 0.22-0.31 from the parcels alone" in periodic.note(with_se)
+    one = dict(summary, cycles=[{"cycle": 1}, {"cycle": 2, "change_from_previous": ch, "lo_lc_se": [0.3]}])
+    assert "of 0.3 from" in periodic.note(one)
 
 
 def test_the_tolerances_are_the_cases(tmp_path):

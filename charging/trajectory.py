@@ -151,7 +151,7 @@ def chute_exit(length_m: float, tilt_deg: float, rpm: float, friction: float,
     The burden falls vertically from the feeder at ``feed_speed_m_s`` and hits the chute at
     ``s = start_m``, keeping the along-chute part ``v0 = feed_speed cos(a)``; then
     ``s'' = g cos a + w^2 s sin^2 a - mu sqrt(N1^2 + N2^2)`` (see module docstring) is
-    integrated with DOP853 (rtol 1e-11, atol 1e-12) to ``s = length_m``.  With
+    integrated by fixed steps of classical RK4 (``_SLIDE_STEP_S``) to ``s = length_m``.  With
     ``friction_split_m``, ``friction_upper`` applies for s < split and ``friction`` below
     (hybrid liner); each zone is integrated separately so the jump in mu is exact.
 

@@ -33,9 +33,9 @@ from . import flight_drag
 
 _MAX_TIME_ON_CHUTE_S = 100.0  # guard: a real chute is passed in well under 2 s
 # The slide's step (classical RK4, fixed): halving it changes the exit speed and time by at
-# most 2.3e-12 relative (tilt 5-70 deg, mu 0-0.6, 0-20 rpm), and they agree with scipy's DOP853
-# at rtol 1e-13 to 4e-11 (tests/test_trajectory.py).  A fixed step in plain Python floats
-# gives the same bits on every processor.  scipy's solve_ivp, used before, takes its error
+# most 2.3e-12 relative (tilt 5-70 deg, mu 0-0.6, 0-20 rpm; tested to 1e-11), and they agree
+# with scipy's DOP853 at rtol 1e-13 to 4e-11 (tested to 1e-10: tests/test_trajectory.py).  A
+# fixed step in plain Python floats gives the same bits on every processor.  scipy's solve_ivp, used before, takes its error
 # norms and stage sums through BLAS, whose kernels (chosen by processor) changed the exit's
 # last bits, and a DEM heap grew them to another draw (docs/dem.md, "Across machines").
 _SLIDE_STEP_S = 2e-3
@@ -92,15 +92,12 @@ def _slide(s_start, v_start, s_end, mu, alpha, omega, g) -> tuple[float, float]:
     if v_start <= 0.0 and accel(s_start, 0.0) <= 0.0:
         raise stuck(s_start)
 
-    def step(s, v, h):
-        return rk4_step(accel, s, v, h)
-
     t, s, v = 0.0, float(s_start), float(v_start)
     while t < _MAX_TIME_ON_CHUTE_S:
-        s_new, v_new = step(s, v, _SLIDE_STEP_S)
+        s_new, v_new = rk4_step(accel, s, v, _SLIDE_STEP_S)
         if s_new >= s_end:           # the exit is inside this step: the step that ends on it
-            h = brentq(lambda h: step(s, v, h)[0] - s_end, 0.0, _SLIDE_STEP_S, xtol=1e-16, rtol=8.9e-16)
-            return step(s, v, h)[1], t + h
+            h = brentq(lambda h: rk4_step(accel, s, v, h)[0] - s_end, 0.0, _SLIDE_STEP_S, xtol=1e-16, rtol=8.9e-16)
+            return rk4_step(accel, s, v, h)[1], t + h
         if v_new <= 0.0:             # it stops (static friction taken equal to kinetic)
             raise stuck(s_new)
         t, s, v = t + _SLIDE_STEP_S, s_new, v_new

@@ -14,6 +14,7 @@ expect the same bits or only the same scatter.
 
 from __future__ import annotations
 
+import functools
 import platform
 from importlib import metadata
 
@@ -21,7 +22,13 @@ LIBRARIES = ("numpy", "scipy", "numba", "llvmlite", "fipy", "h5py")
 
 
 def environment() -> dict:
-    """{python, <library>: version (None where not installed), machine, processor}."""
+    """{python, <library>: version (None where not installed), machine, processor}: a copy of
+    what the process read once (a summary is written after every dump)."""
+    return dict(_read_environment())
+
+
+@functools.lru_cache(maxsize=1)
+def _read_environment() -> dict:
     out = {"python": platform.python_version()}
     for name in LIBRARIES:
         try:

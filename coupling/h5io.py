@@ -24,6 +24,8 @@ import numpy as np
 from charging.dem.atomic import fault_point  # noqa: F401  (h5io.fault_point: the restart tests' hook)
 from cases.loader import resolved_json
 
+from .records import nan_for_none
+
 UNIT_SUFFIXES = {"_m": "m", "_m2": "m2", "_m3": "m3", "_kg": "kg", "_s": "s", "_kg_m3": "kg/m3", "_pa": "Pa",
                  "_m_s": "m/s", "_deg": "deg"}
 DIMENSIONLESS = {"porosity", "shape_factor", "ore_fraction", "burden_fraction", "interior_fraction", "xi",
@@ -186,10 +188,10 @@ def consolidate(path: Path, case, version: str, checkpoints: list[Path], cycles:
             g = cyc.create_group(f"{rec['cycle']:05d}")
             g.attrs["record"] = json.dumps(rec)
             put(g, "radii_m", summary["radii_m"])
-            put(g, "lo_lc", np.array([np.nan if v is None else v for v in rec["lo_lc"]]))
-            put(g, "o_c", np.array([np.nan if v is None else v for v in rec["o_c"]]))
+            put(g, "lo_lc", nan_for_none(rec["lo_lc"]))
+            put(g, "o_c", nan_for_none(rec["o_c"]))
             if "lo_lc_se" in rec:     # the DEM path: Lo/Lc's standard error from the polar cells
-                put(g, "lo_lc_se", np.array([np.nan if v is None else v for v in rec["lo_lc_se"]]))
+                put(g, "lo_lc_se", nan_for_none(rec["lo_lc_se"]))
             g.attrs["missing"] = ("NaN where the cycle's coke at that radius is thinner than summary.json's "
                                   "lo_lc_min_coke_m (1 mm; on the DEM path also dem.lo_lc_min_coke_parcels coke "
                                   "parcel diameters)")

@@ -93,6 +93,11 @@ def coke_floor_m(parcels: float, coke_parcel_diameter_m: float) -> float:
     return max(MIN_COKE_M, parcels * coke_parcel_diameter_m)
 
 
+def nan_for_none(values) -> np.ndarray:
+    """A record's list with None (no value: under the coke floor, say) as NaN, for plots and HDF5."""
+    return np.array([np.nan if v is None else v for v in values], float)
+
+
 def ratio_or_none(num: np.ndarray, den: np.ndarray, den_min: float, keep=None) -> list:
     """num/den where den >= den_min (and `keep`, a mask, where given), else None."""
     keep = np.ones(len(den), bool) if keep is None else keep

@@ -55,6 +55,7 @@ from cases.ends import parse_path
 
 from .atomic import atomic_write, write_json
 from .from_run import anchored
+from .records import nan_for_none
 from .tomlwrite import dumps as toml_dumps
 
 
@@ -462,8 +463,7 @@ def _plots(out: Path, sw: dict, records: dict) -> None:
     radii = np.array(ok[0][1]["summary"]["radii_m"])
     for key, name, ylabel in (("lo_lc", "lo_lc.png", "Lo/Lc (-)"),
                               ("gas_velocity_m_s", "gas_distribution.png", "gas velocity under the surface (m/s)")):
-        curves = {f"{pt.label}: {label(pt)}": np.array([np.nan if v is None else v
-                                                      for v in rec["summary"]["last_cycle"].get(key, [])])
+        curves = {f"{pt.label}: {label(pt)}": nan_for_none(rec["summary"]["last_cycle"][key])
                   for pt, rec in ok if rec["summary"]["last_cycle"].get(key)}
         if curves:
             plots.plot_curves(out / name, radii, curves, ylabel, title=f"sweep {sw['name']}: last cycle")

@@ -466,11 +466,11 @@ class PlotWriter(Writer):
             plotted.append(("gas_velocity_m_s", f"gas velocity {sim.model.case.gas.probe_depth_m:g} m under the "
                                                 "surface (m/s)"))
         for key, label in plotted:
-            curves = {c["cycle"]: _nan_for_none(c[key]) for c in summary["cycles"]}
+            curves = {c["cycle"]: records.nan_for_none(c[key]) for c in summary["cycles"]}
             png = self.out / ("gas_distribution.png" if key == "gas_velocity_m_s" else f"{key}.png")
             where = (f"\nwhere the cycle's coke is at least {summary['lo_lc_min_coke_m'] * 1e3:.0f} mm thick"
                      if key != "gas_velocity_m_s" else "")
-            errors = ({c["cycle"]: _nan_for_none(c["lo_lc_se"]) for c in summary["cycles"] if "lo_lc_se" in c}
+            errors = ({c["cycle"]: records.nan_for_none(c["lo_lc_se"]) for c in summary["cycles"] if "lo_lc_se" in c}
                       if key == "lo_lc" else {})
             if errors:
                 where += "; bars: ±1 standard error over the stock line's polar cells"
@@ -484,7 +484,7 @@ class PlotWriter(Writer):
         for key, png, what in (("d_norm_divisions", "d_norm.png", "ore"),
                                ("coke_d_norm_divisions", "d_norm_coke.png", "coke")):
             last = {d["cycle"]: d for d in summary["dumps"] if d.get(key)}
-            rows = {c: np.array([np.nan if v is None else v for v in d[key]]) for c, d in last.items()}
+            rows = {c: records.nan_for_none(d[key]) for c, d in last.items()}
             if not any(np.nanmax(np.abs(row - 1.0), initial=0.0) > 1e-9 for row in rows.values()):
                 continue
             e = np.array(next(iter(last.values()))["division_edges_m"])
@@ -492,10 +492,6 @@ class PlotWriter(Writer):
             _by_cycle(self.out / png, centres, rows, f"d_norm: mean {what} diameter in the division / mean over "
                       "the divisions (-)", f"{name}: the {what}'s d_norm per radial division after each cycle's last "
                       "dump", ref=1.0)
-
-
-def _nan_for_none(values) -> np.ndarray:
-    return np.array([np.nan if v is None else v for v in values], float)
 
 
 def _by_cycle(png: Path, radii, rows: dict, label: str, title: str, ref: float | None = None,
